@@ -1,0 +1,25 @@
+//! rangedik: the RangedIK method (Wang, Praveena, Rakita, Gleicher) as a real-time motion
+//! generator.
+//!
+//! The math — [`model`], [`kinematics`], [`losses`], [`tasks`], [`objective`], [`solver`] —
+//! imports no IPC and allocates nothing per tick after construction.
+//!
+//! ```no_run
+//! use rangedik::{goals::{Goals, PoseGoal}, robot::Robot, solver::MotionGenerator};
+//! let robot = Robot::builtin_ur5();
+//! let mut generator = MotionGenerator::new(&robot);
+//! let goal = PoseGoal::with_tolerances(0, [0.45, 0.1, 0.45], [0.0, 0.7071068, 0.0, 0.7071068],
+//!     [0.0, 0.0, 0.0, 0.0, 0.0, f64::INFINITY]).unwrap();
+//! let answer = generator.step(&Goals::pose(goal), 1.0 / 30.0).unwrap();
+//! println!("{:?} {:?}", answer.joints(), answer.status);
+//! ```
+
+pub mod goals;
+pub mod kinematics;
+pub mod losses;
+pub mod model;
+pub mod objective;
+pub mod robot;
+pub mod solver;
+pub mod tasks;
+pub mod track;

@@ -1,0 +1,469 @@
+//! The paper's loss functions (§IV-A basic, §IV-B parametric), each returning its value and its
+//! derivative with respect to the task value `χ`.
+//!
+//! | paper | here | goal |
+//! | --- | --- | --- |
+//! | Eq. 6 Gaussian | [`gaussian`] | `g` |
+//! | Eq. 7 Wall | [`wall`] | `[l, u]` |
+//! | Eq. 8 Polynomial | [`polynomial`] | `g` |
+//! | Eq. 9 Groove | [`groove`] | specific goal `g` |
+//! | Eq. 10 Swamp | [`swamp`] | range `[l, u]` of equally valid goals |
+//! | Eq. 11 Swamp Groove | [`swamp_groove`] | range `[l, u]` with a preferred goal `g` inside |
+//!
+//! The range functions use the scaled value `χ' = (2χ − l − u)/(u − l)`. A one-sided range
+//! (`u = +∞` or `l = −∞`) has no centre; following the math notes, the wall is given a finite
+//! width `2s` (`[l, l + 2s]` or `[u − 2s, u]`) and `χ'` is held at 0 (the swamp floor) beyond the
+//! centre. Since the wall term is flat to order `n − 1` at `χ' = 0`, the join is smooth.
+
+use thiserror::Error;
+
+/// Parameters `Ω` shared by the loss functions.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LossParams {
+    /// Gaussian spread `c` (task units).
+    pub c: f64,
+    /// Wall height `a1`.
+    pub a1: f64,
+    /// Polynomial severity `a2`.
+    pub a2: f64,
+    /// Polynomial degree `m` (even, ≥ 2).
+    pub m: i32,
+    /// Wall steepness `n` (even, ≥ 2).
+    pub n: i32,
+    /// Half-width `s` of the wall region of a one-sided range (task units).
+    pub one_sided_width: f64,
+}
+
+impl Default for LossParams {
+    fn default() -> Self {
+        Self::GROOVE
+    }
+}
+
+impl LossParams {
+    /// The Groove defaults of the authors' code: `c = 0.1`, `a2 = 10`, `m = 2`.
+    pub const GROOVE: Self = Self {
+        c: 0.1,
+        a1: 10.0,
+        a2: 10.0,
+        m: 2,
+        n: 20,
+        one_sided_width: 0.05,
+    };
+
+    /// Checks the parameters; the error names the bad one.
+    pub fn validate(&self) -> Result<(), LossError> {
+        let positive = |name: &'static str, v: f64| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(LossError::BadParameter { name, value: v })
+            }
+        };
+        positive("c", self.c)?;
+        positive("one_sided_width", self.one_sided_width)?;
+        if !(self.a1.is_finite() && self.a1 >= 0.0) {
+            return Err(LossError::BadParameter {
+                name: "a1",
+                value: self.a1,
+            });
+        }
+        if !(self.a2.is_finite() && self.a2 >= 0.0) {
+            return Err(LossError::BadParameter {
+                name: "a2",
+                value: self.a2,
+            });
+        }
+        for (name, v) in [("m", self.m), ("n", self.n)] {
+            if v < 2 || v % 2 != 0 || v > 64 {
+                return Err(LossError::BadParameter {
+                    name,
+                    value: f64::from(v),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// The wall location `b`, from `1 − exp(−1/bⁿ) = 0.95` (95 % of the wall height at the bounds).
+    pub fn b(&self) -> f64 {
+        wall_location(self.n)
+    }
+}
+
+/// `b` such that `1 − exp(−1/bⁿ) = 0.95`.
+pub fn wall_location(n: i32) -> f64 {
+    (1.0 / 20f64.ln()).powf(1.0 / f64::from(n))
+}
+
+/// Why a loss cannot be built.
+#[derive(Clone, Copy, Debug, Error, PartialEq)]
+pub enum LossError {
+    /// A bound or goal is NaN.
+    #[error("a bound or goal is NaN")]
+    NaN,
+    /// `l > u`.
+    #[error("range lower bound {l} is above upper bound {u}")]
+    EmptyRange {
+        /// Lower bound.
+        l: f64,
+        /// Upper bound.
+        u: f64,
+    },
+    /// The preferred goal is outside the range.
+    #[error("preferred goal {g} is outside the range [{l}, {u}]")]
+    PreferredOutside {
+        /// Lower bound.
+        l: f64,
+        /// Upper bound.
+        u: f64,
+        /// Preferred goal.
+        g: f64,
+    },
+    /// A specific goal is not finite.
+    #[error("goal {0} is not finite")]
+    InfiniteGoal(f64),
+    /// A loss parameter is out of its domain.
+    #[error("loss parameter {name} = {value} is out of range")]
+    BadParameter {
+        /// Parameter name.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+}
+
+/// Eq. 6: `f = −exp(−(χ − g)²/2c²)`.
+#[inline]
+pub fn gaussian(chi: f64, g: f64, c: f64) -> (f64, f64) {
+    let d = chi - g;
+    let e = (-d * d / (2.0 * c * c)).exp();
+    (-e, d / (c * c) * e)
+}
+
+/// Eq. 8: `f = a2 (χ − g)^m`.
+#[inline]
+pub fn polynomial(chi: f64, g: f64, a2: f64, m: i32) -> (f64, f64) {
+    let d = chi - g;
+    let dm1 = d.powi(m - 1);
+    (a2 * dm1 * d, a2 * f64::from(m) * dm1)
+}
+
+/// The scaled value `χ'` of a range and `dχ'/dχ`, with the one-sided rule (see the module doc).
+#[inline]
+pub fn scaled(chi: f64, l: f64, u: f64, one_sided_width: f64) -> (f64, f64) {
+    match (l.is_finite(), u.is_finite()) {
+        (true, true) => {
+            let k = 2.0 / (u - l);
+            ((2.0 * chi - l - u) / (u - l), k)
+        }
+        (true, false) => {
+            let x = (chi - l) / one_sided_width - 1.0;
+            if x < 0.0 {
+                (x, 1.0 / one_sided_width)
+            } else {
+                (0.0, 0.0)
+            }
+        }
+        (false, true) => {
+            let x = (chi - u) / one_sided_width + 1.0;
+            if x > 0.0 {
+                (x, 1.0 / one_sided_width)
+            } else {
+                (0.0, 0.0)
+            }
+        }
+        (false, false) => (0.0, 0.0),
+    }
+}
+
+/// `1 − exp(−(x/b)ⁿ)` and its derivative in `x`.
+#[inline]
+fn wall_unit(x: f64, n: i32, b: f64) -> (f64, f64) {
+    let xb = x / b;
+    let xbn1 = xb.powi(n - 1);
+    let e = (-xbn1 * xb).exp();
+    (1.0 - e, e * f64::from(n) * xbn1 / b)
+}
+
+/// Eq. 7: `f = a1 (1 − exp(−χ'ⁿ/bⁿ))`.
+#[inline]
+pub fn wall(chi: f64, l: f64, u: f64, p: &LossParams) -> (f64, f64) {
+    let (x, dx) = scaled(chi, l, u, p.one_sided_width);
+    let (w, dw) = wall_unit(x, p.n, p.b());
+    (p.a1 * w, p.a1 * dw * dx)
+}
+
+/// Eq. 9, the Groove loss for a specific goal: Gaussian plus polynomial.
+#[inline]
+pub fn groove(chi: f64, g: f64, p: &LossParams) -> (f64, f64) {
+    let (f1, d1) = gaussian(chi, g, p.c);
+    let (f2, d2) = polynomial(chi, g, p.a2, p.m);
+    (f1 + f2, d1 + d2)
+}
+
+/// Eq. 10, the Swamp loss for a range of equally valid goals:
+/// `(a1 + a2 χ'^m)(1 − exp(−χ'ⁿ/bⁿ)) − 1`.
+#[inline]
+pub fn swamp(chi: f64, l: f64, u: f64, p: &LossParams) -> (f64, f64) {
+    let (x, dx) = scaled(chi, l, u, p.one_sided_width);
+    let (w, dw) = wall_unit(x, p.n, p.b());
+    let xm1 = x.powi(p.m - 1);
+    let poly = p.a1 + p.a2 * xm1 * x;
+    let dpoly = p.a2 * f64::from(p.m) * xm1;
+    (poly * w - 1.0, (dpoly * w + poly * dw) * dx)
+}
+
+/// Eq. 11, the Swamp Groove loss for a range with a preferred goal `g` (anywhere in `[l, u]`):
+/// Groove around `g` plus the Wall of `[l, u]`.
+#[inline]
+pub fn swamp_groove(chi: f64, l: f64, u: f64, g: f64, p: &LossParams) -> (f64, f64) {
+    let (f1, d1) = groove(chi, g, p);
+    let (f2, d2) = wall(chi, l, u, p);
+    (f1 + f2, d1 + d2)
+}
+
+/// A task's goal, and so the loss it is scored with.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Goal {
+    /// No goal: the task is off.
+    Free,
+    /// A specific goal `g` (Groove).
+    Specific(f64),
+    /// A range `[l, u]` of equally valid goals (Swamp).
+    Range(f64, f64),
+    /// A range `[l, u]` with a preferred goal `g` inside it (Swamp Groove).
+    RangePreferred(f64, f64, f64),
+}
+
+impl Goal {
+    /// Builds and checks a goal: `l == u` is a specific goal, `(−∞, ∞)` with no preference is
+    /// free, NaN and `l > u` are errors.
+    pub fn new(l: f64, u: f64, preferred: Option<f64>) -> Result<Self, LossError> {
+        if l.is_nan() || u.is_nan() || preferred.is_some_and(f64::is_nan) {
+            return Err(LossError::NaN);
+        }
+        if l > u {
+            return Err(LossError::EmptyRange { l, u });
+        }
+        if let Some(g) = preferred {
+            if !(l..=u).contains(&g) || !g.is_finite() {
+                return Err(LossError::PreferredOutside { l, u, g });
+            }
+        }
+        if l == u {
+            if !l.is_finite() {
+                return Err(LossError::InfiniteGoal(l));
+            }
+            return Ok(Self::Specific(l));
+        }
+        Ok(match (preferred, l.is_finite() || u.is_finite()) {
+            (None, false) => Self::Free,
+            (None, true) => Self::Range(l, u),
+            (Some(g), _) => Self::RangePreferred(l, u, g),
+        })
+    }
+
+    /// A symmetric tolerance `±h` around 0: `h = 0` is exact, `h = ∞` is free.
+    pub fn tolerance(h: f64) -> Result<Self, LossError> {
+        if h.is_nan() {
+            return Err(LossError::NaN);
+        }
+        let h = h.abs();
+        Self::new(-h, h, None)
+    }
+
+    /// Value and derivative of this goal's loss at `χ`. `Free` is `(0, 0)`.
+    #[inline]
+    pub fn eval(&self, chi: f64, p: &LossParams) -> (f64, f64) {
+        match *self {
+            Self::Free => (0.0, 0.0),
+            Self::Specific(g) => groove(chi, g, p),
+            Self::Range(l, u) => swamp(chi, l, u, p),
+            Self::RangePreferred(l, u, g) => swamp_groove(chi, l, u, g, p),
+        }
+    }
+
+    /// Whether `χ` satisfies the goal: inside the range (with `tol` slack), or within `tol` of a
+    /// specific goal.
+    pub fn holds(&self, chi: f64, tol: f64) -> bool {
+        match *self {
+            Self::Free => true,
+            Self::Specific(g) => (chi - g).abs() <= tol,
+            Self::Range(l, u) | Self::RangePreferred(l, u, _) => chi >= l - tol && chi <= u + tol,
+        }
+    }
+
+    /// Whether this is a task at all.
+    pub fn is_active(&self) -> bool {
+        !matches!(self, Self::Free)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    const P: LossParams = LossParams::GROOVE;
+
+    fn fd(f: impl Fn(f64) -> f64, x: f64) -> f64 {
+        let h = 1e-6 * (1.0 + x.abs());
+        (f(x + h) - f(x - h)) / (2.0 * h)
+    }
+
+    fn check_derivative(f: impl Fn(f64) -> (f64, f64), x: f64) {
+        let (_, d) = f(x);
+        let numeric = fd(|x| f(x).0, x);
+        let scale = 1.0 + d.abs().max(numeric.abs());
+        assert!(
+            (d - numeric).abs() <= 1e-5 * scale,
+            "derivative at {x}: analytic {d}, numeric {numeric}"
+        );
+    }
+
+    #[test]
+    fn b_puts_95_percent_of_the_wall_at_the_bounds() {
+        for n in [2, 4, 10, 20, 40] {
+            let b = wall_location(n);
+            assert!((1.0 - (-1.0 / b.powi(n)).exp() - 0.95).abs() < 1e-12);
+        }
+        let p = LossParams { a1: 3.0, ..P };
+        for (l, u) in [(-1.0, 1.0), (0.02, 0.3), (-5.0, -4.5)] {
+            assert!((wall(l, l, u, &p).0 - 0.95 * 3.0).abs() < 1e-12);
+            assert!((wall(u, l, u, &p).0 - 0.95 * 3.0).abs() < 1e-12);
+            // Swamp at the bounds: (a1 + a2) · 0.95 − 1.
+            let s = swamp(u, l, u, &p).0;
+            assert!((s - ((3.0 + p.a2) * 0.95 - 1.0)).abs() < 1e-10, "{s}");
+        }
+    }
+
+    #[test]
+    fn shapes_match_the_equations_at_sample_points() {
+        // Values written out by hand from Eqs. 6-11.
+        let c: f64 = 0.1;
+        let x: f64 = 0.05;
+        let gauss = -(-(x * x) / (2.0 * c * c)).exp();
+        assert!((gaussian(x, 0.0, c).0 - gauss).abs() < 1e-15);
+        assert!((groove(x, 0.0, &P).0 - (gauss + 10.0 * x * x)).abs() < 1e-15);
+        let (l, u) = (-0.2, 0.6);
+        let chi = 0.55;
+        let xs = (2.0 * chi - l - u) / (u - l);
+        let b = P.b();
+        let w = 1.0 - (-(xs / b).powi(20)).exp();
+        assert!((swamp(chi, l, u, &P).0 - ((10.0 + 10.0 * xs * xs) * w - 1.0)).abs() < 1e-13);
+        let sg = -(-(chi - 0.1).powi(2) / (2.0 * c * c)).exp() + 10.0 * (chi - 0.1).powi(2) + 10.0 * w;
+        assert!((swamp_groove(chi, l, u, 0.1, &P).0 - sg).abs() < 1e-13);
+    }
+
+    #[test]
+    fn goal_construction_rejects_bad_input() {
+        assert_eq!(Goal::new(f64::NAN, 1.0, None), Err(LossError::NaN));
+        assert_eq!(Goal::new(1.0, 0.0, None), Err(LossError::EmptyRange { l: 1.0, u: 0.0 }));
+        assert!(matches!(
+            Goal::new(0.0, 1.0, Some(2.0)),
+            Err(LossError::PreferredOutside { .. })
+        ));
+        assert_eq!(Goal::new(0.5, 0.5, None), Ok(Goal::Specific(0.5)));
+        assert_eq!(Goal::tolerance(f64::INFINITY), Ok(Goal::Free));
+        assert_eq!(Goal::tolerance(0.0), Ok(Goal::Specific(0.0)));
+        assert_eq!(Goal::tolerance(0.1), Ok(Goal::Range(-0.1, 0.1)));
+        assert_eq!(
+            Goal::new(0.02, f64::INFINITY, None),
+            Ok(Goal::Range(0.02, f64::INFINITY))
+        );
+        assert!(P.validate().is_ok());
+        assert!(LossParams { n: 3, ..P }.validate().is_err());
+        assert!(LossParams { c: 0.0, ..P }.validate().is_err());
+    }
+
+    #[test]
+    fn one_sided_range_is_flat_beyond_its_centre_and_walls_below() {
+        let p = LossParams {
+            one_sided_width: 0.05,
+            ..P
+        };
+        for chi in [0.07, 0.1, 1.0, 1e6] {
+            assert_eq!(swamp(chi, 0.02, f64::INFINITY, &p), (-1.0, 0.0));
+        }
+        assert!((swamp(0.02, 0.02, f64::INFINITY, &p).0 - (0.95 * 20.0 - 1.0)).abs() < 1e-10);
+        assert!(swamp(0.0, 0.02, f64::INFINITY, &p).1 < 0.0);
+        // Mirror image for an upper bound only.
+        assert_eq!(swamp(-3.0, f64::NEG_INFINITY, 1.0, &p), (-1.0, 0.0));
+        assert!(swamp(1.1, f64::NEG_INFINITY, 1.0, &p).1 > 0.0);
+        // Smooth at the join.
+        check_derivative(|x| swamp(x, 0.02, f64::INFINITY, &p), 0.07);
+        check_derivative(|x| swamp(x, 0.02, f64::INFINITY, &p), 0.0699);
+    }
+
+    proptest! {
+        #[test]
+        fn derivatives_match_finite_differences(
+            x in -3.0f64..3.0, l in -2.0f64..0.0, w in 0.05f64..3.0, t in 0.0f64..1.0,
+            c in 0.05f64..1.0, m in prop::sample::select(vec![2, 4]),
+            n in prop::sample::select(vec![2, 4, 10, 20]),
+        ) {
+            let u = l + w;
+            let g = l + t * w;
+            let p = LossParams { c, m, n, ..P };
+            check_derivative(|x| gaussian(x, g, c), x);
+            check_derivative(|x| polynomial(x, g, 10.0, m), x);
+            check_derivative(|x| groove(x, g, &p), x);
+            check_derivative(|x| wall(x, l, u, &p), x);
+            check_derivative(|x| swamp(x, l, u, &p), x);
+            check_derivative(|x| swamp_groove(x, l, u, g, &p), x);
+            check_derivative(|x| swamp(x, l, f64::INFINITY, &p), x);
+            check_derivative(|x| swamp(x, f64::NEG_INFINITY, u, &p), x);
+        }
+
+        #[test]
+        fn swamp_is_flat_inside_and_points_back_from_outside(
+            l in -2.0f64..1.0, w in 0.01f64..3.0, t in 0.0f64..1.0, out in 0.0f64..5.0,
+        ) {
+            let u = l + w;
+            // Deep inside (the inner half), the swamp is at its floor −1 to within 1e-4.
+            let inside = l + w * (0.25 + 0.5 * t);
+            let (f, _) = swamp(inside, l, u, &P);
+            prop_assert!((f + 1.0).abs() < 1e-4, "f = {f} at {inside} in [{l}, {u}]");
+            // Outside, the gradient points back into the range.
+            let above = u + out * w + 1e-9;
+            let below = l - out * w - 1e-9;
+            prop_assert!(swamp(above, l, u, &P).1 > 0.0);
+            prop_assert!(swamp(below, l, u, &P).1 < 0.0);
+            prop_assert!(swamp_groove(above, l, u, l + t * w, &P).1 > 0.0);
+            prop_assert!(swamp_groove(below, l, u, l + t * w, &P).1 < 0.0);
+            // And the loss grows monotonically going out.
+            prop_assert!(swamp(above + w, l, u, &P).0 > swamp(above, l, u, &P).0);
+        }
+
+        #[test]
+        fn swamp_groove_is_minimal_at_its_preferred_goal(
+            l in -2.0f64..1.0, w in 0.5f64..3.0, t in 0.2f64..0.8,
+        ) {
+            let u = l + w;
+            let g = l + t * w;
+            let p = LossParams { c: 0.1 * w, ..P };
+            // Grid search for the minimiser over a range wider than [l, u].
+            let steps = 20_000;
+            let (mut best_x, mut best_f) = (f64::NAN, f64::INFINITY);
+            for k in 0..=steps {
+                let x = l - w + 3.0 * w * f64::from(k) / f64::from(steps);
+                let f = swamp_groove(x, l, u, g, &p).0;
+                if f < best_f {
+                    best_f = f;
+                    best_x = x;
+                }
+            }
+            // The wall adds a slight tilt off-centre: the minimiser stays within 1 % of the
+            // range width of g.
+            prop_assert!((best_x - g).abs() <= 0.01 * w, "min at {best_x}, g = {g}");
+            // With g at the centre the minimum is exactly at g (derivative zero there).
+            let centre = 0.5 * (l + u);
+            prop_assert!(swamp_groove(centre, l, u, centre, &p).1.abs() < 1e-12);
+            // Groove: global minimum −1 exactly at g.
+            prop_assert!((groove(g, g, &p).0 + 1.0).abs() < 1e-15);
+            prop_assert!(groove(g + 0.3 * w, g, &p).0 > -1.0);
+        }
+    }
+}

@@ -1,0 +1,203 @@
+//! The `rangedik` command: `fk`, `track` (and, with the daemon, `serve`).
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+use clap::{Parser, Subcommand};
+use nalgebra::DMatrix;
+use rangedik::kinematics::{Jacobian, KinematicState};
+use rangedik::model::RobotModel;
+use rangedik::robot::Robot;
+use rangedik::solver::MotionGenerator;
+use rangedik::track;
+
+#[derive(Parser)]
+#[command(name = "rangedik", version, about = "RangedIK real-time motion generation")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Forward kinematics, Jacobian and manipulability of one chain, as JSON.
+    Fk {
+        /// A URDF file (with --base and --ee).
+        #[arg(long, conflicts_with = "robot")]
+        urdf: Option<PathBuf>,
+        /// Base link (with --urdf).
+        #[arg(long, requires = "urdf")]
+        base: Option<String>,
+        /// End-effector link: with --urdf, the chain's tip; with --robot, which of its chains.
+        #[arg(long)]
+        ee: Option<String>,
+        /// A robot config TOML instead of --urdf/--base.
+        #[arg(long)]
+        robot: Option<PathBuf>,
+        /// Joint values as a JSON array, one per joint variable of the model.
+        #[arg(long)]
+        q: String,
+    },
+    /// Run the motion generator over a goal CSV, offline.
+    Track {
+        /// Robot config TOML.
+        #[arg(long)]
+        robot: PathBuf,
+        /// Goal CSV: t, then 13 columns per chain (x,y,z,qx,qy,qz,qw,tol_x..tol_rz).
+        #[arg(long)]
+        goals: PathBuf,
+        /// Output CSV: t,q0..,solve_us,iterations,status.
+        #[arg(long)]
+        out: PathBuf,
+        /// Start configuration as a JSON array (default: the robot's q0).
+        #[arg(long)]
+        q0: Option<String>,
+        /// Print the summary as JSON on stdout.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+fn parse_q(text: &str) -> Result<Vec<f64>> {
+    let q: Vec<f64> = serde_json::from_str(text)
+        .with_context(|| format!("--q must be a JSON array of numbers, got `{text}`"))?;
+    Ok(q)
+}
+
+fn fk(
+    urdf: Option<PathBuf>,
+    base: Option<String>,
+    ee: Option<String>,
+    robot: Option<PathBuf>,
+    q: &str,
+) -> Result<()> {
+    let (model, chain) = match (urdf, robot) {
+        (Some(urdf), None) => {
+            let (Some(base), Some(ee)) = (base, ee) else {
+                bail!("--urdf needs --base and --ee");
+            };
+            let text = std::fs::read_to_string(&urdf)
+                .with_context(|| format!("cannot read {}", urdf.display()))?;
+            let model = RobotModel::from_urdf_str(&text, &base, &[&ee])
+                .with_context(|| format!("{}", urdf.display()))?;
+            (model, 0)
+        }
+        (None, Some(path)) => {
+            let robot = Robot::load(&path)?;
+            let model = (*robot.model).clone();
+            let chain = match ee {
+                None => 0,
+                Some(name) => model
+                    .chains
+                    .iter()
+                    .position(|c| model.links[c.ee_link].name == name)
+                    .with_context(|| format!("`{name}` is not an end effector of {}", path.display()))?,
+            };
+            (model, chain)
+        }
+        _ => bail!("give either --urdf FILE --base LINK --ee LINK, or --robot ROBOT.toml"),
+    };
+    let q = parse_q(q)?;
+    if q.len() != model.dof() {
+        bail!(
+            "--q has {} values; the model has {} joint variables ({})",
+            q.len(),
+            model.dof(),
+            model.vars.iter().map(|v| v.name.as_str()).collect::<Vec<_>>().join(", ")
+        );
+    }
+    if let Some(bad) = q.iter().position(|v| !v.is_finite()) {
+        bail!("--q[{bad}] is not finite");
+    }
+    let mut kin = KinematicState::new(&model);
+    kin.update(&model, &q);
+    let chain = &model.chains[chain];
+    let pose = kin.pose(chain.ee_link);
+    let mut jacobian = Jacobian::zeros();
+    kin.jacobian(&model, chain.ee_link, &mut jacobian);
+    let n = chain.vars.len();
+    let j = DMatrix::from_fn(6, n, |r, c| jacobian[(r, chain.vars[c])]);
+    let manipulability = if n >= 6 {
+        (&j * j.transpose()).determinant().max(0.0).sqrt()
+    } else {
+        (j.transpose() * &j).determinant().max(0.0).sqrt()
+    };
+    let quat = pose.rotation.as_ref();
+    let out = serde_json::json!({
+        "position": [pose.translation.x, pose.translation.y, pose.translation.z],
+        "quaternion": [quat.i, quat.j, quat.k, quat.w],
+        "jacobian": (0..6).map(|r| (0..n).map(|c| j[(r, c)]).collect::<Vec<_>>()).collect::<Vec<_>>(),
+        "manipulability": manipulability,
+        "joint_names": chain.vars.iter().map(|&v| model.vars[v].name.clone()).collect::<Vec<_>>(),
+    });
+    println!("{out}");
+    Ok(())
+}
+
+fn run_track(
+    robot: PathBuf,
+    goals: PathBuf,
+    out: PathBuf,
+    q0: Option<String>,
+    json: bool,
+) -> Result<()> {
+    let robot = Robot::load(&robot)?;
+    let text = std::fs::read_to_string(&goals)
+        .with_context(|| format!("cannot read {}", goals.display()))?;
+    let rows = track::parse_goals(&text, robot.model.chains.len())
+        .with_context(|| goals.display().to_string())?;
+    let mut generator = MotionGenerator::new(&robot);
+    if let Some(q0) = q0 {
+        generator
+            .reset(&parse_q(&q0)?)
+            .map_err(|e| anyhow::anyhow!("--q0: {e}"))?;
+    }
+    let tracked = track::track(&mut generator, &rows);
+    std::fs::write(&out, track::to_csv(&tracked, robot.model.dof()))
+        .with_context(|| format!("cannot write {}", out.display()))?;
+    for r in tracked.iter().filter(|r| r.rejection.is_some()) {
+        eprintln!("t = {}: rejected: {}", r.t, r.rejection.unwrap());
+    }
+    let summary = track::summarize(&tracked, &rows);
+    if json {
+        println!("{}", serde_json::to_string_pretty(&summary)?);
+    } else {
+        eprintln!(
+            "{} rows ({} rejected), {} converged, {} at the iteration cap, {} exceedances; \
+             strict-DoF error: position mean {:.3e} m (max {:.3e}), rotation mean {:.3e} rad \
+             (max {:.3e}); solve time p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs",
+            summary.rows,
+            summary.rejected,
+            summary.converged,
+            summary.iteration_cap,
+            summary.exceedances,
+            summary.strict_position_mean,
+            summary.strict_position_max,
+            summary.strict_rotation_mean,
+            summary.strict_rotation_max,
+            summary.solve_us_p50,
+            summary.solve_us_p99,
+            summary.solve_us_max
+        );
+    }
+    Ok(())
+}
+
+fn main() -> Result<()> {
+    match Cli::parse().command {
+        Command::Fk {
+            urdf,
+            base,
+            ee,
+            robot,
+            q,
+        } => fk(urdf, base, ee, robot, &q),
+        Command::Track {
+            robot,
+            goals,
+            out,
+            q0,
+            json,
+        } => run_track(robot, goals, out, q0, json),
+    }
+}

@@ -1,0 +1,518 @@
+//! The objective (Eq. 5): `F(q) = Σ w_j f_j(χ_j(q))`, with its analytic gradient.
+//!
+//! One [`Objective`] holds the robot, its scratch space and the current tick's goals and history;
+//! [`Objective::eval`] allocates nothing.
+
+use std::sync::Arc;
+
+use nalgebra::Point3;
+use serde::{Deserialize, Serialize};
+
+use crate::goals::{Goals, MAX_CHAINS};
+use crate::kinematics::{Jacobian, KinematicState};
+use crate::losses::{swamp, Goal, LossParams};
+use crate::model::{RobotModel, MAX_DOF};
+use crate::robot::Robot;
+use crate::tasks::look_at::{look_at_angle, Camera};
+use crate::tasks::manipulability::{manipulability, manipulability_and_gradient};
+use crate::tasks::pose::{
+    position_error, position_error_jacobian, rotation_error, rotation_error_jacobian,
+};
+use crate::tasks::self_collision::{add_distance_gradient, capsule_distance, Capsule};
+use crate::tasks::smoothness::derivatives;
+
+/// Task weights `w_j`. Pose weights are per DoF, self-collision per pair.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Weights {
+    /// End-effector position, per DoF.
+    pub position: f64,
+    /// End-effector rotation, per DoF.
+    pub rotation: f64,
+    /// Joint velocity, per joint.
+    pub velocity: f64,
+    /// Joint acceleration, per joint.
+    pub acceleration: f64,
+    /// Joint jerk, per joint.
+    pub jerk: f64,
+    /// Manipulability, per chain.
+    pub manipulability: f64,
+    /// Self-collision, per link pair.
+    pub self_collision: f64,
+    /// Look-at.
+    pub look_at: f64,
+    /// Joint-space ranges, per joint.
+    pub joint: f64,
+}
+
+impl Default for Weights {
+    fn default() -> Self {
+        // The authors' starting values; see README's tuning section for ours.
+        Self {
+            position: 50.0,
+            rotation: 10.0,
+            velocity: 0.7,
+            acceleration: 0.5,
+            jerk: 0.3,
+            manipulability: 1.0,
+            self_collision: 0.01,
+            look_at: 5.0,
+            joint: 1.0,
+        }
+    }
+}
+
+/// Loss parameters `Ω` per task kind.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct LossSettings {
+    /// Position error (m).
+    pub position: LossParams,
+    /// Rotation error (rad).
+    pub rotation: LossParams,
+    /// Velocity, in rad per reference tick.
+    pub velocity: LossParams,
+    /// Acceleration, in rad per reference tick².
+    pub acceleration: LossParams,
+    /// Jerk, in rad per reference tick³.
+    pub jerk: LossParams,
+    /// Manipulability.
+    pub manipulability: LossParams,
+    /// Self-collision distance (m).
+    pub self_collision: LossParams,
+    /// Look-at angle (rad).
+    pub look_at: LossParams,
+    /// Joint-space ranges (rad or m).
+    pub joint: LossParams,
+}
+
+impl Default for LossSettings {
+    fn default() -> Self {
+        let g = LossParams::GROOVE;
+        Self {
+            position: g,
+            rotation: g,
+            velocity: g,
+            acceleration: g,
+            jerk: g,
+            manipulability: g,
+            self_collision: LossParams {
+                one_sided_width: 0.05,
+                ..g
+            },
+            look_at: g,
+            joint: LossParams {
+                one_sided_width: 0.1,
+                ..g
+            },
+        }
+    }
+}
+
+/// Which tasks run, with what weights and loss parameters.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TaskSettings {
+    /// Weights.
+    pub weights: Weights,
+    /// Loss parameters.
+    pub losses: LossSettings,
+    /// The reference tick `τ` (s) the smoothness tasks are scored in (see `tasks::smoothness`).
+    pub time_scale: f64,
+    /// The manipulability task's goal value (the paper's Groove at 1, i.e. "more").
+    pub manipulability_goal: f64,
+    /// The look-at task's cone half-angle (rad); 0 makes it a specific goal.
+    pub look_at_cone: f64,
+}
+
+impl Default for TaskSettings {
+    fn default() -> Self {
+        Self {
+            weights: Weights::default(),
+            losses: LossSettings::default(),
+            time_scale: 1.0 / 30.0,
+            manipulability_goal: 1.0,
+            look_at_cone: 0.2,
+        }
+    }
+}
+
+/// Per-task-kind losses `Σ w f` at a configuration, for telemetry and tests.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct TaskLosses {
+    /// Position tasks.
+    pub position: f64,
+    /// Rotation tasks.
+    pub rotation: f64,
+    /// Velocity tasks.
+    pub velocity: f64,
+    /// Acceleration tasks.
+    pub acceleration: f64,
+    /// Jerk tasks.
+    pub jerk: f64,
+    /// Manipulability tasks.
+    pub manipulability: f64,
+    /// Self-collision tasks.
+    pub self_collision: f64,
+    /// Look-at task.
+    pub look_at: f64,
+    /// Joint-space tasks.
+    pub joint: f64,
+}
+
+impl TaskLosses {
+    /// The sum over all kinds.
+    pub fn total(&self) -> f64 {
+        self.position
+            + self.rotation
+            + self.velocity
+            + self.acceleration
+            + self.jerk
+            + self.manipulability
+            + self.self_collision
+            + self.look_at
+            + self.joint
+    }
+}
+
+/// The weighted-sum objective of one robot.
+pub struct Objective {
+    model: Arc<RobotModel>,
+    kin: KinematicState,
+    jacobian: Jacobian,
+    scratch: [f64; MAX_DOF],
+    settings: TaskSettings,
+    capsules: Vec<Capsule>,
+    pairs: Vec<(usize, usize)>,
+    min_distance: f64,
+    camera: Option<Camera>,
+    /// Per joint: the velocity and acceleration goals in reference-tick units.
+    velocity_goals: [Goal; MAX_DOF],
+    acceleration_goals: [Goal; MAX_DOF],
+    velocity_limits: [f64; MAX_DOF],
+    acceleration_limits: [f64; MAX_DOF],
+    goals: Goals,
+    /// Previous solutions, most recent first.
+    history: [[f64; MAX_DOF]; 3],
+    dt: f64,
+    /// Memo of the last evaluation (PANOC asks for cost and gradient at the same points).
+    memo_q: [f64; MAX_DOF],
+    memo_value: f64,
+    memo_grad: [f64; MAX_DOF],
+    memo: Memo,
+    evaluations: u64,
+}
+
+#[derive(Clone, Copy, PartialEq)]
+enum Memo {
+    Empty,
+    Value,
+    ValueAndGradient,
+}
+
+impl Objective {
+    /// An objective for `robot`, with history at `robot.q0` and no goals.
+    pub fn new(robot: &Robot) -> Self {
+        let model = robot.model.clone();
+        let mut velocity_limits = [f64::INFINITY; MAX_DOF];
+        let mut acceleration_limits = [f64::INFINITY; MAX_DOF];
+        for (i, var) in model.vars.iter().enumerate() {
+            velocity_limits[i] = var.velocity;
+            acceleration_limits[i] = robot.acceleration_limits[i];
+        }
+        let mut q0 = [0.0; MAX_DOF];
+        q0[..model.dof()].copy_from_slice(&robot.q0);
+        let mut objective = Self {
+            kin: KinematicState::new(&model),
+            model,
+            jacobian: Jacobian::zeros(),
+            scratch: [0.0; MAX_DOF],
+            settings: robot.tasks,
+            capsules: robot.capsules.clone(),
+            pairs: robot.collision_pairs.clone(),
+            min_distance: robot.min_distance,
+            camera: robot.camera,
+            velocity_goals: [Goal::Free; MAX_DOF],
+            acceleration_goals: [Goal::Free; MAX_DOF],
+            velocity_limits,
+            acceleration_limits,
+            goals: Goals::default(),
+            history: [q0; 3],
+            dt: robot.tasks.time_scale,
+            memo_q: [f64::NAN; MAX_DOF],
+            memo_value: 0.0,
+            memo_grad: [0.0; MAX_DOF],
+            memo: Memo::Empty,
+            evaluations: 0,
+        };
+        objective.update_smoothness_goals();
+        objective
+    }
+
+    fn update_smoothness_goals(&mut self) {
+        let tau = self.settings.time_scale;
+        for i in 0..self.model.dof() {
+            let (v, a) = (self.velocity_limits[i] * tau, self.acceleration_limits[i] * tau * tau);
+            self.velocity_goals[i] = if v.is_finite() {
+                Goal::RangePreferred(-v, v, 0.0)
+            } else {
+                Goal::Specific(0.0)
+            };
+            self.acceleration_goals[i] = if a.is_finite() {
+                Goal::RangePreferred(-a, a, 0.0)
+            } else {
+                Goal::Specific(0.0)
+            };
+        }
+    }
+
+    /// The robot model.
+    pub fn model(&self) -> &RobotModel {
+        &self.model
+    }
+
+    /// The task settings in force.
+    pub fn settings(&self) -> &TaskSettings {
+        &self.settings
+    }
+
+    /// Replaces the task settings (weights, losses, time scale). Validate before calling.
+    pub fn set_settings(&mut self, settings: TaskSettings) {
+        self.settings = settings;
+        self.update_smoothness_goals();
+        self.memo = Memo::Empty;
+    }
+
+    /// Sets this tick's goals, the previous three solutions (most recent first) and `dt`.
+    pub fn set_tick(&mut self, goals: &Goals, history: &[[f64; MAX_DOF]; 3], dt: f64) {
+        self.goals = *goals;
+        self.history = *history;
+        self.dt = dt;
+        self.memo = Memo::Empty;
+    }
+
+    /// How many full evaluations have run (for benchmarks and tests).
+    pub fn evaluations(&self) -> u64 {
+        self.evaluations
+    }
+
+    /// The kinematic state of the last evaluation.
+    pub fn kinematics(&self) -> &KinematicState {
+        &self.kin
+    }
+
+    /// `F(q)`, and `∇F(q)` into `grad` when given.
+    pub fn eval(&mut self, q: &[f64], grad: Option<&mut [f64]>) -> f64 {
+        let n = self.model.dof();
+        let same = self.memo != Memo::Empty && q == &self.memo_q[..n];
+        match grad {
+            None if same => self.memo_value,
+            Some(g) if same && self.memo == Memo::ValueAndGradient => {
+                g.copy_from_slice(&self.memo_grad[..n]);
+                self.memo_value
+            }
+            None => {
+                let value = self.evaluate(q, false, None);
+                self.memo_q[..n].copy_from_slice(q);
+                self.memo_value = value;
+                self.memo = Memo::Value;
+                value
+            }
+            Some(g) => {
+                let value = self.evaluate(q, true, None);
+                g.copy_from_slice(&self.memo_grad[..n]);
+                self.memo_q[..n].copy_from_slice(q);
+                self.memo_value = value;
+                self.memo = Memo::ValueAndGradient;
+                value
+            }
+        }
+    }
+
+    /// Per-task-kind losses at `q`.
+    pub fn breakdown(&mut self, q: &[f64]) -> TaskLosses {
+        let mut losses = TaskLosses::default();
+        self.evaluate(q, false, Some(&mut losses));
+        self.memo = Memo::Empty;
+        losses
+    }
+
+    /// The full evaluation; the gradient, when asked for, goes to `self.memo_grad`.
+    fn evaluate(&mut self, q: &[f64], with_grad: bool, mut parts: Option<&mut TaskLosses>) -> f64 {
+        self.evaluations += 1;
+        let n = self.model.dof();
+        let model = self.model.clone();
+        let model: &RobotModel = &model;
+        self.kin.update(model, q);
+        let grad = &mut self.memo_grad[..n];
+        grad.iter_mut().for_each(|g| *g = 0.0);
+        let s = self.settings;
+        let w = s.weights;
+        let mut add = |kind: fn(&mut TaskLosses) -> &mut f64, value: f64| {
+            if let Some(p) = parts.as_deref_mut() {
+                *kind(p) += value;
+            }
+            value
+        };
+        let mut total = 0.0;
+
+        for (c, chain) in model.chains.iter().enumerate().take(MAX_CHAINS) {
+            let pose_goal = self.goals.poses[c];
+            let manip = w.manipulability != 0.0 && chain.vars.len() >= 6;
+            if pose_goal.is_none() && !manip {
+                continue;
+            }
+            self.kin.jacobian(model, chain.ee_link, &mut self.jacobian);
+            if let Some(goal) = pose_goal {
+                let pose = self.kin.pose(chain.ee_link);
+                let ep = position_error(pose, &goal.position, &goal.orientation);
+                let er = rotation_error(&pose.rotation, &goal.orientation);
+                let jp = with_grad.then(|| position_error_jacobian(&self.jacobian, &goal.orientation));
+                let jr = with_grad
+                    .then(|| rotation_error_jacobian(&self.jacobian, &goal.orientation, &er));
+                for i in 0..3 {
+                    if goal.position_goals[i].is_active() {
+                        let (f, df) = goal.position_goals[i].eval(ep[i], &s.losses.position);
+                        total += add(|p| &mut p.position, w.position * f);
+                        if let Some(jp) = &jp {
+                            for (j, g) in grad.iter_mut().enumerate() {
+                                *g += w.position * df * jp[(i, j)];
+                            }
+                        }
+                    }
+                    if goal.rotation_goals[i].is_active() {
+                        let (f, df) = goal.rotation_goals[i].eval(er[i], &s.losses.rotation);
+                        total += add(|p| &mut p.rotation, w.rotation * f);
+                        if let Some(jr) = &jr {
+                            for (j, g) in grad.iter_mut().enumerate() {
+                                *g += w.rotation * df * jr[(i, j)];
+                            }
+                        }
+                    }
+                }
+            }
+            if manip {
+                let goal = Goal::Specific(s.manipulability_goal);
+                let m = if with_grad {
+                    manipulability_and_gradient(&self.kin, chain, &self.jacobian, &mut self.scratch)
+                } else {
+                    manipulability(&self.jacobian)
+                };
+                let (f, df) = goal.eval(m, &s.losses.manipulability);
+                total += add(|p| &mut p.manipulability, w.manipulability * f);
+                if with_grad {
+                    for (g, dm) in grad.iter_mut().zip(&self.scratch) {
+                        *g += w.manipulability * df * dm;
+                    }
+                }
+            }
+        }
+
+        // Smoothness and joint-space tasks, joint by joint.
+        let tau = s.time_scale;
+        let dt = self.dt;
+        let [h1, h2, h3] = &self.history;
+        for i in 0..n {
+            let (v, a, j) = derivatives(q[i], h1[i], h2[i], h3[i], dt);
+            let mut dqi = 0.0;
+            if w.velocity != 0.0 {
+                let (f, df) = self.velocity_goals[i].eval(v * tau, &s.losses.velocity);
+                total += add(|p| &mut p.velocity, w.velocity * f);
+                dqi += w.velocity * df * tau / dt;
+            }
+            if w.acceleration != 0.0 {
+                let k = (tau / dt) * (tau / dt);
+                let (f, df) =
+                    self.acceleration_goals[i].eval(a * tau * tau, &s.losses.acceleration);
+                total += add(|p| &mut p.acceleration, w.acceleration * f);
+                dqi += w.acceleration * df * k;
+            }
+            if w.jerk != 0.0 {
+                let k = (tau / dt).powi(3);
+                let (f, df) = Goal::Specific(0.0).eval(j * tau * tau * tau, &s.losses.jerk);
+                total += add(|p| &mut p.jerk, w.jerk * f);
+                dqi += w.jerk * df * k;
+            }
+            let joint_goal = self.goals.joints[i];
+            if joint_goal.is_active() {
+                let (f, df) = joint_goal.eval(q[i], &s.losses.joint);
+                total += add(|p| &mut p.joint, w.joint * f);
+                dqi += w.joint * df;
+            }
+            grad[i] += dqi;
+        }
+
+        if w.self_collision != 0.0 {
+            for &(a, b) in &self.pairs {
+                let (ca, cb) = (&self.capsules[a], &self.capsules[b]);
+                let d = capsule_distance(&self.kin, ca, cb);
+                let (f, df) = swamp(
+                    d.distance,
+                    self.min_distance,
+                    f64::INFINITY,
+                    &s.losses.self_collision,
+                );
+                total += add(|p| &mut p.self_collision, w.self_collision * f);
+                if with_grad && df != 0.0 {
+                    add_distance_gradient(&self.kin, model, ca, cb, &d, w.self_collision * df, grad);
+                }
+            }
+        }
+
+        if let (Some(camera), Some(target)) = (&self.camera, &self.goals.look_at) {
+            let theta = look_at_angle(
+                &self.kin,
+                model,
+                camera,
+                target,
+                with_grad.then_some(&mut self.scratch[..n]),
+            );
+            let cone = s.look_at_cone;
+            let goal = if cone > 0.0 {
+                Goal::RangePreferred(-cone, cone, 0.0)
+            } else {
+                Goal::Specific(0.0)
+            };
+            let (f, df) = goal.eval(theta, &s.losses.look_at);
+            total += add(|p| &mut p.look_at, w.look_at * f);
+            if with_grad {
+                for (g, dt) in grad.iter_mut().zip(&self.scratch[..n]) {
+                    *g += w.look_at * df * dt;
+                }
+            }
+        }
+        total
+    }
+
+    /// The distance of every checked capsule pair at `q` (for tests and telemetry).
+    pub fn pair_distances(&mut self, q: &[f64], out: &mut Vec<f64>) {
+        self.kin.update(&self.model, q);
+        self.memo = Memo::Empty;
+        out.clear();
+        for &(a, b) in &self.pairs {
+            out.push(capsule_distance(&self.kin, &self.capsules[a], &self.capsules[b]).distance);
+        }
+    }
+
+    /// The look-at angle at `q`, if a camera and a target are set.
+    pub fn look_at_angle(&mut self, q: &[f64]) -> Option<f64> {
+        self.kin.update(&self.model, q);
+        self.memo = Memo::Empty;
+        match (&self.camera, &self.goals.look_at) {
+            (Some(camera), Some(target)) => {
+                Some(look_at_angle(&self.kin, &self.model, camera, target, None))
+            }
+            _ => None,
+        }
+    }
+
+    /// The camera, if any.
+    pub fn camera(&self) -> Option<&Camera> {
+        self.camera.as_ref()
+    }
+
+    /// The world position of the camera target, if set.
+    pub fn look_at_target(&self) -> Option<Point3<f64>> {
+        self.goals.look_at
+    }
+}

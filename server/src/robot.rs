@@ -1,0 +1,415 @@
+//! A robot as the solver needs it: the kinematic model plus the robot config file (TOML) —
+//! start configuration, acceleration limits, capsules, skipped pairs, camera, task settings.
+//!
+//! Parse, then validate: every error names the file, the key and the bad value.
+
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+
+use nalgebra::{Point3, Unit, Vector3};
+use serde::Deserialize;
+use thiserror::Error;
+
+use crate::model::{ModelError, RobotModel};
+use crate::objective::TaskSettings;
+use crate::solver::SolverSettings;
+use crate::tasks::look_at::Camera;
+use crate::tasks::self_collision::Capsule;
+
+/// The UR5 shipped in `config/robots/`, embedded so the binary runs with no files.
+pub const BUILTIN_UR5_TOML: &str = include_str!("../../config/robots/ur5.toml");
+/// The UR5's URDF, embedded.
+pub const BUILTIN_UR5_URDF: &str = include_str!("../../config/robots/ur5.urdf");
+
+/// Why a robot config could not be loaded.
+#[derive(Debug, Error)]
+pub enum ConfigError {
+    /// The file could not be read.
+    #[error("{file}: cannot read: {source}")]
+    Io {
+        /// The file.
+        file: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The TOML does not parse, or has unknown or mistyped keys.
+    #[error("{file}: {message}")]
+    Toml {
+        /// The file.
+        file: String,
+        /// The parser's message (it names the key and line).
+        message: String,
+    },
+    /// A key has an invalid value.
+    #[error("{file}: `{key}` = {value}: {why}")]
+    Invalid {
+        /// The file.
+        file: String,
+        /// The key.
+        key: String,
+        /// The offending value, as written.
+        value: String,
+        /// What is wrong with it.
+        why: String,
+    },
+    /// The URDF or the chains in it are unusable.
+    #[error("{file}: {source}")]
+    Model {
+        /// The file.
+        file: String,
+        /// The model error.
+        source: ModelError,
+    },
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RobotFile {
+    name: String,
+    urdf: String,
+    base_link: String,
+    ee_links: Vec<String>,
+    q0: Option<Vec<f64>>,
+    acceleration_limits: Option<Vec<f64>>,
+    #[serde(default)]
+    self_collision: SelfCollisionFile,
+    #[serde(default)]
+    capsule: Vec<CapsuleFile>,
+    camera: Option<CameraFile>,
+    #[serde(default)]
+    tasks: TaskSettings,
+    #[serde(default)]
+    solver: SolverSettings,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SelfCollisionFile {
+    #[serde(default = "default_min_distance")]
+    min_distance: f64,
+    #[serde(default)]
+    skip_pairs: Vec<[String; 2]>,
+}
+
+fn default_min_distance() -> f64 {
+    0.02
+}
+
+impl Default for SelfCollisionFile {
+    fn default() -> Self {
+        Self {
+            min_distance: default_min_distance(),
+            skip_pairs: Vec::new(),
+        }
+    }
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CapsuleFile {
+    link: String,
+    start: [f64; 3],
+    end: [f64; 3],
+    radius: f64,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CameraFile {
+    link: String,
+    #[serde(default)]
+    centre: [f64; 3],
+    axis: [f64; 3],
+}
+
+/// A loaded, validated robot.
+#[derive(Clone, Debug)]
+pub struct Robot {
+    /// Its name.
+    pub name: String,
+    /// The kinematic model.
+    pub model: Arc<RobotModel>,
+    /// The starting configuration.
+    pub q0: Vec<f64>,
+    /// Acceleration limits per joint (rad/s² or m/s²; ∞ when unknown).
+    pub acceleration_limits: Vec<f64>,
+    /// Capsules, one per covered link.
+    pub capsules: Vec<Capsule>,
+    /// Capsule index pairs checked for self-collision.
+    pub collision_pairs: Vec<(usize, usize)>,
+    /// Minimum allowed distance between checked pairs (m).
+    pub min_distance: f64,
+    /// Camera for the look-at task.
+    pub camera: Option<Camera>,
+    /// Task weights and loss parameters.
+    pub tasks: TaskSettings,
+    /// Solver settings.
+    pub solver: SolverSettings,
+}
+
+impl Robot {
+    /// Loads a robot config file; its `urdf` path is relative to the file.
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            file: file.clone(),
+            source,
+        })?;
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        Self::from_toml_str(&text, &file, |urdf| {
+            let urdf_path: PathBuf = dir.join(urdf);
+            std::fs::read_to_string(&urdf_path).map_err(|source| ConfigError::Io {
+                file: urdf_path.display().to_string(),
+                source,
+            })
+        })
+    }
+
+    /// The embedded UR5.
+    pub fn builtin_ur5() -> Self {
+        Self::from_toml_str(BUILTIN_UR5_TOML, "<builtin ur5.toml>", |_| {
+            Ok(BUILTIN_UR5_URDF.to_owned())
+        })
+        .expect("the embedded UR5 config is valid")
+    }
+
+    /// Parses a robot config; `read_urdf` turns its `urdf` value into URDF text.
+    pub fn from_toml_str(
+        text: &str,
+        file: &str,
+        read_urdf: impl FnOnce(&str) -> Result<String, ConfigError>,
+    ) -> Result<Self, ConfigError> {
+        let raw: RobotFile = toml::from_str(text).map_err(|e| ConfigError::Toml {
+            file: file.to_owned(),
+            message: e.to_string(),
+        })?;
+        let invalid = |key: &str, value: String, why: &str| ConfigError::Invalid {
+            file: file.to_owned(),
+            key: key.to_owned(),
+            value,
+            why: why.to_owned(),
+        };
+        let urdf = read_urdf(&raw.urdf)?;
+        let ees: Vec<&str> = raw.ee_links.iter().map(String::as_str).collect();
+        let model = RobotModel::from_urdf_str(&urdf, &raw.base_link, &ees).map_err(|source| {
+            ConfigError::Model {
+                file: file.to_owned(),
+                source,
+            }
+        })?;
+        let n = model.dof();
+
+        let q0 = match raw.q0 {
+            Some(q0) => q0,
+            None => model
+                .vars
+                .iter()
+                .map(|v| {
+                    if v.lower.is_finite() && v.upper.is_finite() {
+                        0.5 * (v.lower + v.upper)
+                    } else {
+                        0.0_f64.clamp(v.lower, v.upper)
+                    }
+                })
+                .collect(),
+        };
+        if q0.len() != n {
+            return Err(invalid(
+                "q0",
+                format!("{q0:?}"),
+                &format!("has {} values; the chains have {n} joints", q0.len()),
+            ));
+        }
+        for (v, &x) in model.vars.iter().zip(&q0) {
+            if !(x >= v.lower && x <= v.upper) {
+                return Err(invalid(
+                    "q0",
+                    format!("{q0:?}"),
+                    &format!("joint {} = {x} is outside [{}, {}]", v.name, v.lower, v.upper),
+                ));
+            }
+        }
+        let acceleration_limits = raw.acceleration_limits.unwrap_or_else(|| vec![f64::INFINITY; n]);
+        if acceleration_limits.len() != n || acceleration_limits.iter().any(|a| !(*a > 0.0)) {
+            return Err(invalid(
+                "acceleration_limits",
+                format!("{acceleration_limits:?}"),
+                &format!("needs {n} positive values"),
+            ));
+        }
+
+        let link = |key: &str, name: &str| {
+            model
+                .link_index(name)
+                .ok_or_else(|| invalid(key, format!("{name:?}"), "is not a link on the chains"))
+        };
+        let mut capsules = Vec::with_capacity(raw.capsule.len());
+        for c in &raw.capsule {
+            let index = link("capsule.link", &c.link)?;
+            if !(c.radius.is_finite() && c.radius > 0.0)
+                || c.start.iter().chain(&c.end).any(|v| !v.is_finite())
+            {
+                return Err(invalid(
+                    "capsule",
+                    format!("{c:?}"),
+                    "needs finite end points and a positive radius",
+                ));
+            }
+            if capsules.iter().any(|k: &Capsule| k.link == index) {
+                return Err(invalid("capsule.link", format!("{:?}", c.link), "has two capsules"));
+            }
+            capsules.push(Capsule {
+                link: index,
+                start: Point3::from(c.start),
+                end: Point3::from(c.end),
+                radius: c.radius,
+            });
+        }
+        let sc = &raw.self_collision;
+        if !(sc.min_distance.is_finite() && sc.min_distance >= 0.0) {
+            return Err(invalid(
+                "self_collision.min_distance",
+                sc.min_distance.to_string(),
+                "must be finite and ≥ 0",
+            ));
+        }
+        let mut skip = Vec::new();
+        for [a, b] in &sc.skip_pairs {
+            let (la, lb) = (
+                link("self_collision.skip_pairs", a)?,
+                link("self_collision.skip_pairs", b)?,
+            );
+            skip.push((la.min(lb), la.max(lb)));
+        }
+        let capsule_links: Vec<usize> = capsules.iter().map(|c| c.link).collect();
+        let mut collision_pairs = Vec::new();
+        for i in 0..capsules.len() {
+            for j in i + 1..capsules.len() {
+                let (la, lb) = (capsules[i].link, capsules[j].link);
+                let adjacent = model.nearest_ancestor_among(la, lb, &capsule_links);
+                // Links moved by exactly the same joints never change distance.
+                let rigid = model.links[la].movers == model.links[lb].movers;
+                if !adjacent && !rigid && !skip.contains(&(la.min(lb), la.max(lb))) {
+                    collision_pairs.push((i, j));
+                }
+            }
+        }
+
+        let camera = match raw.camera {
+            None => None,
+            Some(c) => {
+                let index = link("camera.link", &c.link)?;
+                let axis = Unit::try_new(Vector3::from(c.axis), 1e-9)
+                    .filter(|_| c.axis.iter().chain(&c.centre).all(|v| v.is_finite()))
+                    .ok_or_else(|| invalid("camera.axis", format!("{:?}", c.axis), "needs a finite, non-zero axis"))?;
+                Some(Camera {
+                    link: index,
+                    centre: Point3::from(c.centre),
+                    axis,
+                })
+            }
+        };
+        validate_tasks(&raw.tasks).map_err(|(key, value, why)| invalid(&key, value, &why))?;
+        raw.solver
+            .validate()
+            .map_err(|(key, value, why)| invalid(&key, value, &why))?;
+
+        Ok(Self {
+            name: raw.name,
+            model: Arc::new(model),
+            q0,
+            acceleration_limits,
+            capsules,
+            collision_pairs,
+            min_distance: sc.min_distance,
+            camera,
+            tasks: raw.tasks,
+            solver: raw.solver,
+        })
+    }
+
+    /// A bare robot from a model: no capsules, no camera, default tasks.
+    pub fn from_model(name: &str, model: RobotModel) -> Self {
+        let q0 = model
+            .vars
+            .iter()
+            .map(|v| 0.0_f64.clamp(v.lower, v.upper))
+            .collect();
+        let n = model.dof();
+        Self {
+            name: name.to_owned(),
+            model: Arc::new(model),
+            q0,
+            acceleration_limits: vec![f64::INFINITY; n],
+            capsules: Vec::new(),
+            collision_pairs: Vec::new(),
+            min_distance: default_min_distance(),
+            camera: None,
+            tasks: TaskSettings::default(),
+            solver: SolverSettings::default(),
+        }
+    }
+
+    /// The link names of each checked collision pair.
+    pub fn collision_pair_names(&self) -> Vec<(String, String)> {
+        self.collision_pairs
+            .iter()
+            .map(|&(a, b)| {
+                (
+                    self.model.links[self.capsules[a].link].name.clone(),
+                    self.model.links[self.capsules[b].link].name.clone(),
+                )
+            })
+            .collect()
+    }
+}
+
+/// Checks task settings; the error is `(key, value, why)`.
+pub fn validate_tasks(t: &TaskSettings) -> Result<(), (String, String, String)> {
+    let w = &t.weights;
+    for (key, v) in [
+        ("position", w.position),
+        ("rotation", w.rotation),
+        ("velocity", w.velocity),
+        ("acceleration", w.acceleration),
+        ("jerk", w.jerk),
+        ("manipulability", w.manipulability),
+        ("self_collision", w.self_collision),
+        ("look_at", w.look_at),
+        ("joint", w.joint),
+    ] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err((format!("tasks.weights.{key}"), v.to_string(), "must be finite and ≥ 0".into()));
+        }
+    }
+    let l = &t.losses;
+    for (key, p) in [
+        ("position", &l.position),
+        ("rotation", &l.rotation),
+        ("velocity", &l.velocity),
+        ("acceleration", &l.acceleration),
+        ("jerk", &l.jerk),
+        ("manipulability", &l.manipulability),
+        ("self_collision", &l.self_collision),
+        ("look_at", &l.look_at),
+        ("joint", &l.joint),
+    ] {
+        p.validate().map_err(|e| {
+            (format!("tasks.losses.{key}"), format!("{p:?}"), e.to_string())
+        })?;
+    }
+    if !(t.time_scale.is_finite() && t.time_scale > 0.0) {
+        return Err(("tasks.time_scale".into(), t.time_scale.to_string(), "must be positive".into()));
+    }
+    if !t.manipulability_goal.is_finite() {
+        return Err((
+            "tasks.manipulability_goal".into(),
+            t.manipulability_goal.to_string(),
+            "must be finite".into(),
+        ));
+    }
+    if !(t.look_at_cone.is_finite() && (0.0..std::f64::consts::PI).contains(&t.look_at_cone)) {
+        return Err(("tasks.look_at_cone".into(), t.look_at_cone.to_string(), "must be in [0, π)".into()));
+    }
+    Ok(())
+}

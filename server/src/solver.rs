@@ -1,0 +1,367 @@
+//! The motion generator: one PANOC solve per control tick (§III-B), joint limits as box bounds,
+//! warm-started from the last solution, with the last three solutions kept for the smoothness
+//! tasks.
+//!
+//! It never returns NaN or a configuration outside the joint limits: a solve that fails
+//! numerically keeps the previous solution and says so in its status; rejected goals leave the
+//! state untouched.
+
+use std::cell::RefCell;
+use std::time::{Duration, Instant};
+
+use optimization_engine::constraints::Rectangle;
+use optimization_engine::core::panoc::{PANOCCache, PANOCOptimizer};
+use optimization_engine::core::{ExitStatus, Problem};
+use serde::{Deserialize, Serialize};
+
+use crate::goals::{GoalError, Goals, MAX_CHAINS};
+use crate::model::MAX_DOF;
+use crate::objective::{Objective, TaskLosses, TaskSettings};
+use crate::robot::Robot;
+use crate::tasks::pose::{position_error, rotation_error};
+
+/// Solver limits.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SolverSettings {
+    /// PANOC's tolerance on ‖γ · fixed-point residual‖.
+    pub tolerance: f64,
+    /// Iteration cap per tick.
+    pub max_iterations: usize,
+    /// Time budget per tick in µs (0: none). The best iterate found in time is returned.
+    pub time_budget_us: f64,
+    /// L-BFGS memory length.
+    pub lbfgs_memory: usize,
+}
+
+impl Default for SolverSettings {
+    fn default() -> Self {
+        Self {
+            tolerance: 1e-6,
+            max_iterations: 100,
+            time_budget_us: 0.0,
+            lbfgs_memory: 5,
+        }
+    }
+}
+
+impl SolverSettings {
+    /// Checks the settings; the error is `(key, value, why)`.
+    pub fn validate(&self) -> Result<(), (String, String, String)> {
+        if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
+            return Err(("solver.tolerance".into(), self.tolerance.to_string(), "must be positive".into()));
+        }
+        if self.max_iterations == 0 {
+            return Err(("solver.max_iterations".into(), "0".into(), "must be at least 1".into()));
+        }
+        if !(self.time_budget_us.is_finite() && self.time_budget_us >= 0.0) {
+            return Err((
+                "solver.time_budget_us".into(),
+                self.time_budget_us.to_string(),
+                "must be finite and ≥ 0".into(),
+            ));
+        }
+        if !(1..=64).contains(&self.lbfgs_memory) {
+            return Err((
+                "solver.lbfgs_memory".into(),
+                self.lbfgs_memory.to_string(),
+                "must be in 1..=64".into(),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The time budget, if any.
+    pub fn budget(&self) -> Option<Duration> {
+        (self.time_budget_us > 0.0).then(|| Duration::from_secs_f64(self.time_budget_us * 1e-6))
+    }
+}
+
+/// How a tick's solve ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// PANOC's tolerance was met.
+    Converged,
+    /// The iteration cap was hit; the best iterate is returned.
+    IterationCap,
+    /// The time budget was hit; the best iterate found in time is returned.
+    TimeBudget,
+    /// The input was rejected; the previous solution is returned and the state is unchanged.
+    Rejected,
+    /// The solve produced a non-finite value; the previous solution is returned.
+    NumericalFailure,
+}
+
+impl Status {
+    /// A short name, as written in CSV output.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Self::Converged => "converged",
+            Self::IterationCap => "iteration_cap",
+            Self::TimeBudget => "budget",
+            Self::Rejected => "rejected",
+            Self::NumericalFailure => "numerical_failure",
+        }
+    }
+}
+
+/// The result of one tick.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Answer {
+    /// Joint targets; the first `dof` are meaningful.
+    pub q: [f64; MAX_DOF],
+    /// Number of joints.
+    pub dof: usize,
+    /// How the solve ended.
+    pub status: Status,
+    /// PANOC iterations.
+    pub iterations: usize,
+    /// The objective's value at `q`.
+    pub loss: f64,
+    /// Wall time of the whole tick (validation, solve, checks).
+    pub solve_time: Duration,
+    /// Per chain: position (m) and rotation (rad) error in the goal frame at `q`.
+    pub pose_errors: [[f64; 6]; MAX_CHAINS],
+    /// Per chain: bit `i` set when DoF `i`'s goal holds (within 1e-9 for ranges; 1 mm / 10 mrad
+    /// for exact goals).
+    pub goals_held: [u8; MAX_CHAINS],
+}
+
+impl Answer {
+    /// The joint targets as a slice.
+    pub fn joints(&self) -> &[f64] {
+        &self.q[..self.dof]
+    }
+}
+
+/// A stateful RangedIK motion generator for one robot.
+pub struct MotionGenerator {
+    objective: Objective,
+    cache: PANOCCache,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
+    /// Previous solutions, most recent first; `history[0]` is the current configuration.
+    history: [[f64; MAX_DOF]; 3],
+    goals: Goals,
+    settings: SolverSettings,
+    chains: usize,
+    has_camera: bool,
+}
+
+/// Tolerance for "an exact goal holds" in the answer's `goals_held`, position (m).
+pub const EXACT_POSITION_HOLDS: f64 = 1e-3;
+/// Tolerance for "an exact goal holds" in the answer's `goals_held`, rotation (rad).
+pub const EXACT_ROTATION_HOLDS: f64 = 1e-2;
+
+impl MotionGenerator {
+    /// A motion generator at the robot's `q0`. Allocates its solver cache here, once.
+    pub fn new(robot: &Robot) -> Self {
+        let n = robot.model.dof();
+        let mut q0 = [0.0; MAX_DOF];
+        q0[..n].copy_from_slice(&robot.q0);
+        Self {
+            objective: Objective::new(robot),
+            cache: PANOCCache::new(n, robot.solver.tolerance, robot.solver.lbfgs_memory),
+            lower: robot.model.lower_limits(),
+            upper: robot.model.upper_limits(),
+            history: [q0; 3],
+            goals: Goals::default(),
+            settings: robot.solver,
+            chains: robot.model.chains.len(),
+            has_camera: robot.camera.is_some(),
+        }
+    }
+
+    /// The number of joints.
+    pub fn dof(&self) -> usize {
+        self.lower.len()
+    }
+
+    /// The current configuration (the last solution).
+    pub fn q(&self) -> &[f64] {
+        &self.history[0][..self.dof()]
+    }
+
+    /// The objective (for inspection).
+    pub fn objective(&self) -> &Objective {
+        &self.objective
+    }
+
+    /// Solver settings in force.
+    pub fn settings(&self) -> &SolverSettings {
+        &self.settings
+    }
+
+    /// Replaces the solver settings (validated first; on error nothing changes).
+    pub fn set_settings(&mut self, settings: SolverSettings) -> Result<(), (String, String, String)> {
+        settings.validate()?;
+        if settings.lbfgs_memory != self.settings.lbfgs_memory {
+            self.cache = PANOCCache::new(self.dof(), settings.tolerance, settings.lbfgs_memory);
+        }
+        self.settings = settings;
+        Ok(())
+    }
+
+    /// Replaces the task settings (validated first; on error nothing changes).
+    pub fn set_tasks(&mut self, tasks: TaskSettings) -> Result<(), (String, String, String)> {
+        crate::robot::validate_tasks(&tasks)?;
+        self.objective.set_settings(tasks);
+        Ok(())
+    }
+
+    /// Checks a joint vector: right length, finite, within the limits.
+    pub fn check_configuration(&self, q: &[f64]) -> Result<(), GoalError> {
+        if q.len() != self.dof() {
+            return Err(GoalError::WrongDof {
+                expected: self.dof(),
+                got: q.len(),
+            });
+        }
+        for (joint, ((&value, &lower), &upper)) in q.iter().zip(&self.lower).zip(&self.upper).enumerate() {
+            if !(value >= lower && value <= upper) {
+                return Err(GoalError::JointOutOfLimits {
+                    joint,
+                    value,
+                    lower,
+                    upper,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// Restarts at `q0`: the history is `q0` three times (the robot at rest).
+    pub fn reset(&mut self, q0: &[f64]) -> Result<(), GoalError> {
+        self.check_configuration(q0)?;
+        let mut q = [0.0; MAX_DOF];
+        q[..q0.len()].copy_from_slice(q0);
+        self.history = [q; 3];
+        Ok(())
+    }
+
+    /// One tick: solve for the goals with time step `dt` (s) since the last tick.
+    ///
+    /// Bad goals are an error and change nothing.
+    pub fn step(&mut self, goals: &Goals, dt: f64) -> Result<Answer, GoalError> {
+        let start = Instant::now();
+        if !(dt.is_finite() && dt > 0.0) {
+            return Err(GoalError::BadTimeStep(dt));
+        }
+        goals.validate(self.chains, self.dof(), self.has_camera)?;
+        let n = self.dof();
+        self.goals = *goals;
+        self.objective.set_tick(goals, &self.history, dt);
+
+        let mut u = self.history[0];
+        let result = {
+            let objective = RefCell::new(&mut self.objective);
+            let cost = |x: &[f64], c: &mut f64| {
+                *c = objective.borrow_mut().eval(x, None);
+                Ok(())
+            };
+            let gradient = |x: &[f64], g: &mut [f64]| {
+                objective.borrow_mut().eval(x, Some(g));
+                Ok(())
+            };
+            let bounds = Rectangle::new(Some(&self.lower), Some(&self.upper));
+            let problem = Problem::new(&bounds, gradient, cost);
+            let mut panoc = PANOCOptimizer::new(problem, &mut self.cache)
+                .with_tolerance(self.settings.tolerance)
+                .with_max_iter(self.settings.max_iterations);
+            if let Some(budget) = self.settings.budget() {
+                panoc = panoc.with_max_duration(budget);
+            }
+            panoc.solve(&mut u[..n])
+        };
+
+        let (status, iterations) = match result {
+            Ok(s) => {
+                let status = match s.exit_status() {
+                    ExitStatus::Converged => Status::Converged,
+                    ExitStatus::NotConvergedIterations => Status::IterationCap,
+                    ExitStatus::NotConvergedOutOfTime => Status::TimeBudget,
+                };
+                (status, s.iterations())
+            }
+            Err(_) => (Status::NumericalFailure, 0),
+        };
+        let status = if u[..n].iter().all(|v| v.is_finite()) {
+            status
+        } else {
+            Status::NumericalFailure
+        };
+        if status == Status::NumericalFailure {
+            u = self.history[0];
+        }
+        // PANOC returns a projected (feasible) point; clamp anyway so no rounding can leak out.
+        for ((x, &l), &h) in u[..n].iter_mut().zip(&self.lower).zip(&self.upper) {
+            *x = x.clamp(l, h);
+        }
+        let loss = self.objective.eval(&u[..n], None);
+
+        self.history = [u, self.history[0], self.history[1]];
+        let (pose_errors, goals_held) = self.pose_report(&u[..n]);
+        Ok(Answer {
+            q: u,
+            dof: n,
+            status,
+            iterations,
+            loss,
+            solve_time: start.elapsed(),
+            pose_errors,
+            goals_held,
+        })
+    }
+
+    /// The answer for a rejected input: the current configuration, unchanged.
+    pub fn rejected(&self) -> Answer {
+        Answer {
+            q: self.history[0],
+            dof: self.dof(),
+            status: Status::Rejected,
+            iterations: 0,
+            loss: f64::NAN,
+            solve_time: Duration::ZERO,
+            pose_errors: [[f64::NAN; 6]; MAX_CHAINS],
+            goals_held: [0; MAX_CHAINS],
+        }
+    }
+
+    /// Per-task-kind losses at the current configuration for the last tick's goals.
+    pub fn task_losses(&mut self) -> TaskLosses {
+        let q = self.history[0];
+        self.objective.breakdown(&q[..self.dof()])
+    }
+
+    /// Pose errors in each goal frame at `q`, and which DoF goals hold.
+    fn pose_report(&mut self, q: &[f64]) -> ([[f64; 6]; MAX_CHAINS], [u8; MAX_CHAINS]) {
+        // The last evaluation was at `q` (the final loss), so the kinematic state is current.
+        let _ = q;
+        let kin = self.objective.kinematics();
+        let model = self.objective.model();
+        let mut errors = [[f64::NAN; 6]; MAX_CHAINS];
+        let mut held = [0u8; MAX_CHAINS];
+        for (c, chain) in model.chains.iter().enumerate().take(MAX_CHAINS) {
+            let Some(goal) = self.goals.poses[c] else {
+                continue;
+            };
+            let pose = kin.pose(chain.ee_link);
+            let ep = position_error(pose, &goal.position, &goal.orientation);
+            let er = rotation_error(&pose.rotation, &goal.orientation);
+            for (i, g) in goal.dof_goals().iter().enumerate() {
+                let e = if i < 3 { ep[i] } else { er[i - 3] };
+                errors[c][i] = e;
+                let tol = match g {
+                    crate::losses::Goal::Specific(_) if i < 3 => EXACT_POSITION_HOLDS,
+                    crate::losses::Goal::Specific(_) => EXACT_ROTATION_HOLDS,
+                    _ => 1e-9,
+                };
+                if g.holds(e, tol) {
+                    held[c] |= 1 << i;
+                }
+            }
+        }
+        (errors, held)
+    }
+}

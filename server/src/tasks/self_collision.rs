@@ -1,0 +1,138 @@
+//! Self-collision avoidance (§IV-C3): the distance between two links' capsules,
+//! `χ_c = |a − b| − r_A − r_B` with `a, b` the closest points of the capsules' segments
+//! (parry's segment–segment closest points). By the envelope theorem the closest-point
+//! parameters are held fixed when differentiating: `∂χ_c/∂q = nᵀ (J_a − J_b)`, `n = (a − b)/|a − b|`.
+
+use nalgebra::{Point3, Vector3};
+use parry3d_f64::math::Vector as PVector;
+use parry3d_f64::query::closest_points::closest_points_segment_segment_with_locations_nD;
+use parry3d_f64::shape::SegmentPointLocation;
+
+use crate::kinematics::KinematicState;
+use crate::model::RobotModel;
+
+/// A capsule fixed in a link: segment `[start, end]` in the link frame, and a radius.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Capsule {
+    /// The link it is fixed in.
+    pub link: usize,
+    /// Segment start, link frame.
+    pub start: Point3<f64>,
+    /// Segment end, link frame.
+    pub end: Point3<f64>,
+    /// Radius (m).
+    pub radius: f64,
+}
+
+/// The distance between two capsules and what is needed for its gradient.
+#[derive(Clone, Copy, Debug)]
+pub struct CapsuleDistance {
+    /// Surface-to-surface distance (negative when they overlap).
+    pub distance: f64,
+    /// Closest point on A's segment, base frame.
+    pub point_a: Point3<f64>,
+    /// Closest point on B's segment, base frame.
+    pub point_b: Point3<f64>,
+    /// Unit direction from B to A.
+    pub normal: Vector3<f64>,
+}
+
+fn to_parry(p: &Point3<f64>) -> PVector {
+    PVector::new(p.x, p.y, p.z)
+}
+
+fn point_at(a: &Point3<f64>, b: &Point3<f64>, loc: SegmentPointLocation) -> Point3<f64> {
+    match loc {
+        SegmentPointLocation::OnVertex(0) => *a,
+        SegmentPointLocation::OnVertex(_) => *b,
+        SegmentPointLocation::OnEdge([wa, wb]) => Point3::from(a.coords * wa + b.coords * wb),
+    }
+}
+
+/// Distance between capsules `a` and `b` at the configuration held by `kin`.
+pub fn capsule_distance(kin: &KinematicState, a: &Capsule, b: &Capsule) -> CapsuleDistance {
+    let pose_a = kin.pose(a.link);
+    let pose_b = kin.pose(b.link);
+    let (a0, a1) = (pose_a * a.start, pose_a * a.end);
+    let (b0, b1) = (pose_b * b.start, pose_b * b.end);
+    let (la, lb) = closest_points_segment_segment_with_locations_nD(
+        (&to_parry(&a0), &to_parry(&a1)),
+        (&to_parry(&b0), &to_parry(&b1)),
+    );
+    let point_a = point_at(&a0, &a1, la);
+    let point_b = point_at(&b0, &b1, lb);
+    let delta = point_a - point_b;
+    let gap = delta.norm();
+    let normal = if gap > 1e-9 {
+        delta / gap
+    } else {
+        // The segments intersect: no direction from the closest points. Push along the
+        // segments' common normal, oriented from B's centre towards A's; for parallel
+        // segments, along the part of the centre offset perpendicular to them.
+        let (da, db) = (a1 - a0, b1 - b0);
+        let centres = Point3::from((a0.coords + a1.coords) * 0.5)
+            - Point3::from((b0.coords + b1.coords) * 0.5);
+        let common = da.cross(&db);
+        let candidate = if common.norm() > 1e-9 {
+            common
+        } else {
+            let axis = if da.norm() > 1e-12 { da.normalize() } else { Vector3::x() };
+            let perp = centres - axis * axis.dot(&centres);
+            if perp.norm() > 1e-9 {
+                perp
+            } else {
+                axis.cross(&Vector3::x()).try_normalize(1e-9).unwrap_or_else(|| axis.cross(&Vector3::y()))
+            }
+        };
+        let n = candidate.normalize();
+        if n.dot(&centres) < 0.0 {
+            -n
+        } else {
+            n
+        }
+    };
+    CapsuleDistance {
+        distance: gap - a.radius - b.radius,
+        point_a,
+        point_b,
+        normal,
+    }
+}
+
+/// Adds `scale · ∂χ_c/∂q` to `grad` for a pair whose distance was computed by
+/// [`capsule_distance`]: `nᵀ (J_a − J_b)` with `J_a`, `J_b` the point Jacobians.
+pub fn add_distance_gradient(
+    kin: &KinematicState,
+    model: &RobotModel,
+    a: &Capsule,
+    b: &Capsule,
+    d: &CapsuleDistance,
+    scale: f64,
+    grad: &mut [f64],
+) {
+    let movers_a = model.links[a.link].movers;
+    let movers_b = model.links[b.link].movers;
+    for (j, g) in grad.iter_mut().enumerate().take(model.dof()) {
+        let bit = 1 << j;
+        let (on_a, on_b) = (movers_a & bit != 0, movers_b & bit != 0);
+        if !on_a && !on_b {
+            continue;
+        }
+        let z = kin.axes[j];
+        let column = |p: &Point3<f64>| {
+            if kin.is_prismatic(j) {
+                z
+            } else {
+                z.cross(&(p - kin.axis_points[j]))
+            }
+        };
+        let mut dj = Vector3::zeros();
+        if on_a {
+            dj += column(&d.point_a);
+        }
+        if on_b {
+            dj -= column(&d.point_b);
+        }
+        *g += scale * d.normal.dot(&dj);
+    }
+}

@@ -1,0 +1,253 @@
+//! Offline tracking of a goal stream: the `rangedik track` command's engine.
+//!
+//! Goal CSV: a header, then rows `t, (x, y, z, qx, qy, qz, qw, tol_x, tol_y, tol_z, tol_rx,
+//! tol_ry, tol_rz) × chains` — base frame, seconds, tolerances as half-widths in the goal frame
+//! (`0` exact, `inf` free).
+
+use std::fmt::Write as _;
+
+use thiserror::Error;
+
+use crate::goals::{GoalError, Goals, PoseGoal, MAX_CHAINS};
+use crate::solver::{Answer, MotionGenerator, Status};
+
+/// Columns per chain in a goal row.
+pub const COLUMNS_PER_CHAIN: usize = 13;
+
+/// One parsed goal row: time, then pose and tolerances per chain.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GoalRow {
+    /// Time (s).
+    pub t: f64,
+    /// Per chain: position, quaternion xyzw, tolerances.
+    pub chains: [([f64; 3], [f64; 4], [f64; 6]); MAX_CHAINS],
+    /// How many chains the row holds.
+    pub count: usize,
+}
+
+impl GoalRow {
+    /// The row as solver goals (may be rejected: NaN, non-unit quaternion...).
+    pub fn goals(&self) -> Result<Goals, GoalError> {
+        let mut goals = Goals::default();
+        for c in 0..self.count {
+            let (p, q, tol) = self.chains[c];
+            goals.poses[c] = Some(PoseGoal::with_tolerances(c, p, q, tol)?);
+        }
+        Ok(goals)
+    }
+}
+
+/// A malformed goal file.
+#[derive(Debug, Error)]
+pub enum TrackError {
+    /// A row has the wrong number of columns or an unparsable number.
+    #[error("goal file line {line}: {what}")]
+    Parse {
+        /// 1-based line number.
+        line: usize,
+        /// What is wrong.
+        what: String,
+    },
+    /// The file has no rows.
+    #[error("goal file has no goal rows")]
+    Empty,
+}
+
+/// Parses a goal CSV for a robot with `chains` chains.
+pub fn parse_goals(text: &str, chains: usize) -> Result<Vec<GoalRow>, TrackError> {
+    let expected = 1 + COLUMNS_PER_CHAIN * chains;
+    let mut rows = Vec::new();
+    for (index, line) in text.lines().enumerate().skip(1) {
+        let line_no = index + 1;
+        if line.trim().is_empty() {
+            continue;
+        }
+        let values: Vec<&str> = line.split(',').map(str::trim).collect();
+        if values.len() != expected {
+            return Err(TrackError::Parse {
+                line: line_no,
+                what: format!(
+                    "{} columns, expected {expected} (t + 13 per chain × {chains} chains)",
+                    values.len()
+                ),
+            });
+        }
+        let mut numbers = Vec::with_capacity(expected);
+        for v in values {
+            numbers.push(v.parse::<f64>().map_err(|_| TrackError::Parse {
+                line: line_no,
+                what: format!("`{v}` is not a number"),
+            })?);
+        }
+        let mut row = GoalRow {
+            t: numbers[0],
+            chains: [([0.0; 3], [0.0, 0.0, 0.0, 1.0], [0.0; 6]); MAX_CHAINS],
+            count: chains,
+        };
+        for c in 0..chains {
+            let k = 1 + c * COLUMNS_PER_CHAIN;
+            let s = &numbers[k..k + COLUMNS_PER_CHAIN];
+            row.chains[c] = (
+                [s[0], s[1], s[2]],
+                [s[3], s[4], s[5], s[6]],
+                [s[7], s[8], s[9], s[10], s[11], s[12]],
+            );
+        }
+        rows.push(row);
+    }
+    if rows.is_empty() {
+        return Err(TrackError::Empty);
+    }
+    Ok(rows)
+}
+
+/// One tracked row's outcome.
+#[derive(Clone, Copy, Debug)]
+pub struct TrackedRow {
+    /// The goal row's time.
+    pub t: f64,
+    /// The answer (for a rejected row: the unchanged configuration, status `Rejected`).
+    pub answer: Answer,
+    /// The rejection, if any.
+    pub rejection: Option<GoalError>,
+}
+
+/// Runs the motion generator over the rows. The first row's time step is the second row's
+/// spacing (the robot starts at rest at its current configuration).
+pub fn track(generator: &mut MotionGenerator, rows: &[GoalRow]) -> Vec<TrackedRow> {
+    let first_dt = if rows.len() > 1 { rows[1].t - rows[0].t } else { 1.0 / 30.0 };
+    let mut out = Vec::with_capacity(rows.len());
+    for (k, row) in rows.iter().enumerate() {
+        let dt = if k == 0 { first_dt } else { row.t - rows[k - 1].t };
+        let result = row.goals().and_then(|g| generator.step(&g, dt));
+        out.push(match result {
+            Ok(answer) => TrackedRow {
+                t: row.t,
+                answer,
+                rejection: None,
+            },
+            Err(e) => TrackedRow {
+                t: row.t,
+                answer: generator.rejected(),
+                rejection: Some(e),
+            },
+        });
+    }
+    out
+}
+
+/// The output CSV: `t,q0,…,q{n-1},solve_us,iterations,status`.
+pub fn to_csv(rows: &[TrackedRow], dof: usize) -> String {
+    let mut s = String::from("t");
+    for i in 0..dof {
+        let _ = write!(s, ",q{i}");
+    }
+    s.push_str(",solve_us,iterations,status\n");
+    for r in rows {
+        let _ = write!(s, "{}", r.t);
+        for q in r.answer.joints() {
+            let _ = write!(s, ",{q:.12}");
+        }
+        let _ = writeln!(
+            s,
+            ",{:.3},{},{}",
+            r.answer.solve_time.as_secs_f64() * 1e6,
+            r.answer.iterations,
+            r.answer.status.as_str()
+        );
+    }
+    s
+}
+
+/// Summary figures of a tracked stream.
+#[derive(Clone, Debug, Default, serde::Serialize)]
+pub struct TrackSummary {
+    /// Rows tracked.
+    pub rows: usize,
+    /// Rows rejected.
+    pub rejected: usize,
+    /// Rows per status.
+    pub converged: usize,
+    /// Rows that hit the iteration cap.
+    pub iteration_cap: usize,
+    /// Rows that hit the time budget.
+    pub budget: usize,
+    /// Solutions where some ranged DoF was outside its tolerance.
+    pub exceedances: usize,
+    /// Mean position error over the strict (zero-tolerance) position DoFs (m).
+    pub strict_position_mean: f64,
+    /// Largest such error (m).
+    pub strict_position_max: f64,
+    /// Mean rotation error over the strict rotation DoFs (rad).
+    pub strict_rotation_mean: f64,
+    /// Largest such error (rad).
+    pub strict_rotation_max: f64,
+    /// Solve time percentiles (µs).
+    pub solve_us_p50: f64,
+    /// 99th percentile (µs).
+    pub solve_us_p99: f64,
+    /// Largest (µs).
+    pub solve_us_max: f64,
+}
+
+/// Computes the summary. Exceedance: a DoF with a finite nonzero tolerance `h` whose error
+/// exceeds `h` (by more than 1e-9).
+pub fn summarize(rows: &[TrackedRow], goals: &[GoalRow]) -> TrackSummary {
+    let mut s = TrackSummary {
+        rows: rows.len(),
+        ..Default::default()
+    };
+    let (mut pos_sum, mut pos_n, mut rot_sum, mut rot_n) = (0.0, 0usize, 0.0, 0usize);
+    let mut times = Vec::with_capacity(rows.len());
+    for (r, g) in rows.iter().zip(goals) {
+        match r.answer.status {
+            Status::Rejected => {
+                s.rejected += 1;
+                continue;
+            }
+            Status::Converged => s.converged += 1,
+            Status::IterationCap => s.iteration_cap += 1,
+            Status::TimeBudget => s.budget += 1,
+            Status::NumericalFailure => {}
+        }
+        times.push(r.answer.solve_time.as_secs_f64() * 1e6);
+        let mut exceeded = false;
+        for c in 0..g.count {
+            let tol = g.chains[c].2;
+            for i in 0..6 {
+                let e = r.answer.pose_errors[c][i].abs();
+                let h = tol[i].abs();
+                if h == 0.0 {
+                    if i < 3 {
+                        pos_sum += e;
+                        pos_n += 1;
+                        s.strict_position_max = s.strict_position_max.max(e);
+                    } else {
+                        rot_sum += e;
+                        rot_n += 1;
+                        s.strict_rotation_max = s.strict_rotation_max.max(e);
+                    }
+                } else if h.is_finite() && e > h + 1e-9 {
+                    exceeded = true;
+                }
+            }
+        }
+        if exceeded {
+            s.exceedances += 1;
+        }
+    }
+    s.strict_position_mean = if pos_n > 0 { pos_sum / pos_n as f64 } else { 0.0 };
+    s.strict_rotation_mean = if rot_n > 0 { rot_sum / rot_n as f64 } else { 0.0 };
+    times.sort_by(f64::total_cmp);
+    let pct = |p: f64| {
+        if times.is_empty() {
+            0.0
+        } else {
+            times[((times.len() - 1) as f64 * p).round() as usize]
+        }
+    };
+    s.solve_us_p50 = pct(0.5);
+    s.solve_us_p99 = pct(0.99);
+    s.solve_us_max = times.last().copied().unwrap_or(0.0);
+    s
+}
