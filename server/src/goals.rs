@@ -173,7 +173,12 @@ impl PoseGoal {
                 error: LossError::NaN,
             });
         }
-        Self::new(chain, position, quaternion, tol.map(|t| DofRange::tolerance(t.abs())))
+        Self::new(
+            chain,
+            position,
+            quaternion,
+            tol.map(|t| DofRange::tolerance(t.abs())),
+        )
     }
 
     /// The six per-DoF goals, position then rotation.
@@ -298,11 +303,17 @@ mod tests {
         goals.poses[2] = Some(pose);
         assert_eq!(
             goals.validate(1, 6, false),
-            Err(GoalError::UnknownChain { chain: 2, chains: 1 })
+            Err(GoalError::UnknownChain {
+                chain: 2,
+                chains: 1
+            })
         );
         let mut goals = Goals::pose(pose);
         goals.set_joint(7, DofRange::tolerance(0.1)).unwrap();
-        assert!(matches!(goals.validate(1, 6, false), Err(GoalError::WrongDof { .. })));
+        assert!(matches!(
+            goals.validate(1, 6, false),
+            Err(GoalError::WrongDof { .. })
+        ));
         let mut goals = Goals::pose(pose);
         goals.look_at = Some(Point3::new(1.0, 0.0, 0.0));
         assert_eq!(goals.validate(1, 6, false), Err(GoalError::NoCamera));

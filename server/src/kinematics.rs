@@ -99,7 +99,12 @@ impl KinematicState {
 
     /// Geometric Jacobian of the origin of link `link`.
     pub fn jacobian(&self, model: &RobotModel, link: usize, out: &mut Jacobian) {
-        self.jacobian_at(model, link, &Point3::from(self.link_poses[link].translation.vector), out);
+        self.jacobian_at(
+            model,
+            link,
+            &Point3::from(self.link_poses[link].translation.vector),
+            out,
+        );
     }
 
     /// Geometric Jacobian of a point `point` (base frame) rigidly attached to link `link`.

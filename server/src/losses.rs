@@ -87,8 +87,20 @@ impl LossParams {
     }
 
     /// The wall location `b`, from `1 − exp(−1/bⁿ) = 0.95` (95 % of the wall height at the bounds).
+    #[inline]
     pub fn b(&self) -> f64 {
-        wall_location(self.n)
+        static TABLE: std::sync::OnceLock<[f64; 33]> = std::sync::OnceLock::new();
+        let table = TABLE.get_or_init(|| {
+            let mut t = [0.0; 33];
+            for (k, b) in t.iter_mut().enumerate().skip(1) {
+                *b = wall_location(2 * k as i32);
+            }
+            t
+        });
+        match self.n {
+            2..=64 if self.n % 2 == 0 => table[(self.n / 2) as usize],
+            n => wall_location(n),
+        }
     }
 }
 
@@ -353,14 +365,18 @@ mod tests {
         let b = P.b();
         let w = 1.0 - (-(xs / b).powi(20)).exp();
         assert!((swamp(chi, l, u, &P).0 - ((10.0 + 10.0 * xs * xs) * w - 1.0)).abs() < 1e-13);
-        let sg = -(-(chi - 0.1).powi(2) / (2.0 * c * c)).exp() + 10.0 * (chi - 0.1).powi(2) + 10.0 * w;
+        let sg =
+            -(-(chi - 0.1).powi(2) / (2.0 * c * c)).exp() + 10.0 * (chi - 0.1).powi(2) + 10.0 * w;
         assert!((swamp_groove(chi, l, u, 0.1, &P).0 - sg).abs() < 1e-13);
     }
 
     #[test]
     fn goal_construction_rejects_bad_input() {
         assert_eq!(Goal::new(f64::NAN, 1.0, None), Err(LossError::NaN));
-        assert_eq!(Goal::new(1.0, 0.0, None), Err(LossError::EmptyRange { l: 1.0, u: 0.0 }));
+        assert_eq!(
+            Goal::new(1.0, 0.0, None),
+            Err(LossError::EmptyRange { l: 1.0, u: 0.0 })
+        );
         assert!(matches!(
             Goal::new(0.0, 1.0, Some(2.0)),
             Err(LossError::PreferredOutside { .. })

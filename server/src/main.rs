@@ -12,7 +12,11 @@ use rangedik::solver::MotionGenerator;
 use rangedik::track;
 
 #[derive(Parser)]
-#[command(name = "rangedik", version, about = "RangedIK real-time motion generation")]
+#[command(
+    name = "rangedik",
+    version,
+    about = "RangedIK real-time motion generation"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -91,7 +95,9 @@ fn fk(
                     .chains
                     .iter()
                     .position(|c| model.links[c.ee_link].name == name)
-                    .with_context(|| format!("`{name}` is not an end effector of {}", path.display()))?,
+                    .with_context(|| {
+                        format!("`{name}` is not an end effector of {}", path.display())
+                    })?,
             };
             (model, chain)
         }
@@ -103,7 +109,12 @@ fn fk(
             "--q has {} values; the model has {} joint variables ({})",
             q.len(),
             model.dof(),
-            model.vars.iter().map(|v| v.name.as_str()).collect::<Vec<_>>().join(", ")
+            model
+                .vars
+                .iter()
+                .map(|v| v.name.as_str())
+                .collect::<Vec<_>>()
+                .join(", ")
         );
     }
     if let Some(bad) = q.iter().position(|v| !v.is_finite()) {

@@ -203,7 +203,9 @@ impl RobotModel {
                     });
                 };
                 if path.len() > robot.joints.len() {
-                    return Err(ModelError::Urdf(format!("kinematic loop through `{current}`")));
+                    return Err(ModelError::Urdf(format!(
+                        "kinematic loop through `{current}`"
+                    )));
                 }
                 path.push(joint);
                 current = joint.parent.link.clone();

@@ -18,7 +18,9 @@ use crate::tasks::manipulability::{manipulability, manipulability_and_gradient};
 use crate::tasks::pose::{
     position_error, position_error_jacobian, rotation_error, rotation_error_jacobian,
 };
-use crate::tasks::self_collision::{add_distance_gradient, capsule_distance, Capsule};
+use crate::tasks::self_collision::{
+    add_distance_gradient, capsule_distance, placed_distance, Capsule, PlacedCapsule,
+};
 use crate::tasks::smoothness::derivatives;
 
 /// Task weights `w_j`. Pose weights are per DoF, self-collision per pair.
@@ -183,6 +185,7 @@ pub struct Objective {
     scratch: [f64; MAX_DOF],
     settings: TaskSettings,
     capsules: Vec<Capsule>,
+    placed: Vec<PlacedCapsule>,
     pairs: Vec<(usize, usize)>,
     min_distance: f64,
     camera: Option<Camera>,
@@ -206,7 +209,6 @@ pub struct Objective {
 #[derive(Clone, Copy, PartialEq)]
 enum Memo {
     Empty,
-    Value,
     ValueAndGradient,
 }
 
@@ -229,6 +231,7 @@ impl Objective {
             scratch: [0.0; MAX_DOF],
             settings: robot.tasks,
             capsules: robot.capsules.clone(),
+            placed: Vec::with_capacity(robot.capsules.len()),
             pairs: robot.collision_pairs.clone(),
             min_distance: robot.min_distance,
             camera: robot.camera,
@@ -252,7 +255,10 @@ impl Objective {
     fn update_smoothness_goals(&mut self) {
         let tau = self.settings.time_scale;
         for i in 0..self.model.dof() {
-            let (v, a) = (self.velocity_limits[i] * tau, self.acceleration_limits[i] * tau * tau);
+            let (v, a) = (
+                self.velocity_limits[i] * tau,
+                self.acceleration_limits[i] * tau * tau,
+            );
             self.velocity_goals[i] = if v.is_finite() {
                 Goal::RangePreferred(-v, v, 0.0)
             } else {
@@ -311,16 +317,13 @@ impl Objective {
                 g.copy_from_slice(&self.memo_grad[..n]);
                 self.memo_value
             }
-            None => {
-                let value = self.evaluate(q, false, None);
-                self.memo_q[..n].copy_from_slice(q);
-                self.memo_value = value;
-                self.memo = Memo::Value;
-                value
-            }
-            Some(g) => {
+            // PANOC asks for the gradient at most points whose cost it asks for, right after;
+            // the gradient costs a fraction of the kinematics, so compute both at once.
+            grad => {
                 let value = self.evaluate(q, true, None);
-                g.copy_from_slice(&self.memo_grad[..n]);
+                if let Some(g) = grad {
+                    g.copy_from_slice(&self.memo_grad[..n]);
+                }
                 self.memo_q[..n].copy_from_slice(q);
                 self.memo_value = value;
                 self.memo = Memo::ValueAndGradient;
@@ -367,7 +370,8 @@ impl Objective {
                 let pose = self.kin.pose(chain.ee_link);
                 let ep = position_error(pose, &goal.position, &goal.orientation);
                 let er = rotation_error(&pose.rotation, &goal.orientation);
-                let jp = with_grad.then(|| position_error_jacobian(&self.jacobian, &goal.orientation));
+                let jp =
+                    with_grad.then(|| position_error_jacobian(&self.jacobian, &goal.orientation));
                 let jr = with_grad
                     .then(|| rotation_error_jacobian(&self.jacobian, &goal.orientation, &er));
                 for i in 0..3 {
@@ -442,10 +446,22 @@ impl Objective {
             grad[i] += dqi;
         }
 
-        if w.self_collision != 0.0 {
+        if w.self_collision != 0.0 && !self.pairs.is_empty() {
+            self.placed.clear();
+            for capsule in &self.capsules {
+                self.placed.push(capsule.place(&self.kin));
+            }
+            // Beyond the one-sided wall region the Swamp is exactly −1 with zero slope, so
+            // pairs whose bounding spheres are that far apart need no closest points.
+            let flat_beyond = self.min_distance + s.losses.self_collision.one_sided_width;
             for &(a, b) in &self.pairs {
+                let (pa, pb) = (&self.placed[a], &self.placed[b]);
+                if pa.distance_lower_bound(pb) > flat_beyond {
+                    total += add(|p| &mut p.self_collision, -w.self_collision);
+                    continue;
+                }
                 let (ca, cb) = (&self.capsules[a], &self.capsules[b]);
-                let d = capsule_distance(&self.kin, ca, cb);
+                let d = placed_distance(pa, pb);
                 let (f, df) = swamp(
                     d.distance,
                     self.min_distance,
@@ -454,7 +470,15 @@ impl Objective {
                 );
                 total += add(|p| &mut p.self_collision, w.self_collision * f);
                 if with_grad && df != 0.0 {
-                    add_distance_gradient(&self.kin, model, ca, cb, &d, w.self_collision * df, grad);
+                    add_distance_gradient(
+                        &self.kin,
+                        model,
+                        ca,
+                        cb,
+                        &d,
+                        w.self_collision * df,
+                        grad,
+                    );
                 }
             }
         }

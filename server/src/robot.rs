@@ -225,11 +225,16 @@ impl Robot {
                 return Err(invalid(
                     "q0",
                     format!("{q0:?}"),
-                    &format!("joint {} = {x} is outside [{}, {}]", v.name, v.lower, v.upper),
+                    &format!(
+                        "joint {} = {x} is outside [{}, {}]",
+                        v.name, v.lower, v.upper
+                    ),
                 ));
             }
         }
-        let acceleration_limits = raw.acceleration_limits.unwrap_or_else(|| vec![f64::INFINITY; n]);
+        let acceleration_limits = raw
+            .acceleration_limits
+            .unwrap_or_else(|| vec![f64::INFINITY; n]);
         if acceleration_limits.len() != n || acceleration_limits.iter().any(|a| !(*a > 0.0)) {
             return Err(invalid(
                 "acceleration_limits",
@@ -256,7 +261,11 @@ impl Robot {
                 ));
             }
             if capsules.iter().any(|k: &Capsule| k.link == index) {
-                return Err(invalid("capsule.link", format!("{:?}", c.link), "has two capsules"));
+                return Err(invalid(
+                    "capsule.link",
+                    format!("{:?}", c.link),
+                    "has two capsules",
+                ));
             }
             capsules.push(Capsule {
                 link: index,
@@ -301,7 +310,13 @@ impl Robot {
                 let index = link("camera.link", &c.link)?;
                 let axis = Unit::try_new(Vector3::from(c.axis), 1e-9)
                     .filter(|_| c.axis.iter().chain(&c.centre).all(|v| v.is_finite()))
-                    .ok_or_else(|| invalid("camera.axis", format!("{:?}", c.axis), "needs a finite, non-zero axis"))?;
+                    .ok_or_else(|| {
+                        invalid(
+                            "camera.axis",
+                            format!("{:?}", c.axis),
+                            "needs a finite, non-zero axis",
+                        )
+                    })?;
                 Some(Camera {
                     link: index,
                     centre: Point3::from(c.centre),
@@ -379,7 +394,11 @@ pub fn validate_tasks(t: &TaskSettings) -> Result<(), (String, String, String)> 
         ("joint", w.joint),
     ] {
         if !(v.is_finite() && v >= 0.0) {
-            return Err((format!("tasks.weights.{key}"), v.to_string(), "must be finite and ≥ 0".into()));
+            return Err((
+                format!("tasks.weights.{key}"),
+                v.to_string(),
+                "must be finite and ≥ 0".into(),
+            ));
         }
     }
     let l = &t.losses;
@@ -395,11 +414,19 @@ pub fn validate_tasks(t: &TaskSettings) -> Result<(), (String, String, String)> 
         ("joint", &l.joint),
     ] {
         p.validate().map_err(|e| {
-            (format!("tasks.losses.{key}"), format!("{p:?}"), e.to_string())
+            (
+                format!("tasks.losses.{key}"),
+                format!("{p:?}"),
+                e.to_string(),
+            )
         })?;
     }
     if !(t.time_scale.is_finite() && t.time_scale > 0.0) {
-        return Err(("tasks.time_scale".into(), t.time_scale.to_string(), "must be positive".into()));
+        return Err((
+            "tasks.time_scale".into(),
+            t.time_scale.to_string(),
+            "must be positive".into(),
+        ));
     }
     if !t.manipulability_goal.is_finite() {
         return Err((
@@ -409,7 +436,11 @@ pub fn validate_tasks(t: &TaskSettings) -> Result<(), (String, String, String)> 
         ));
     }
     if !(t.look_at_cone.is_finite() && (0.0..std::f64::consts::PI).contains(&t.look_at_cone)) {
-        return Err(("tasks.look_at_cone".into(), t.look_at_cone.to_string(), "must be in [0, π)".into()));
+        return Err((
+            "tasks.look_at_cone".into(),
+            t.look_at_cone.to_string(),
+            "must be in [0, π)".into(),
+        ));
     }
     Ok(())
 }

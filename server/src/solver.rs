@@ -49,10 +49,18 @@ impl SolverSettings {
     /// Checks the settings; the error is `(key, value, why)`.
     pub fn validate(&self) -> Result<(), (String, String, String)> {
         if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
-            return Err(("solver.tolerance".into(), self.tolerance.to_string(), "must be positive".into()));
+            return Err((
+                "solver.tolerance".into(),
+                self.tolerance.to_string(),
+                "must be positive".into(),
+            ));
         }
         if self.max_iterations == 0 {
-            return Err(("solver.max_iterations".into(), "0".into(), "must be at least 1".into()));
+            return Err((
+                "solver.max_iterations".into(),
+                "0".into(),
+                "must be at least 1".into(),
+            ));
         }
         if !(self.time_budget_us.is_finite() && self.time_budget_us >= 0.0) {
             return Err((
@@ -117,6 +125,8 @@ pub struct Answer {
     pub status: Status,
     /// PANOC iterations.
     pub iterations: usize,
+    /// Objective evaluations (each one FK pass) this tick.
+    pub evaluations: u64,
     /// The objective's value at `q`.
     pub loss: f64,
     /// Wall time of the whole tick (validation, solve, checks).
@@ -194,7 +204,10 @@ impl MotionGenerator {
     }
 
     /// Replaces the solver settings (validated first; on error nothing changes).
-    pub fn set_settings(&mut self, settings: SolverSettings) -> Result<(), (String, String, String)> {
+    pub fn set_settings(
+        &mut self,
+        settings: SolverSettings,
+    ) -> Result<(), (String, String, String)> {
         settings.validate()?;
         if settings.lbfgs_memory != self.settings.lbfgs_memory {
             self.cache = PANOCCache::new(self.dof(), settings.tolerance, settings.lbfgs_memory);
@@ -218,7 +231,9 @@ impl MotionGenerator {
                 got: q.len(),
             });
         }
-        for (joint, ((&value, &lower), &upper)) in q.iter().zip(&self.lower).zip(&self.upper).enumerate() {
+        for (joint, ((&value, &lower), &upper)) in
+            q.iter().zip(&self.lower).zip(&self.upper).enumerate()
+        {
             if !(value >= lower && value <= upper) {
                 return Err(GoalError::JointOutOfLimits {
                     joint,
@@ -245,6 +260,7 @@ impl MotionGenerator {
     /// Bad goals are an error and change nothing.
     pub fn step(&mut self, goals: &Goals, dt: f64) -> Result<Answer, GoalError> {
         let start = Instant::now();
+        let evaluations_before = self.objective.evaluations();
         if !(dt.is_finite() && dt > 0.0) {
             return Err(GoalError::BadTimeStep(dt));
         }
@@ -307,6 +323,7 @@ impl MotionGenerator {
             dof: n,
             status,
             iterations,
+            evaluations: self.objective.evaluations() - evaluations_before,
             loss,
             solve_time: start.elapsed(),
             pose_errors,
@@ -321,6 +338,7 @@ impl MotionGenerator {
             dof: self.dof(),
             status: Status::Rejected,
             iterations: 0,
+            evaluations: 0,
             loss: f64::NAN,
             solve_time: Duration::ZERO,
             pose_errors: [[f64::NAN; 6]; MAX_CHAINS],

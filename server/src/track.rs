@@ -115,10 +115,18 @@ pub struct TrackedRow {
 /// Runs the motion generator over the rows. The first row's time step is the second row's
 /// spacing (the robot starts at rest at its current configuration).
 pub fn track(generator: &mut MotionGenerator, rows: &[GoalRow]) -> Vec<TrackedRow> {
-    let first_dt = if rows.len() > 1 { rows[1].t - rows[0].t } else { 1.0 / 30.0 };
+    let first_dt = if rows.len() > 1 {
+        rows[1].t - rows[0].t
+    } else {
+        1.0 / 30.0
+    };
     let mut out = Vec::with_capacity(rows.len());
     for (k, row) in rows.iter().enumerate() {
-        let dt = if k == 0 { first_dt } else { row.t - rows[k - 1].t };
+        let dt = if k == 0 {
+            first_dt
+        } else {
+            row.t - rows[k - 1].t
+        };
         let result = row.goals().and_then(|g| generator.step(&g, dt));
         out.push(match result {
             Ok(answer) => TrackedRow {
@@ -136,13 +144,13 @@ pub fn track(generator: &mut MotionGenerator, rows: &[GoalRow]) -> Vec<TrackedRo
     out
 }
 
-/// The output CSV: `t,q0,…,q{n-1},solve_us,iterations,status`.
+/// The output CSV: `t,q0,…,q{n-1},solve_us,iterations,status,evaluations`.
 pub fn to_csv(rows: &[TrackedRow], dof: usize) -> String {
     let mut s = String::from("t");
     for i in 0..dof {
         let _ = write!(s, ",q{i}");
     }
-    s.push_str(",solve_us,iterations,status\n");
+    s.push_str(",solve_us,iterations,status,evaluations\n");
     for r in rows {
         let _ = write!(s, "{}", r.t);
         for q in r.answer.joints() {
@@ -150,10 +158,11 @@ pub fn to_csv(rows: &[TrackedRow], dof: usize) -> String {
         }
         let _ = writeln!(
             s,
-            ",{:.3},{},{}",
+            ",{:.3},{},{},{}",
             r.answer.solve_time.as_secs_f64() * 1e6,
             r.answer.iterations,
-            r.answer.status.as_str()
+            r.answer.status.as_str(),
+            r.answer.evaluations
         );
     }
     s
@@ -236,8 +245,16 @@ pub fn summarize(rows: &[TrackedRow], goals: &[GoalRow]) -> TrackSummary {
             s.exceedances += 1;
         }
     }
-    s.strict_position_mean = if pos_n > 0 { pos_sum / pos_n as f64 } else { 0.0 };
-    s.strict_rotation_mean = if rot_n > 0 { rot_sum / rot_n as f64 } else { 0.0 };
+    s.strict_position_mean = if pos_n > 0 {
+        pos_sum / pos_n as f64
+    } else {
+        0.0
+    };
+    s.strict_rotation_mean = if rot_n > 0 {
+        rot_sum / rot_n as f64
+    } else {
+        0.0
+    };
     times.sort_by(f64::total_cmp);
     let pct = |p: f64| {
         if times.is_empty() {

@@ -50,30 +50,43 @@ pub fn manipulability_and_gradient(
     }
     // X = A⁻¹ J, so tr(A⁻¹ ∂J Jᵀ) = Σ ∂J ⊙ X.
     let x: nalgebra::SMatrix<f64, 6, MAX_DOF> = chol.solve(jacobian);
-    let linear = |j: usize| -> Vector3<f64> { jacobian.fixed_view::<3, 1>(0, j).into_owned() };
-    let x_lin = |j: usize| -> Vector3<f64> { x.fixed_view::<3, 1>(0, j).into_owned() };
-    let x_ang = |j: usize| -> Vector3<f64> { x.fixed_view::<3, 1>(3, j).into_owned() };
-    // Chain variables are in ancestry order, so position in `chain.vars` orders them.
-    for (pi, &i) in chain.vars.iter().enumerate() {
-        let z_i = kin.axes[i];
-        let mut sum = 0.0;
-        for (pj, &j) in chain.vars.iter().enumerate() {
-            let z_j = kin.axes[j];
-            if pi <= pj {
-                // Joint i turns column j rigidly (nothing for a prismatic i).
-                if kin.is_prismatic(i) {
-                    continue;
-                }
-                sum += z_i.cross(&linear(j)).dot(&x_lin(j));
-                if !kin.is_prismatic(j) {
-                    sum += z_i.cross(&z_j).dot(&x_ang(j));
-                }
-            } else if !kin.is_prismatic(j) {
-                // Only the end point moves: ∂Jv_j = z_j × Jv_i.
-                sum += z_j.cross(&linear(i)).dot(&x_lin(j));
-            }
+    // The chain's columns, in ancestry order (chain variables are numbered base to tip).
+    let k = chain.vars.len();
+    let mut jv = [Vector3::zeros(); MAX_DOF];
+    let mut xl = [Vector3::zeros(); MAX_DOF];
+    let mut xa = [Vector3::zeros(); MAX_DOF];
+    let mut z = [Vector3::zeros(); MAX_DOF];
+    let mut revolute = [false; MAX_DOF];
+    for (p, &j) in chain.vars.iter().enumerate() {
+        jv[p] = jacobian.fixed_view::<3, 1>(0, j).into_owned();
+        xl[p] = x.fixed_view::<3, 1>(0, j).into_owned();
+        xa[p] = x.fixed_view::<3, 1>(3, j).into_owned();
+        z[p] = kin.axes[j];
+        revolute[p] = !kin.is_prismatic(j);
+    }
+    // With (a × b)·c = a·(b × c), the double sum over columns collapses to prefix and suffix
+    // sums, O(n) instead of O(n²):
+    //   Σ_{j ≥ i} [(z_i × Jv_j)·Xl_j + (z_i × z_j)·Xa_j] = z_i · Σ_{j ≥ i} (Jv_j × Xl_j + z_j × Xa_j)
+    //   Σ_{j < i} (z_j × Jv_i)·Xl_j = Jv_i · Σ_{j < i} (Xl_j × z_j)        (revolute j only)
+    let mut suffix = [Vector3::zeros(); MAX_DOF + 1];
+    for p in (0..k).rev() {
+        let mut term = jv[p].cross(&xl[p]);
+        if revolute[p] {
+            term += z[p].cross(&xa[p]);
         }
-        grad[i] = m * sum;
+        suffix[p] = suffix[p + 1] + term;
+    }
+    let mut prefix = Vector3::zeros();
+    for p in 0..k {
+        let rigid = if revolute[p] {
+            z[p].dot(&suffix[p])
+        } else {
+            0.0
+        };
+        grad[chain.vars[p]] = m * (rigid + jv[p].dot(&prefix));
+        if revolute[p] {
+            prefix += xl[p].cross(&z[p]);
+        }
     }
     m
 }

@@ -49,12 +49,54 @@ fn point_at(a: &Point3<f64>, b: &Point3<f64>, loc: SegmentPointLocation) -> Poin
     }
 }
 
+/// A capsule placed in the base frame at the current configuration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlacedCapsule {
+    /// Segment start, base frame.
+    pub start: Point3<f64>,
+    /// Segment end, base frame.
+    pub end: Point3<f64>,
+    /// Radius.
+    pub radius: f64,
+    /// Centre of a bounding sphere.
+    pub centre: Point3<f64>,
+    /// Radius of that bounding sphere (half the segment length plus the capsule radius).
+    pub bound: f64,
+}
+
+impl Capsule {
+    /// This capsule in the base frame at the configuration held by `kin`.
+    #[inline]
+    pub fn place(&self, kin: &KinematicState) -> PlacedCapsule {
+        let pose = kin.pose(self.link);
+        let (start, end) = (pose * self.start, pose * self.end);
+        PlacedCapsule {
+            start,
+            end,
+            radius: self.radius,
+            centre: nalgebra::center(&start, &end),
+            bound: 0.5 * (end - start).norm() + self.radius,
+        }
+    }
+}
+
+impl PlacedCapsule {
+    /// A lower bound on the surface distance to `other` (from the bounding spheres).
+    #[inline]
+    pub fn distance_lower_bound(&self, other: &Self) -> f64 {
+        (self.centre - other.centre).norm() - self.bound - other.bound
+    }
+}
+
 /// Distance between capsules `a` and `b` at the configuration held by `kin`.
 pub fn capsule_distance(kin: &KinematicState, a: &Capsule, b: &Capsule) -> CapsuleDistance {
-    let pose_a = kin.pose(a.link);
-    let pose_b = kin.pose(b.link);
-    let (a0, a1) = (pose_a * a.start, pose_a * a.end);
-    let (b0, b1) = (pose_b * b.start, pose_b * b.end);
+    placed_distance(&a.place(kin), &b.place(kin))
+}
+
+/// Distance between two placed capsules.
+pub fn placed_distance(a: &PlacedCapsule, b: &PlacedCapsule) -> CapsuleDistance {
+    let (a0, a1) = (a.start, a.end);
+    let (b0, b1) = (b.start, b.end);
     let (la, lb) = closest_points_segment_segment_with_locations_nD(
         (&to_parry(&a0), &to_parry(&a1)),
         (&to_parry(&b0), &to_parry(&b1)),
@@ -76,12 +118,18 @@ pub fn capsule_distance(kin: &KinematicState, a: &Capsule, b: &Capsule) -> Capsu
         let candidate = if common.norm() > 1e-9 {
             common
         } else {
-            let axis = if da.norm() > 1e-12 { da.normalize() } else { Vector3::x() };
+            let axis = if da.norm() > 1e-12 {
+                da.normalize()
+            } else {
+                Vector3::x()
+            };
             let perp = centres - axis * axis.dot(&centres);
             if perp.norm() > 1e-9 {
                 perp
             } else {
-                axis.cross(&Vector3::x()).try_normalize(1e-9).unwrap_or_else(|| axis.cross(&Vector3::y()))
+                axis.cross(&Vector3::x())
+                    .try_normalize(1e-9)
+                    .unwrap_or_else(|| axis.cross(&Vector3::y()))
             }
         };
         let n = candidate.normalize();

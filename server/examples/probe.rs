@@ -1,0 +1,57 @@
+use rangedik::goals::{Goals, PoseGoal};
+use rangedik::kinematics::KinematicState;
+use rangedik::robot::Robot;
+use rangedik::solver::MotionGenerator;
+fn main() {
+    let name = std::env::args().nth(1).unwrap_or("ur5".into());
+    let mut robot =
+        Robot::load(std::path::Path::new(&format!("config/robots/{name}.toml"))).unwrap();
+    if let Ok(t) = std::env::var("TOL") {
+        robot.solver.tolerance = t.parse().unwrap();
+    }
+    if let Ok(t) = std::env::var("WM") {
+        robot.tasks.weights.manipulability = t.parse().unwrap();
+    }
+    if let Ok(t) = std::env::var("MEM") {
+        robot.solver.lbfgs_memory = t.parse().unwrap();
+    }
+    let (mut it, mut ev, mut tm) = (0, 0, 0.0);
+    let mut kin = KinematicState::new(&robot.model);
+    kin.update(&robot.model, &robot.q0);
+    let start = *kin.pose(robot.model.chains[0].ee_link);
+    let mut g = MotionGenerator::new(&robot);
+    for k in 1..200 {
+        let theta = 0.006 * k as f64;
+        let p = start.translation.vector
+            + nalgebra::Vector3::new(0.0, 0.1 * (theta.cos() - 1.0), 0.1 * theta.sin());
+        let q = start.rotation.as_ref();
+        let goal = PoseGoal::with_tolerances(
+            0,
+            [p.x, p.y, p.z],
+            [q.i, q.j, q.k, q.w],
+            [0.02, 0.02, 0.05, 0.2, 0.2, 0.2],
+        )
+        .unwrap();
+        let a = g.step(&Goals::pose(goal), 1.0 / 30.0).unwrap();
+        it += a.iterations;
+        ev += a.evaluations;
+        tm += a.solve_time.as_secs_f64() * 1e6;
+        if k % 50 == 0 {
+            println!(
+                "k {k} it {} ev {} {:?} {:.1}us loss {:.4} err {:?}",
+                a.iterations,
+                a.evaluations,
+                a.status,
+                a.solve_time.as_secs_f64() * 1e6,
+                a.loss,
+                &a.pose_errors[0]
+            );
+        }
+    }
+    println!(
+        "mean it {:.1} ev {:.1} time {:.1}us",
+        it as f64 / 199.0,
+        ev as f64 / 199.0,
+        tm / 199.0
+    );
+}

@@ -1,0 +1,70 @@
+//! Shared helpers for the solver-core integration tests.
+#![allow(dead_code)]
+
+use std::path::{Path, PathBuf};
+
+use rangedik::robot::Robot;
+
+/// The workspace root.
+pub fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+}
+
+/// A shipped robot config.
+pub fn robot(name: &str) -> Robot {
+    Robot::load(&root().join(format!("config/robots/{name}.toml"))).expect("shipped robot loads")
+}
+
+/// Shipped robot names.
+pub const ROBOTS: [&str; 3] = ["ur5", "sawyer", "panda"];
+
+/// A small deterministic generator (SplitMix64), so tests need no RNG crate state.
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next_f64(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^= z >> 31;
+        (z >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    pub fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.next_f64()
+    }
+
+    /// A configuration uniform within the joint limits (continuous joints in [−π, π]),
+    /// kept `margin` inside them.
+    pub fn configuration(&mut self, robot: &Robot, margin: f64) -> Vec<f64> {
+        robot
+            .model
+            .vars
+            .iter()
+            .map(|v| {
+                let lo = if v.lower.is_finite() {
+                    v.lower
+                } else {
+                    -std::f64::consts::PI
+                };
+                let hi = if v.upper.is_finite() {
+                    v.upper
+                } else {
+                    std::f64::consts::PI
+                };
+                self.uniform(lo + margin, hi - margin)
+            })
+            .collect()
+    }
+}
+
+/// `|a − b| ≤ abs + rel·max(|a|, |b|)`, with a message naming what is compared.
+pub fn assert_nearly_equal(expected: f64, got: f64, rel: f64, abs: f64, label: &str) {
+    let tol = abs + rel * expected.abs().max(got.abs());
+    assert!(
+        (expected - got).abs() <= tol,
+        "{label}: expected {expected}, got {got} (diff {:e}, tol {tol:e})",
+        (expected - got).abs()
+    );
+}

@@ -1,0 +1,284 @@
+//! Every task's analytic gradient against central finite differences of its own value, on every
+//! shipped robot, at random configurations.
+
+mod common;
+
+use common::{assert_nearly_equal, robot, Rng, ROBOTS};
+use nalgebra::{Point3, UnitQuaternion, Vector3};
+use rangedik::goals::{DofRange, Goals, PoseGoal};
+use rangedik::kinematics::KinematicState;
+use rangedik::model::MAX_DOF;
+use rangedik::objective::{Objective, TaskSettings, Weights};
+use rangedik::robot::Robot;
+use rangedik::tasks::look_at::Camera;
+
+const NONE: Weights = Weights {
+    position: 0.0,
+    rotation: 0.0,
+    velocity: 0.0,
+    acceleration: 0.0,
+    jerk: 0.0,
+    manipulability: 0.0,
+    self_collision: 0.0,
+    look_at: 0.0,
+    joint: 0.0,
+};
+
+fn only(task: &str) -> Weights {
+    let mut w = NONE;
+    match task {
+        "position" => w.position = 1.0,
+        "rotation" => w.rotation = 1.0,
+        "velocity" => w.velocity = 1.0,
+        "acceleration" => w.acceleration = 1.0,
+        "jerk" => w.jerk = 1.0,
+        "manipulability" => w.manipulability = 1.0,
+        "self_collision" => w.self_collision = 1.0,
+        "look_at" => w.look_at = 1.0,
+        "joint" => w.joint = 1.0,
+        _ => unreachable!(),
+    }
+    w
+}
+
+/// Checks ∇F against central differences at `q`; returns the largest gradient component seen.
+fn check(objective: &mut Objective, q: &[f64], label: &str) -> f64 {
+    let n = q.len();
+    let mut grad = vec![0.0; n];
+    objective.eval(q, Some(&mut grad));
+    let mut largest: f64 = 0.0;
+    for i in 0..n {
+        let h = 1e-6;
+        let mut qp = q.to_vec();
+        let mut qm = q.to_vec();
+        qp[i] += h;
+        qm[i] -= h;
+        let numeric = (objective.eval(&qp, None) - objective.eval(&qm, None)) / (2.0 * h);
+        assert_nearly_equal(
+            numeric,
+            grad[i],
+            1e-4,
+            1e-6,
+            &format!("{label}, ∂/∂q{i} at {q:?}"),
+        );
+        largest = largest.max(grad[i].abs());
+    }
+    largest
+}
+
+/// Goals near the configuration `near` so that every loss regime (inside, wall, outside) shows up.
+fn goals_near(robot: &Robot, near: &[f64], rng: &mut Rng) -> Goals {
+    let mut kin = KinematicState::new(&robot.model);
+    kin.update(&robot.model, near);
+    let mut goals = Goals::default();
+    for (c, chain) in robot.model.chains.iter().enumerate() {
+        let pose = kin.pose(chain.ee_link);
+        let offset = Vector3::new(
+            rng.uniform(-0.05, 0.05),
+            rng.uniform(-0.05, 0.05),
+            rng.uniform(-0.05, 0.05),
+        );
+        let rot = UnitQuaternion::from_scaled_axis(Vector3::new(
+            rng.uniform(-0.4, 0.4),
+            rng.uniform(-0.4, 0.4),
+            rng.uniform(-0.4, 0.4),
+        )) * pose.rotation;
+        let p = pose.translation.vector + offset;
+        let q = rot.as_ref();
+        let ranges = [
+            DofRange::EXACT,
+            DofRange::tolerance(0.03),
+            DofRange {
+                lower: -0.01,
+                upper: 0.04,
+                preferred: Some(0.01),
+            },
+            DofRange::tolerance(0.2),
+            DofRange::EXACT,
+            DofRange {
+                lower: f64::NEG_INFINITY,
+                upper: 0.1,
+                preferred: None,
+            },
+        ];
+        goals.poses[c] =
+            Some(PoseGoal::new(c, [p.x, p.y, p.z], [q.i, q.j, q.k, q.w], ranges).unwrap());
+    }
+    for (j, v) in robot.model.vars.iter().enumerate() {
+        let (lo, hi) = (v.lower.max(-3.0), v.upper.min(3.0));
+        let mid = 0.5 * (lo + hi);
+        let range = match j % 3 {
+            0 => DofRange {
+                lower: mid - 0.3,
+                upper: mid + 0.3,
+                preferred: None,
+            },
+            1 => DofRange {
+                lower: lo,
+                upper: hi,
+                preferred: Some(mid),
+            },
+            _ => DofRange {
+                lower: mid,
+                upper: f64::INFINITY,
+                preferred: None,
+            },
+        };
+        goals.set_joint(j, range).unwrap();
+    }
+    goals
+}
+
+fn history_near(q: &[f64], rng: &mut Rng) -> [[f64; MAX_DOF]; 3] {
+    let mut h = [[0.0; MAX_DOF]; 3];
+    for (k, row) in h.iter_mut().enumerate() {
+        for (i, x) in row.iter_mut().enumerate().take(q.len()) {
+            *x = q[i] + rng.uniform(-0.05, 0.05) * (k + 1) as f64;
+        }
+    }
+    h
+}
+
+#[test]
+fn every_task_gradient_matches_finite_differences_on_every_robot() {
+    let tasks = [
+        "position",
+        "rotation",
+        "velocity",
+        "acceleration",
+        "jerk",
+        "manipulability",
+        "self_collision",
+        "joint",
+    ];
+    for name in ROBOTS {
+        let robot = robot(name);
+        let mut rng = Rng(0x5EED ^ name.len() as u64);
+        for task in tasks {
+            let mut nonzero = 0;
+            for sample in 0..12 {
+                let q = rng.configuration(&robot, 0.05);
+                let mut r = robot.clone();
+                r.tasks = TaskSettings {
+                    weights: only(task),
+                    ..robot.tasks
+                };
+                let mut objective = Objective::new(&r);
+                let goals = goals_near(&robot, &q, &mut rng);
+                // Real-rate and off-rate time steps.
+                let dt = if sample % 2 == 0 {
+                    1.0 / 30.0
+                } else {
+                    1.0 / 250.0
+                };
+                objective.set_tick(&goals, &history_near(&q, &mut rng), dt);
+                if check(
+                    &mut objective,
+                    &q,
+                    &format!("{name}/{task} sample {sample}"),
+                ) > 1e-9
+                {
+                    nonzero += 1;
+                }
+            }
+            // A test that only ever saw zero gradients would prove nothing.
+            assert!(
+                nonzero >= 3,
+                "{name}/{task}: gradient was zero at {} of 12 samples",
+                12 - nonzero
+            );
+        }
+    }
+}
+
+#[test]
+fn self_collision_gradient_is_checked_where_pairs_are_close() {
+    // Random configurations rarely bring capsules inside the wall region; search for ones that do.
+    for name in ROBOTS {
+        let robot = robot(name);
+        let mut r = robot.clone();
+        r.tasks = TaskSettings {
+            weights: only("self_collision"),
+            ..robot.tasks
+        };
+        let mut objective = Objective::new(&r);
+        let mut rng = Rng(77);
+        let mut close = 0;
+        let mut distances = Vec::new();
+        for _ in 0..4000 {
+            let q = rng.configuration(&robot, 0.01);
+            objective.pair_distances(&q, &mut distances);
+            if distances.iter().any(|d| *d < robot.min_distance + 0.04) {
+                let history = [[0.0; MAX_DOF]; 3];
+                objective.set_tick(&Goals::default(), &history, 1.0 / 30.0);
+                if check(&mut objective, &q, &format!("{name}/self_collision close")) > 1e-9 {
+                    close += 1;
+                }
+                if close >= 15 {
+                    break;
+                }
+            }
+        }
+        assert!(
+            close >= 15,
+            "{name}: only {close} configurations near a collision were found"
+        );
+    }
+}
+
+#[test]
+fn look_at_gradient_matches_finite_differences() {
+    for name in ROBOTS {
+        let mut robot = robot(name);
+        let ee = robot.model.chains[0].ee_link;
+        robot.camera = Some(Camera {
+            link: ee,
+            centre: Point3::new(0.01, -0.02, 0.05),
+            axis: nalgebra::Unit::new_normalize(Vector3::new(0.1, 0.0, 1.0)),
+        });
+        let mut r = robot.clone();
+        r.tasks = TaskSettings {
+            weights: only("look_at"),
+            look_at_cone: 0.3,
+            ..robot.tasks
+        };
+        let mut objective = Objective::new(&r);
+        let mut rng = Rng(99);
+        let mut kin = KinematicState::new(&robot.model);
+        let mut nonzero = 0;
+        for sample in 0..20 {
+            let q = rng.configuration(&robot, 0.05);
+            kin.update(&robot.model, &q);
+            let pose = kin.pose(ee);
+            // Targets from inside the cone to well outside it.
+            let ahead = pose * Point3::new(rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), 0.6);
+            let mut goals = Goals::default();
+            goals.look_at = Some(ahead);
+            objective.set_tick(&goals, &[[0.0; MAX_DOF]; 3], 1.0 / 30.0);
+            if check(
+                &mut objective,
+                &q,
+                &format!("{name}/look_at sample {sample}"),
+            ) > 1e-9
+            {
+                nonzero += 1;
+            }
+        }
+        assert!(nonzero >= 10);
+    }
+}
+
+#[test]
+fn full_objective_gradient_matches_finite_differences() {
+    for name in ROBOTS {
+        let robot = robot(name);
+        let mut objective = Objective::new(&robot);
+        let mut rng = Rng(4242);
+        for sample in 0..10 {
+            let q = rng.configuration(&robot, 0.05);
+            let goals = goals_near(&robot, &q, &mut rng);
+            objective.set_tick(&goals, &history_near(&q, &mut rng), 1.0 / 30.0);
+            check(&mut objective, &q, &format!("{name}/full sample {sample}"));
+        }
+    }
+}
