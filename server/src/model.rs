@@ -226,7 +226,7 @@ impl RobotModel {
                         urdf_rs::JointType::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
                         _ => (joint.limit.lower, joint.limit.upper),
                     };
-                    if !(lower <= upper) {
+                    if lower.is_nan() || upper.is_nan() || lower > upper {
                         return Err(ModelError::BadJoint {
                             joint: joint.name.clone(),
                             what: format!("lower limit {lower} is above upper limit {upper}"),

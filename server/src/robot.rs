@@ -235,7 +235,9 @@ impl Robot {
         let acceleration_limits = raw
             .acceleration_limits
             .unwrap_or_else(|| vec![f64::INFINITY; n]);
-        if acceleration_limits.len() != n || acceleration_limits.iter().any(|a| !(*a > 0.0)) {
+        if acceleration_limits.len() != n
+            || acceleration_limits.iter().any(|a| a.is_nan() || *a <= 0.0)
+        {
             return Err(invalid(
                 "acceleration_limits",
                 format!("{acceleration_limits:?}"),

@@ -223,9 +223,8 @@ pub fn summarize(rows: &[TrackedRow], goals: &[GoalRow]) -> TrackSummary {
         let mut exceeded = false;
         for c in 0..g.count {
             let tol = g.chains[c].2;
-            for i in 0..6 {
-                let e = r.answer.pose_errors[c][i].abs();
-                let h = tol[i].abs();
+            for (i, (e, h)) in r.answer.pose_errors[c].iter().zip(&tol).enumerate() {
+                let (e, h) = (e.abs(), h.abs());
                 if h == 0.0 {
                     if i < 3 {
                         pos_sum += e;

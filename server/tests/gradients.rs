@@ -252,8 +252,10 @@ fn look_at_gradient_matches_finite_differences() {
             let pose = kin.pose(ee);
             // Targets from inside the cone to well outside it.
             let ahead = pose * Point3::new(rng.uniform(-0.3, 0.3), rng.uniform(-0.3, 0.3), 0.6);
-            let mut goals = Goals::default();
-            goals.look_at = Some(ahead);
+            let goals = Goals {
+                look_at: Some(ahead),
+                ..Default::default()
+            };
             objective.set_tick(&goals, &[[0.0; MAX_DOF]; 3], 1.0 / 30.0);
             if check(
                 &mut objective,

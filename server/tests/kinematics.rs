@@ -138,7 +138,15 @@ fn third_party_arm_with_shared_torso_matches_pinocchio() {
 #[test]
 fn shipped_robots_hit_the_published_reference_poses() {
     // ROBOT_FACTS.md: independent of the fixtures.
-    let cases: [(&str, &str, &str, Vec<f64>, [f64; 3], f64); 3] = [
+    type Case = (
+        &'static str,
+        &'static str,
+        &'static str,
+        Vec<f64>,
+        [f64; 3],
+        f64,
+    );
+    let cases: [Case; 3] = [
         (
             "config/robots/ur5.urdf",
             "base_link",

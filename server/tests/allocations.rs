@@ -1,0 +1,137 @@
+//! `MotionGenerator::step` allocates nothing of ours.
+//!
+//! A counting global allocator records every allocation made on this thread while counting is
+//! on. optimization_engine 0.12's PANOC allocates exactly one `n`-float workspace per solve, for
+//! its local Lipschitz estimator (`LipschitzEstimator::new` in `lipschitz_estimator.rs`); that
+//! one allocation, of exactly `n · 8` bytes, is allowed and nothing else.
+
+mod common;
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::{Cell, RefCell};
+
+use common::{robot, ROBOTS};
+use nalgebra::Vector3;
+use rangedik::goals::{Goals, PoseGoal};
+use rangedik::kinematics::KinematicState;
+use rangedik::solver::MotionGenerator;
+
+struct Counting;
+
+thread_local! {
+    static COUNTING: Cell<bool> = const { Cell::new(false) };
+    static SIZES: RefCell<[usize; 64]> = const { RefCell::new([0; 64]) };
+    static COUNT: Cell<usize> = const { Cell::new(0) };
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        record(layout.size());
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: `ptr` came from `System.alloc` with this layout.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        record(new_size);
+        // SAFETY: as for `alloc`/`dealloc`.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+fn record(size: usize) {
+    // `try_with`: thread-locals may be gone during thread teardown.
+    let _ = COUNTING.try_with(|on| {
+        if on.get() {
+            on.set(false); // no recursion while recording
+            COUNT.with(|c| {
+                let k = c.get();
+                SIZES.with(|s| {
+                    if k < 64 {
+                        s.borrow_mut()[k] = size;
+                    }
+                });
+                c.set(k + 1);
+            });
+            on.set(true);
+        }
+    });
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+/// Runs `f` with counting on; returns the sizes of the allocations it made.
+fn allocations_of(f: impl FnOnce()) -> Vec<usize> {
+    COUNT.with(|c| c.set(0));
+    COUNTING.with(|on| on.set(true));
+    f();
+    COUNTING.with(|on| on.set(false));
+    let n = COUNT.with(Cell::get);
+    SIZES.with(|s| s.borrow()[..n.min(64)].to_vec())
+}
+
+#[test]
+fn step_allocates_only_panocs_lipschitz_workspace() {
+    for name in ROBOTS {
+        let robot = robot(name);
+        let n = robot.model.dof();
+        let mut kin = KinematicState::new(&robot.model);
+        kin.update(&robot.model, &robot.q0);
+        let start = *kin.pose(robot.model.chains[0].ee_link);
+        let goals: Vec<Goals> = (0..100)
+            .map(|k| {
+                let t = k as f64 * 0.006;
+                let p = start.translation.vector
+                    + Vector3::new(0.0, 0.1 * (t.cos() - 1.0), 0.1 * t.sin());
+                let q = start.rotation.as_ref();
+                Goals::pose(
+                    PoseGoal::with_tolerances(
+                        0,
+                        [p.x, p.y, p.z],
+                        [q.i, q.j, q.k, q.w],
+                        [0.0, 0.02, 0.0, 0.2, 0.2, f64::INFINITY],
+                    )
+                    .unwrap(),
+                )
+            })
+            .collect();
+        let mut generator = MotionGenerator::new(&robot);
+        let mut total_ticks = 0;
+        for g in &goals {
+            let sizes = allocations_of(|| {
+                let a = generator.step(g, 1.0 / 30.0).unwrap();
+                assert!(a.iterations < usize::MAX);
+            });
+            assert_eq!(
+                sizes,
+                vec![n * 8],
+                "{name}: step allocated {sizes:?} (allowed: one {n}-float PANOC workspace)"
+            );
+            total_ticks += 1;
+        }
+        // A rejected goal allocates nothing at all.
+        let mut bad = goals[0];
+        bad.poses[3] = bad.poses[0];
+        let sizes = allocations_of(|| {
+            assert!(generator.step(&bad, 1.0 / 30.0).is_err());
+        });
+        assert!(
+            sizes.is_empty(),
+            "{name}: a rejected step allocated {sizes:?}"
+        );
+        assert_eq!(total_ticks, 100);
+    }
+}
+
+#[test]
+fn the_counter_counts() {
+    // Guard against a test that cannot fail: a Vec allocation must be seen.
+    let sizes = allocations_of(|| {
+        let v: Vec<u64> = Vec::with_capacity(3);
+        std::hint::black_box(&v);
+    });
+    assert_eq!(sizes, vec![24]);
+}

@@ -1,0 +1,203 @@
+//! The `rangedik` binary's `fk` and `track` subcommands.
+
+mod common;
+
+use std::process::Command;
+
+use common::{assert_nearly_equal, root};
+
+fn rangedik(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_rangedik"))
+        .args(args)
+        .current_dir(root())
+        .output()
+        .expect("runs")
+}
+
+#[test]
+fn fk_on_a_third_party_urdf_matches_pinocchio() {
+    // Meshes, package:// paths, transmissions, gazebo tags: all ignored, not fatal.
+    let fixture: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(root().join("tests/fixtures/fk_third_party_right.json")).unwrap(),
+    )
+    .unwrap();
+    for sample in fixture["samples"].as_array().unwrap().iter().take(5) {
+        let q = sample["q"].to_string();
+        let out = rangedik(&[
+            "fk",
+            "--urdf",
+            "tests/data/third_party_arm.urdf",
+            "--base",
+            "base_link",
+            "--ee",
+            "right_tool",
+            "--q",
+            &q,
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let got: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+        for i in 0..3 {
+            assert_nearly_equal(
+                sample["position"][i].as_f64().unwrap(),
+                got["position"][i].as_f64().unwrap(),
+                0.0,
+                1e-9,
+                "position",
+            );
+        }
+        let (a, b) = (&sample["quaternion"], &got["quaternion"]);
+        let dot: f64 = (0..4)
+            .map(|i| a[i].as_f64().unwrap() * b[i].as_f64().unwrap())
+            .sum();
+        assert!((dot.abs() - 1.0).abs() < 1e-12, "quaternion {a} vs {b}");
+        let rows = got["jacobian"].as_array().unwrap();
+        assert_eq!(rows.len(), 6);
+        for r in 0..6 {
+            for c in 0..rows[r].as_array().unwrap().len() {
+                assert_nearly_equal(
+                    sample["jacobian"][r][c].as_f64().unwrap(),
+                    rows[r][c].as_f64().unwrap(),
+                    0.0,
+                    1e-9,
+                    "jacobian",
+                );
+            }
+        }
+        assert_nearly_equal(
+            sample["manipulability"].as_f64().unwrap(),
+            got["manipulability"].as_f64().unwrap(),
+            1e-9,
+            1e-12,
+            "manipulability",
+        );
+    }
+}
+
+#[test]
+fn fk_with_a_robot_config_and_clear_errors() {
+    let out = rangedik(&[
+        "fk",
+        "--robot",
+        "config/robots/ur5.toml",
+        "--q",
+        "[0, -1.5707963267948966, 1.5707963267948966, -1.5707963267948966, -1.5707963267948966, 0]",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let got: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_nearly_equal(0.4869, got["position"][0].as_f64().unwrap(), 0.0, 1e-9, "x");
+    assert_nearly_equal(
+        0.0811693,
+        got["manipulability"].as_f64().unwrap(),
+        1e-6,
+        0.0,
+        "manipulability",
+    );
+
+    let out = rangedik(&["fk", "--robot", "config/robots/ur5.toml", "--q", "[0, 1]"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--q has 2 values; the model has 6"));
+    let out = rangedik(&[
+        "fk",
+        "--urdf",
+        "tests/data/third_party_arm.urdf",
+        "--base",
+        "base_link",
+        "--ee",
+        "nope",
+        "--q",
+        "[]",
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("`nope`"));
+}
+
+#[test]
+fn track_writes_the_documented_csv() {
+    let dir = std::env::temp_dir().join(format!("rangedik-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out_csv = dir.join("out.csv");
+    let out = rangedik(&[
+        "track",
+        "--robot",
+        "config/robots/ur5.toml",
+        "--goals",
+        "config/examples/ur5_circle.csv",
+        "--out",
+        out_csv.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(summary["rows"], 300);
+    assert_eq!(summary["exceedances"], 0);
+    let csv = std::fs::read_to_string(&out_csv).unwrap();
+    let mut lines = csv.lines();
+    assert_eq!(
+        lines.next().unwrap(),
+        "t,q0,q1,q2,q3,q4,q5,solve_us,iterations,status,evaluations"
+    );
+    assert_eq!(lines.count(), 300);
+
+    // A malformed goal file names its line; a NaN goal row is rejected, not fatal.
+    let bad = dir.join("bad.csv");
+    std::fs::write(&bad, "t,x\n0,1,2\n").unwrap();
+    let out = rangedik(&[
+        "track",
+        "--robot",
+        "config/robots/ur5.toml",
+        "--goals",
+        bad.to_str().unwrap(),
+        "--out",
+        out_csv.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("line 2"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let nan = dir.join("nan.csv");
+    std::fs::write(
+        &nan,
+        "t,x,y,z,qx,qy,qz,qw,tol_x,tol_y,tol_z,tol_rx,tol_ry,tol_rz\n\
+         0,0.4869,0.10915,0.431859,-0.7071067811865476,0.7071067811865475,0,0,0,0,0,0,0,inf\n\
+         0.033333,NaN,0.10915,0.431859,-0.7071067811865476,0.7071067811865475,0,0,0,0,0,0,0,inf\n\
+         0.066667,0.4869,0.10915,0.431859,-0.7071067811865476,0.7071067811865475,0,0,0,0,0,0,0,inf\n",
+    )
+    .unwrap();
+    let out = rangedik(&[
+        "track",
+        "--robot",
+        "config/robots/ur5.toml",
+        "--goals",
+        nan.to_str().unwrap(),
+        "--out",
+        out_csv.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let csv = std::fs::read_to_string(&out_csv).unwrap();
+    let statuses: Vec<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(9).unwrap())
+        .collect();
+    assert_eq!(statuses[1], "rejected");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("non-finite"));
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -1,0 +1,265 @@
+//! The motion generator end to end: tracking with tolerances, joint limits, bad input.
+
+mod common;
+
+use common::{robot, root, Rng, ROBOTS};
+use nalgebra::{Isometry3, Vector3};
+use rangedik::goals::{DofRange, GoalError, Goals, PoseGoal};
+use rangedik::kinematics::KinematicState;
+use rangedik::robot::Robot;
+use rangedik::solver::{MotionGenerator, Status};
+use rangedik::track::{parse_goals, summarize, track};
+
+fn start_pose(robot: &Robot) -> Isometry3<f64> {
+    let mut kin = KinematicState::new(&robot.model);
+    kin.update(&robot.model, &robot.q0);
+    *kin.pose(robot.model.chains[0].ee_link)
+}
+
+/// A 0.1 m circle in the base y–z plane starting at `start`, one revolution per 5 s, at 30 Hz.
+fn circle(start: &Isometry3<f64>, tol: [f64; 6], ticks: usize) -> Vec<Goals> {
+    (0..ticks)
+        .map(|k| {
+            let theta = 2.0 * std::f64::consts::PI * (k as f64 / 30.0) / 5.0;
+            let p = start.translation.vector
+                + Vector3::new(0.0, 0.1 * (theta.cos() - 1.0), 0.1 * theta.sin());
+            let q = start.rotation.as_ref();
+            Goals::pose(
+                PoseGoal::with_tolerances(0, [p.x, p.y, p.z], [q.i, q.j, q.k, q.w], tol).unwrap(),
+            )
+        })
+        .collect()
+}
+
+fn assert_within_limits(robot: &Robot, q: &[f64], label: &str) {
+    for (v, x) in robot.model.vars.iter().zip(q) {
+        assert!(
+            x.is_finite() && *x >= v.lower && *x <= v.upper,
+            "{label}: {} = {x} outside [{}, {}]",
+            v.name,
+            v.lower,
+            v.upper
+        );
+    }
+}
+
+#[test]
+fn circle_with_mixed_tolerances_has_no_exceedances() {
+    for name in ["ur5", "sawyer"] {
+        let robot = robot(name);
+        let text =
+            std::fs::read_to_string(root().join(format!("config/examples/{name}_circle.csv")))
+                .unwrap();
+        let rows = parse_goals(&text, 1).unwrap();
+        assert_eq!(rows.len(), 300);
+        let mut generator = MotionGenerator::new(&robot);
+        let tracked = track(&mut generator, &rows);
+        let s = summarize(&tracked, &rows);
+        println!("{name} mixed tolerances: {s:?}");
+        assert_eq!(s.rejected, 0);
+        assert_eq!(s.exceedances, 0, "{name}: {s:?}");
+        for r in &tracked {
+            assert_within_limits(&robot, r.answer.joints(), name);
+            assert_ne!(r.answer.status, Status::NumericalFailure);
+        }
+    }
+}
+
+#[test]
+fn circle_with_strict_dofs_tracks_them_closely() {
+    // x and z exact, y ±2 cm, rotation exact about x and y, free about z (a marker on a board).
+    let tol = [0.0, 0.02, 0.0, 0.0, 0.0, f64::INFINITY];
+    for name in ["ur5", "sawyer"] {
+        let robot = robot(name);
+        let goals = circle(&start_pose(&robot), tol, 300);
+        let mut generator = MotionGenerator::new(&robot);
+        let (mut pos, mut rot, mut pos_max, mut rot_max, mut exceed) =
+            (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0);
+        for g in &goals {
+            let a = generator.step(g, 1.0 / 30.0).unwrap();
+            assert_within_limits(&robot, a.joints(), name);
+            let e = a.pose_errors[0];
+            for i in [0, 2] {
+                pos += e[i].abs();
+                pos_max = pos_max.max(e[i].abs());
+            }
+            for i in [3, 4] {
+                rot += e[i].abs();
+                rot_max = rot_max.max(e[i].abs());
+            }
+            if e[1].abs() > 0.02 + 1e-9 {
+                exceed += 1;
+            }
+        }
+        let (pos_mean, rot_mean) = (pos / 600.0, rot / 600.0);
+        println!(
+            "{name} strict DoFs: position mean {pos_mean:.2e} m max {pos_max:.2e} m, rotation mean {rot_mean:.2e} rad max {rot_max:.2e} rad"
+        );
+        assert_eq!(exceed, 0, "{name}: y tolerance exceeded");
+        // The Groove's pull makes strict DoFs sub-millimetre; bounds loose enough for any tuning
+        // that still tracks, tight enough to catch a broken task.
+        assert!(
+            pos_mean < 1e-3 && pos_max < 5e-3,
+            "{name}: position mean {pos_mean}, max {pos_max}"
+        );
+        assert!(
+            rot_mean < 1e-2 && rot_max < 5e-2,
+            "{name}: rotation mean {rot_mean}, max {rot_max}"
+        );
+    }
+}
+
+#[test]
+fn joint_limits_hold_for_unreachable_and_random_goals() {
+    for name in ROBOTS {
+        let robot = robot(name);
+        let mut generator = MotionGenerator::new(&robot);
+        let mut rng = Rng(31337);
+        for k in 0..150 {
+            // Far outside the workspace every third tick; random orientations.
+            let reach = if k % 3 == 0 { 3.0 } else { 0.8 };
+            let p = [
+                rng.uniform(-reach, reach),
+                rng.uniform(-reach, reach),
+                rng.uniform(-0.5, reach),
+            ];
+            let axis = Vector3::new(
+                rng.uniform(-1.0, 1.0),
+                rng.uniform(-1.0, 1.0),
+                rng.uniform(-1.0, 1.0),
+            );
+            let q = nalgebra::UnitQuaternion::from_scaled_axis(axis * 2.0);
+            let q = q.as_ref();
+            let goal = PoseGoal::with_tolerances(0, p, [q.i, q.j, q.k, q.w], [0.0; 6]).unwrap();
+            let a = generator.step(&Goals::pose(goal), 1.0 / 30.0).unwrap();
+            assert_within_limits(&robot, a.joints(), name);
+            assert!(a.loss.is_finite());
+        }
+    }
+}
+
+#[test]
+fn bad_input_is_rejected_and_changes_nothing() {
+    let robot = robot("ur5");
+    let start = start_pose(&robot);
+    let goals = circle(&start, [0.02, 0.02, 0.05, 0.2, 0.2, 0.2], 20);
+    let mut reference = MotionGenerator::new(&robot);
+    let mut tested = MotionGenerator::new(&robot);
+    let q = start.rotation.as_ref();
+    let p = start.translation.vector;
+    let bad: Vec<(Result<Goals, GoalError>, f64)> = vec![
+        (
+            PoseGoal::with_tolerances(0, [f64::NAN, p.y, p.z], [q.i, q.j, q.k, q.w], [0.0; 6])
+                .map(Goals::pose),
+            1.0 / 30.0,
+        ),
+        (
+            PoseGoal::with_tolerances(0, [p.x, p.y, p.z], [0.0, 0.0, 0.5, 0.5], [0.0; 6])
+                .map(Goals::pose),
+            1.0 / 30.0,
+        ),
+        (
+            PoseGoal::new(0, [p.x, p.y, p.z], [q.i, q.j, q.k, q.w], {
+                let mut r = [DofRange::EXACT; 6];
+                r[1] = DofRange {
+                    lower: 0.1,
+                    upper: -0.1,
+                    preferred: None,
+                };
+                r
+            })
+            .map(Goals::pose),
+            1.0 / 30.0,
+        ),
+        (Ok(goals[1]), 0.0),
+        (Ok(goals[1]), f64::NAN),
+        (Ok(goals[1]), -0.1),
+        (
+            Ok({
+                let mut g = goals[1];
+                g.poses[1] = g.poses[0];
+                g
+            }),
+            1.0 / 30.0,
+        ),
+        (
+            Ok({
+                let mut g = goals[1];
+                g.look_at = Some(nalgebra::Point3::new(1.0, 0.0, 0.0));
+                g
+            }),
+            1.0 / 30.0,
+        ),
+    ];
+    for (k, goal) in goals.iter().enumerate() {
+        let a = reference.step(goal, 1.0 / 30.0).unwrap();
+        // Every bad input before each good one: each must be an error and leave no trace.
+        for (i, (b, dt)) in bad.iter().enumerate() {
+            let result = b.and_then(|g| tested.step(&g, *dt));
+            assert!(result.is_err(), "bad input {i} at tick {k} was accepted");
+            assert_eq!(tested.rejected().status, Status::Rejected);
+        }
+        let b = tested.step(goal, 1.0 / 30.0).unwrap();
+        assert_eq!(
+            a.joints(),
+            b.joints(),
+            "tick {k}: a rejected input changed the state"
+        );
+    }
+    // Wrong DoF count and out-of-limit or NaN start configurations.
+    assert_eq!(
+        tested.reset(&[0.0; 5]),
+        Err(GoalError::WrongDof {
+            expected: 6,
+            got: 5
+        })
+    );
+    assert!(matches!(
+        tested.reset(&[0.0, 0.0, 10.0, 0.0, 0.0, 0.0]),
+        Err(GoalError::JointOutOfLimits { joint: 2, .. })
+    ));
+    assert!(matches!(
+        tested.reset(&[f64::NAN; 6]),
+        Err(GoalError::JointOutOfLimits { joint: 0, .. })
+    ));
+    assert_eq!(tested.q(), reference.q());
+}
+
+#[test]
+fn reset_restarts_from_rest_and_step_is_deterministic() {
+    let robot = robot("sawyer");
+    let goals = circle(&start_pose(&robot), [0.02, 0.02, 0.05, 0.2, 0.2, 0.2], 30);
+    let mut generator = MotionGenerator::new(&robot);
+    let first: Vec<Vec<f64>> = goals
+        .iter()
+        .map(|g| generator.step(g, 1.0 / 30.0).unwrap().joints().to_vec())
+        .collect();
+    generator.reset(&robot.q0).unwrap();
+    assert_eq!(generator.q(), &robot.q0[..]);
+    let second: Vec<Vec<f64>> = goals
+        .iter()
+        .map(|g| generator.step(g, 1.0 / 30.0).unwrap().joints().to_vec())
+        .collect();
+    assert_eq!(first, second);
+}
+
+#[test]
+fn time_budget_returns_the_best_iterate_in_time() {
+    let mut robot = robot("sawyer");
+    robot.solver.time_budget_us = 1.0; // far too short to converge
+    robot.solver.tolerance = 1e-12;
+    let goals = circle(&start_pose(&robot), [0.0; 6], 60);
+    let mut generator = MotionGenerator::new(&robot);
+    let mut budget = 0;
+    for g in &goals {
+        let a = generator.step(g, 1.0 / 30.0).unwrap();
+        assert_within_limits(&robot, a.joints(), "budget");
+        if a.status == Status::TimeBudget {
+            budget += 1;
+        }
+    }
+    assert!(
+        budget > 50,
+        "only {budget} of 60 ticks reported the time budget"
+    );
+}
