@@ -56,7 +56,7 @@ impl Default for Weights {
             velocity: 0.7,
             acceleration: 0.5,
             jerk: 0.3,
-            manipulability: 1.0,
+            manipulability: 0.1,
             self_collision: 0.01,
             look_at: 5.0,
             joint: 1.0,

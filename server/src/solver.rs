@@ -32,15 +32,19 @@ pub struct SolverSettings {
     pub time_budget_us: f64,
     /// L-BFGS memory length.
     pub lbfgs_memory: usize,
+    /// PANOC is restarted (up to [`MAX_RESTARTS`] solves a tick) while the unit-step projected
+    /// gradient `‖q − Π(q − ∇F)‖` is above this.
+    pub gradient_tolerance: f64,
 }
 
 impl Default for SolverSettings {
     fn default() -> Self {
         Self {
-            tolerance: 1e-6,
+            tolerance: 1e-4,
             max_iterations: 100,
             time_budget_us: 0.0,
             lbfgs_memory: 5,
+            gradient_tolerance: 1e-2,
         }
     }
 }
@@ -67,6 +71,13 @@ impl SolverSettings {
                 "solver.time_budget_us".into(),
                 self.time_budget_us.to_string(),
                 "must be finite and ≥ 0".into(),
+            ));
+        }
+        if !(self.gradient_tolerance.is_finite() && self.gradient_tolerance > 0.0) {
+            return Err((
+                "solver.gradient_tolerance".into(),
+                self.gradient_tolerance.to_string(),
+                "must be positive".into(),
             ));
         }
         if !(1..=64).contains(&self.lbfgs_memory) {
@@ -158,6 +169,9 @@ pub struct MotionGenerator {
     chains: usize,
     has_camera: bool,
 }
+
+/// The most PANOC solves per tick (see [`SolverSettings::gradient_tolerance`]).
+pub const MAX_RESTARTS: usize = 3;
 
 /// Tolerance for "an exact goal holds" in the answer's `goals_held`, position (m).
 pub const EXACT_POSITION_HOLDS: f64 = 1e-3;
@@ -270,38 +284,49 @@ impl MotionGenerator {
         self.objective.set_tick(goals, &self.history, dt);
 
         let mut u = self.history[0];
-        let result = {
-            let objective = RefCell::new(&mut self.objective);
-            let cost = |x: &[f64], c: &mut f64| {
-                *c = objective.borrow_mut().eval(x, None);
-                Ok(())
-            };
-            let gradient = |x: &[f64], g: &mut [f64]| {
-                objective.borrow_mut().eval(x, Some(g));
-                Ok(())
-            };
-            let bounds = Rectangle::new(Some(&self.lower), Some(&self.upper));
-            let problem = Problem::new(&bounds, gradient, cost);
-            let mut panoc = PANOCOptimizer::new(problem, &mut self.cache)
-                .with_tolerance(self.settings.tolerance)
-                .with_max_iter(self.settings.max_iterations);
-            if let Some(budget) = self.settings.budget() {
-                panoc = panoc.with_max_duration(budget);
+        // PANOC stops on ‖γ·FPR‖, and γ shrinks with the local Lipschitz estimate: on a stiff
+        // wall it can stop while the gradient is still large. Restart from its answer (a fresh
+        // estimate there) while the unit-step projected gradient says it is not done.
+        let mut iterations = 0;
+        let mut status = Status::NumericalFailure;
+        let mut grad = [0.0; MAX_DOF];
+        for _ in 0..MAX_RESTARTS {
+            let remaining = self.settings.max_iterations.saturating_sub(iterations);
+            if remaining == 0 {
+                status = Status::IterationCap;
+                break;
             }
-            panoc.solve(&mut u[..n])
-        };
-
-        let (status, iterations) = match result {
-            Ok(s) => {
-                let status = match s.exit_status() {
-                    ExitStatus::Converged => Status::Converged,
-                    ExitStatus::NotConvergedIterations => Status::IterationCap,
-                    ExitStatus::NotConvergedOutOfTime => Status::TimeBudget,
-                };
-                (status, s.iterations())
+            let budget = match self.settings.budget() {
+                Some(b) => match b.checked_sub(start.elapsed()) {
+                    Some(left) if !left.is_zero() => Some(left),
+                    _ => {
+                        status = Status::TimeBudget;
+                        break;
+                    }
+                },
+                None => None,
+            };
+            let before = u;
+            match self.solve_once(&mut u[..n], remaining, budget) {
+                Ok((s, it)) => {
+                    status = s;
+                    iterations += it;
+                }
+                Err(()) => {
+                    u = before;
+                    status = Status::NumericalFailure;
+                    break;
+                }
             }
-            Err(_) => (Status::NumericalFailure, 0),
-        };
+            if status != Status::Converged {
+                break;
+            }
+            self.objective.eval(&u[..n], Some(&mut grad[..n]));
+            if self.projected_gradient_norm(&u[..n], &grad[..n]) <= self.settings.gradient_tolerance
+            {
+                break;
+            }
+        }
         let status = if u[..n].iter().all(|v| v.is_finite()) {
             status
         } else {
@@ -329,6 +354,52 @@ impl MotionGenerator {
             pose_errors,
             goals_held,
         })
+    }
+
+    /// One PANOC solve from `u`, in place.
+    fn solve_once(
+        &mut self,
+        u: &mut [f64],
+        max_iterations: usize,
+        budget: Option<Duration>,
+    ) -> Result<(Status, usize), ()> {
+        let objective = RefCell::new(&mut self.objective);
+        let cost = |x: &[f64], c: &mut f64| {
+            *c = objective.borrow_mut().eval(x, None);
+            Ok(())
+        };
+        let gradient = |x: &[f64], g: &mut [f64]| {
+            objective.borrow_mut().eval(x, Some(g));
+            Ok(())
+        };
+        let bounds = Rectangle::new(Some(&self.lower), Some(&self.upper));
+        let problem = Problem::new(&bounds, gradient, cost);
+        let mut panoc = PANOCOptimizer::new(problem, &mut self.cache)
+            .with_tolerance(self.settings.tolerance)
+            .with_max_iter(max_iterations);
+        if let Some(budget) = budget {
+            panoc = panoc.with_max_duration(budget);
+        }
+        let s = panoc.solve(u).map_err(|_| ())?;
+        let status = match s.exit_status() {
+            ExitStatus::Converged => Status::Converged,
+            ExitStatus::NotConvergedIterations => Status::IterationCap,
+            ExitStatus::NotConvergedOutOfTime => Status::TimeBudget,
+        };
+        Ok((status, s.iterations()))
+    }
+
+    /// `‖u − Π(u − ∇F(u))‖`: zero exactly at a stationary point of the box-constrained problem.
+    fn projected_gradient_norm(&self, u: &[f64], grad: &[f64]) -> f64 {
+        u.iter()
+            .zip(grad)
+            .zip(self.lower.iter().zip(&self.upper))
+            .map(|((&x, &g), (&l, &h))| {
+                let d = x - (x - g).clamp(l, h);
+                d * d
+            })
+            .sum::<f64>()
+            .sqrt()
     }
 
     /// The answer for a rejected input: the current configuration, unchanged.

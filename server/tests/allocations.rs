@@ -3,7 +3,8 @@
 //! A counting global allocator records every allocation made on this thread while counting is
 //! on. optimization_engine 0.12's PANOC allocates exactly one `n`-float workspace per solve, for
 //! its local Lipschitz estimator (`LipschitzEstimator::new` in `lipschitz_estimator.rs`); that
-//! one allocation, of exactly `n · 8` bytes, is allowed and nothing else.
+//! allocation, of exactly `n · 8` bytes, once per PANOC solve (a tick runs at most
+//! `MAX_RESTARTS` solves), is allowed and nothing else.
 
 mod common;
 
@@ -14,7 +15,7 @@ use common::{robot, ROBOTS};
 use nalgebra::Vector3;
 use rangedik::goals::{Goals, PoseGoal};
 use rangedik::kinematics::KinematicState;
-use rangedik::solver::MotionGenerator;
+use rangedik::solver::{MotionGenerator, MAX_RESTARTS};
 
 struct Counting;
 
@@ -105,10 +106,9 @@ fn step_allocates_only_panocs_lipschitz_workspace() {
                 let a = generator.step(g, 1.0 / 30.0).unwrap();
                 assert!(a.iterations < usize::MAX);
             });
-            assert_eq!(
-                sizes,
-                vec![n * 8],
-                "{name}: step allocated {sizes:?} (allowed: one {n}-float PANOC workspace)"
+            assert!(
+                (1..=MAX_RESTARTS).contains(&sizes.len()) && sizes.iter().all(|&s| s == n * 8),
+                "{name}: step allocated {sizes:?} (allowed: one {n}-float PANOC workspace per solve)"
             );
             total_ticks += 1;
         }

@@ -1,19 +1,45 @@
+//! Tuning probe: tracks a 0.1 m circle (0.6 mm per tick) for 200 ticks and prints mean
+//! iterations, objective evaluations and solve time. Override settings from the environment:
+//! `TOL`, `GT` (gradient tolerance), `MEM`, and weights `WM`, `WJ`, `WA`, `WV`, `WC`.
+//!
+//! `cargo run --release -p rangedik --example tune -- sawyer` (from the workspace root).
+
 use rangedik::goals::{Goals, PoseGoal};
 use rangedik::kinematics::KinematicState;
 use rangedik::robot::Robot;
 use rangedik::solver::MotionGenerator;
 fn main() {
+    let env = |k: &str| {
+        std::env::var(k)
+            .ok()
+            .map(|v| v.parse::<f64>().expect("a number"))
+    };
     let name = std::env::args().nth(1).unwrap_or("ur5".into());
     let mut robot =
         Robot::load(std::path::Path::new(&format!("config/robots/{name}.toml"))).unwrap();
-    if let Ok(t) = std::env::var("TOL") {
-        robot.solver.tolerance = t.parse().unwrap();
+    if let Some(v) = env("TOL") {
+        robot.solver.tolerance = v;
     }
-    if let Ok(t) = std::env::var("WM") {
-        robot.tasks.weights.manipulability = t.parse().unwrap();
+    if let Some(v) = env("WM") {
+        robot.tasks.weights.manipulability = v;
     }
-    if let Ok(t) = std::env::var("MEM") {
-        robot.solver.lbfgs_memory = t.parse().unwrap();
+    if let Some(v) = env("WJ") {
+        robot.tasks.weights.jerk = v;
+    }
+    if let Some(v) = env("WA") {
+        robot.tasks.weights.acceleration = v;
+    }
+    if let Some(v) = env("WV") {
+        robot.tasks.weights.velocity = v;
+    }
+    if let Some(v) = env("WC") {
+        robot.tasks.weights.self_collision = v;
+    }
+    if let Some(v) = env("GT") {
+        robot.solver.gradient_tolerance = v;
+    }
+    if let Some(v) = env("MEM") {
+        robot.solver.lbfgs_memory = v as usize;
     }
     let (mut it, mut ev, mut tm) = (0, 0, 0.0);
     let mut kin = KinematicState::new(&robot.model);
