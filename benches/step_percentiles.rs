@@ -1,0 +1,79 @@
+//! Per-tick latency percentiles of `MotionGenerator::step`, the figure criterion's means hide.
+//!
+//! Tracks a goal moving 0.6 mm per tick along a 0.1 m circle (tolerances 0.02, 0.02, 0.05 m,
+//! 0.2, 0.2, 0.2 rad) with the full task set, for 20 000 ticks per robot after 200 warm-up
+//! ticks, and prints p50 / p90 / p99 / p99.9 / max of the wall time per step, with the mean
+//! iterations and objective evaluations.
+//!
+//! Run: `cargo bench -p rangedik --bench step_percentiles`.
+
+use std::path::Path;
+use std::time::Instant;
+
+use nalgebra::Vector3;
+use rangedik::goals::{Goals, PoseGoal};
+use rangedik::kinematics::KinematicState;
+use rangedik::robot::Robot;
+use rangedik::solver::MotionGenerator;
+
+const TICKS: usize = 20_000;
+const WARM_UP: usize = 200;
+
+fn main() {
+    // `cargo bench` passes `--bench`; anything else that is not a flag picks robots.
+    let picked: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with('-')).collect();
+    for name in ["ur5", "sawyer", "panda"] {
+        if !picked.is_empty() && !picked.iter().any(|p| p == name) {
+            continue;
+        }
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../config/robots/{name}.toml"));
+        let robot = Robot::load(&path).expect("shipped robot");
+        let mut kin = KinematicState::new(&robot.model);
+        kin.update(&robot.model, &robot.q0);
+        let start = *kin.pose(robot.model.chains[0].ee_link);
+        let goal = |k: usize| {
+            let theta = 0.006 * k as f64;
+            let p = start.translation.vector
+                + Vector3::new(0.0, 0.1 * (theta.cos() - 1.0), 0.1 * theta.sin());
+            let q = start.rotation.as_ref();
+            Goals::pose(
+                PoseGoal::with_tolerances(
+                    0,
+                    [p.x, p.y, p.z],
+                    [q.i, q.j, q.k, q.w],
+                    [0.02, 0.02, 0.05, 0.2, 0.2, 0.2],
+                )
+                .expect("valid goal"),
+            )
+        };
+        let mut generator = MotionGenerator::new(&robot);
+        for k in 0..WARM_UP {
+            generator.step(&goal(k), 1.0 / 30.0).expect("step");
+        }
+        let mut times = Vec::with_capacity(TICKS);
+        let (mut iterations, mut evaluations) = (0usize, 0u64);
+        for k in WARM_UP..WARM_UP + TICKS {
+            let g = goal(k);
+            let t0 = Instant::now();
+            let a = generator.step(&g, 1.0 / 30.0).expect("step");
+            times.push(t0.elapsed().as_secs_f64() * 1e6);
+            iterations += a.iterations;
+            evaluations += a.evaluations;
+        }
+        times.sort_by(f64::total_cmp);
+        let p = |q: f64| times[((times.len() - 1) as f64 * q).round() as usize];
+        println!(
+            "{name:7} step: p50 {:7.1} µs  p90 {:7.1}  p99 {:7.1}  p99.9 {:7.1}  max {:7.1}   \
+             mean iterations {:.2}, evaluations {:.1} ({} DoF, {} capsule pairs)",
+            p(0.5),
+            p(0.9),
+            p(0.99),
+            p(0.999),
+            times[times.len() - 1],
+            iterations as f64 / TICKS as f64,
+            evaluations as f64 / TICKS as f64,
+            robot.model.dof(),
+            robot.collision_pairs.len(),
+        );
+    }
+}
