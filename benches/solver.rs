@@ -8,12 +8,13 @@ use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use rangedik::goals::{Goals, PoseGoal};
+use rangedik::goals::Goals;
 use rangedik::kinematics::{Jacobian, KinematicState};
 use rangedik::model::MAX_DOF;
 use rangedik::objective::Objective;
 use rangedik::robot::Robot;
 use rangedik::solver::MotionGenerator;
+use rangedik::track::circle_goal;
 
 fn robot(name: &str) -> Robot {
     let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../config/robots/{name}.toml"));
@@ -22,19 +23,13 @@ fn robot(name: &str) -> Robot {
 
 /// The goal at tick `k`: the start pose moved 0.6 mm per tick along a 0.1 m circle in y–z.
 fn moving_goal(start: &nalgebra::Isometry3<f64>, k: usize) -> Goals {
-    let step = 0.0006 / 0.1; // rad of circle per tick
-    let theta = step * k as f64;
-    let p = start.translation.vector
-        + nalgebra::Vector3::new(0.0, 0.1 * (theta.cos() - 1.0), 0.1 * theta.sin());
-    let q = start.rotation.as_ref();
-    let pose = PoseGoal::with_tolerances(
-        0,
-        [p.x, p.y, p.z],
-        [q.i, q.j, q.k, q.w],
+    circle_goal(
+        start,
+        0.1,
+        0.0006 / 0.1,
         [0.02, 0.02, 0.05, 0.2, 0.2, 0.2],
+        k,
     )
-    .expect("valid goal");
-    Goals::pose(pose)
 }
 
 fn benches(c: &mut Criterion) {

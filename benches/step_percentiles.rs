@@ -10,42 +10,31 @@
 use std::path::Path;
 use std::time::Instant;
 
-use nalgebra::Vector3;
-use rangedik::goals::{Goals, PoseGoal};
 use rangedik::kinematics::KinematicState;
 use rangedik::robot::Robot;
 use rangedik::solver::MotionGenerator;
+use rangedik::track::circle_goal;
 
 const TICKS: usize = 20_000;
 const WARM_UP: usize = 200;
 
 fn main() {
     // `cargo bench` passes `--bench`; anything else that is not a flag picks robots.
-    let picked: Vec<String> = std::env::args().skip(1).filter(|a| !a.starts_with('-')).collect();
+    let picked: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| !a.starts_with('-'))
+        .collect();
     for name in ["ur5", "sawyer", "panda"] {
         if !picked.is_empty() && !picked.iter().any(|p| p == name) {
             continue;
         }
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../config/robots/{name}.toml"));
+        let path =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../config/robots/{name}.toml"));
         let robot = Robot::load(&path).expect("shipped robot");
         let mut kin = KinematicState::new(&robot.model);
         kin.update(&robot.model, &robot.q0);
         let start = *kin.pose(robot.model.chains[0].ee_link);
-        let goal = |k: usize| {
-            let theta = 0.006 * k as f64;
-            let p = start.translation.vector
-                + Vector3::new(0.0, 0.1 * (theta.cos() - 1.0), 0.1 * theta.sin());
-            let q = start.rotation.as_ref();
-            Goals::pose(
-                PoseGoal::with_tolerances(
-                    0,
-                    [p.x, p.y, p.z],
-                    [q.i, q.j, q.k, q.w],
-                    [0.02, 0.02, 0.05, 0.2, 0.2, 0.2],
-                )
-                .expect("valid goal"),
-            )
-        };
+        let goal = |k: usize| circle_goal(&start, 0.1, 0.006, [0.02, 0.02, 0.05, 0.2, 0.2, 0.2], k);
         let mut generator = MotionGenerator::new(&robot);
         for k in 0..WARM_UP {
             generator.step(&goal(k), 1.0 / 30.0).expect("step");

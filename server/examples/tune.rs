@@ -4,10 +4,10 @@
 //!
 //! `cargo run --release -p rangedik --example tune -- sawyer` (from the workspace root).
 
-use rangedik::goals::{Goals, PoseGoal};
 use rangedik::kinematics::KinematicState;
 use rangedik::robot::Robot;
 use rangedik::solver::MotionGenerator;
+use rangedik::track::circle_goal;
 fn main() {
     let env = |k: &str| {
         std::env::var(k)
@@ -47,18 +47,8 @@ fn main() {
     let start = *kin.pose(robot.model.chains[0].ee_link);
     let mut g = MotionGenerator::new(&robot);
     for k in 1..200 {
-        let theta = 0.006 * k as f64;
-        let p = start.translation.vector
-            + nalgebra::Vector3::new(0.0, 0.1 * (theta.cos() - 1.0), 0.1 * theta.sin());
-        let q = start.rotation.as_ref();
-        let goal = PoseGoal::with_tolerances(
-            0,
-            [p.x, p.y, p.z],
-            [q.i, q.j, q.k, q.w],
-            [0.02, 0.02, 0.05, 0.2, 0.2, 0.2],
-        )
-        .unwrap();
-        let a = g.step(&Goals::pose(goal), 1.0 / 30.0).unwrap();
+        let goal = circle_goal(&start, 0.1, 0.006, [0.02, 0.02, 0.05, 0.2, 0.2, 0.2], k);
+        let a = g.step(&goal, 1.0 / 30.0).unwrap();
         it += a.iterations;
         ev += a.evaluations;
         tm += a.solve_time.as_secs_f64() * 1e6;

@@ -12,10 +12,10 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::{Cell, RefCell};
 
 use common::{robot, ROBOTS};
-use nalgebra::Vector3;
-use rangedik::goals::{Goals, PoseGoal};
+use rangedik::goals::Goals;
 use rangedik::kinematics::KinematicState;
 use rangedik::solver::{MotionGenerator, MAX_RESTARTS};
+use rangedik::track::circle_goal;
 
 struct Counting;
 
@@ -82,22 +82,9 @@ fn step_allocates_only_panocs_lipschitz_workspace() {
         let mut kin = KinematicState::new(&robot.model);
         kin.update(&robot.model, &robot.q0);
         let start = *kin.pose(robot.model.chains[0].ee_link);
+        let tol = [0.0, 0.02, 0.0, 0.2, 0.2, f64::INFINITY];
         let goals: Vec<Goals> = (0..100)
-            .map(|k| {
-                let t = k as f64 * 0.006;
-                let p = start.translation.vector
-                    + Vector3::new(0.0, 0.1 * (t.cos() - 1.0), 0.1 * t.sin());
-                let q = start.rotation.as_ref();
-                Goals::pose(
-                    PoseGoal::with_tolerances(
-                        0,
-                        [p.x, p.y, p.z],
-                        [q.i, q.j, q.k, q.w],
-                        [0.0, 0.02, 0.0, 0.2, 0.2, f64::INFINITY],
-                    )
-                    .unwrap(),
-                )
-            })
+            .map(|k| circle_goal(&start, 0.1, 0.006, tol, k))
             .collect();
         let mut generator = MotionGenerator::new(&robot);
         let mut total_ticks = 0;

@@ -8,7 +8,7 @@ use rangedik::goals::{DofRange, GoalError, Goals, PoseGoal};
 use rangedik::kinematics::KinematicState;
 use rangedik::robot::Robot;
 use rangedik::solver::{MotionGenerator, Status};
-use rangedik::track::{parse_goals, summarize, track};
+use rangedik::track::{circle_goal, parse_goals, summarize, track};
 
 fn start_pose(robot: &Robot) -> Isometry3<f64> {
     let mut kin = KinematicState::new(&robot.model);
@@ -18,16 +18,9 @@ fn start_pose(robot: &Robot) -> Isometry3<f64> {
 
 /// A 0.1 m circle in the base y–z plane starting at `start`, one revolution per 5 s, at 30 Hz.
 fn circle(start: &Isometry3<f64>, tol: [f64; 6], ticks: usize) -> Vec<Goals> {
+    let step = 2.0 * std::f64::consts::PI / (5.0 * 30.0);
     (0..ticks)
-        .map(|k| {
-            let theta = 2.0 * std::f64::consts::PI * (k as f64 / 30.0) / 5.0;
-            let p = start.translation.vector
-                + Vector3::new(0.0, 0.1 * (theta.cos() - 1.0), 0.1 * theta.sin());
-            let q = start.rotation.as_ref();
-            Goals::pose(
-                PoseGoal::with_tolerances(0, [p.x, p.y, p.z], [q.i, q.j, q.k, q.w], tol).unwrap(),
-            )
-        })
+        .map(|k| circle_goal(start, 0.1, step, tol, k))
         .collect()
 }
 
