@@ -56,7 +56,7 @@ impl Default for Weights {
             velocity: 0.7,
             acceleration: 0.5,
             jerk: 0.3,
-            manipulability: 0.1,
+            manipulability: 1.0,
             self_collision: 0.01,
             look_at: 5.0,
             joint: 1.0,
@@ -97,7 +97,12 @@ impl Default for LossSettings {
             velocity: g,
             acceleration: g,
             jerk: g,
-            manipulability: g,
+            // The authors' manipulability Groove is wide and shallow: c = 0.5, a2 = 0.1.
+            manipulability: LossParams {
+                c: 0.5,
+                a2: 0.1,
+                ..g
+            },
             self_collision: LossParams {
                 one_sided_width: 0.05,
                 ..g

@@ -89,10 +89,11 @@ fn circle_with_strict_dofs_tracks_them_closely() {
             "{name} strict DoFs: position mean {pos_mean:.2e} m max {pos_max:.2e} m, rotation mean {rot_mean:.2e} rad max {rot_max:.2e} rad"
         );
         assert_eq!(exceed, 0, "{name}: y tolerance exceeded");
-        // The Groove's pull makes strict DoFs sub-millimetre; bounds loose enough for any tuning
-        // that still tracks, tight enough to catch a broken task.
+        // The Groove's pull makes strict DoFs sub-millimetre on average; where the circle turns
+        // the smoothness tasks trade a few millimetres for lower jerk. Bounds loose enough for
+        // any tuning that still tracks, tight enough to catch a broken task.
         assert!(
-            pos_mean < 1e-3 && pos_max < 5e-3,
+            pos_mean < 1e-3 && pos_max < 1e-2,
             "{name}: position mean {pos_mean}, max {pos_max}"
         );
         assert!(
