@@ -5,7 +5,7 @@
 
 use std::sync::Arc;
 
-use nalgebra::Point3;
+use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::goals::{Goals, MAX_CHAINS};
@@ -15,9 +15,7 @@ use crate::model::{RobotModel, MAX_DOF};
 use crate::robot::Robot;
 use crate::tasks::look_at::{look_at_angle, Camera};
 use crate::tasks::manipulability::{manipulability, manipulability_and_gradient};
-use crate::tasks::pose::{
-    position_error, position_error_jacobian, rotation_error, rotation_error_jacobian,
-};
+use crate::tasks::pose::{left_jacobian_inverse, position_error, rotation_error};
 use crate::tasks::self_collision::{
     add_distance_gradient, capsule_distance, placed_distance, Capsule, PlacedCapsule,
 };
@@ -375,28 +373,29 @@ impl Objective {
                 let pose = self.kin.pose(chain.ee_link);
                 let ep = position_error(pose, &goal.position, &goal.orientation);
                 let er = rotation_error(&pose.rotation, &goal.orientation);
-                let jp =
-                    with_grad.then(|| position_error_jacobian(&self.jacobian, &goal.orientation));
-                let jr = with_grad
-                    .then(|| rotation_error_jacobian(&self.jacobian, &goal.orientation, &er));
+                // Loss slopes per DoF, then one pass over the chain's columns:
+                // ∂/∂q_j Σ_i w f_i(e_i) = (R_g · w f'_p) · Jv_j + (R_g J_l⁻ᵀ(e_r) · w f'_r) · Jω_j.
+                let mut dp = Vector3::zeros();
+                let mut dr = Vector3::zeros();
                 for i in 0..3 {
                     if goal.position_goals[i].is_active() {
                         let (f, df) = goal.position_goals[i].eval(ep[i], &s.losses.position);
                         total += add(|p| &mut p.position, w.position * f);
-                        if let Some(jp) = &jp {
-                            for (j, g) in grad.iter_mut().enumerate() {
-                                *g += w.position * df * jp[(i, j)];
-                            }
-                        }
+                        dp[i] = w.position * df;
                     }
                     if goal.rotation_goals[i].is_active() {
                         let (f, df) = goal.rotation_goals[i].eval(er[i], &s.losses.rotation);
                         total += add(|p| &mut p.rotation, w.rotation * f);
-                        if let Some(jr) = &jr {
-                            for (j, g) in grad.iter_mut().enumerate() {
-                                *g += w.rotation * df * jr[(i, j)];
-                            }
-                        }
+                        dr[i] = w.rotation * df;
+                    }
+                }
+                if with_grad {
+                    let a = goal.orientation * dp;
+                    let b = goal.orientation * (left_jacobian_inverse(&er).transpose() * dr);
+                    for &j in &chain.vars {
+                        let lin = self.jacobian.fixed_view::<3, 1>(0, j);
+                        let ang = self.jacobian.fixed_view::<3, 1>(3, j);
+                        grad[j] += a.dot(&lin) + b.dot(&ang);
                     }
                 }
             }

@@ -2,7 +2,7 @@
 //! `∂m/∂q_i = m · tr(A⁻¹ (∂J/∂q_i) Jᵀ) = m · ⟨∂J/∂q_i, A⁻¹ J⟩_F`, `A = J Jᵀ`,
 //! with the kinematic Hessian `∂J/∂q_i` of the geometric Jacobian.
 
-use nalgebra::{Matrix6, Vector3};
+use nalgebra::{Matrix6, Vector3, Vector6};
 
 use crate::kinematics::{Jacobian, KinematicState};
 use crate::model::{Chain, MAX_DOF};
@@ -37,7 +37,12 @@ pub fn manipulability_and_gradient(
     grad: &mut [f64],
 ) -> f64 {
     grad.iter_mut().for_each(|g| *g = 0.0);
-    let a: Matrix6<f64> = jacobian * jacobian.transpose();
+    // A = J Jᵀ over the chain's columns only (the others are zero).
+    let mut a = Matrix6::<f64>::zeros();
+    for &j in &chain.vars {
+        let c = jacobian.fixed_view::<6, 1>(0, j);
+        a.ger(1.0, &c, &c, 1.0);
+    }
     let Some(chol) = a.cholesky() else {
         return 0.0;
     };
@@ -48,9 +53,8 @@ pub fn manipulability_and_gradient(
     if m * m < SINGULAR_DET {
         return 0.0;
     }
-    // X = A⁻¹ J, so tr(A⁻¹ ∂J Jᵀ) = Σ ∂J ⊙ X.
-    let x: nalgebra::SMatrix<f64, 6, MAX_DOF> = chol.solve(jacobian);
-    // The chain's columns, in ancestry order (chain variables are numbered base to tip).
+    // X = A⁻¹ J, so tr(A⁻¹ ∂J Jᵀ) = Σ ∂J ⊙ X; the chain's columns, in ancestry order (chain
+    // variables are numbered base to tip).
     let k = chain.vars.len();
     let mut jv = [Vector3::zeros(); MAX_DOF];
     let mut xl = [Vector3::zeros(); MAX_DOF];
@@ -58,9 +62,11 @@ pub fn manipulability_and_gradient(
     let mut z = [Vector3::zeros(); MAX_DOF];
     let mut revolute = [false; MAX_DOF];
     for (p, &j) in chain.vars.iter().enumerate() {
-        jv[p] = jacobian.fixed_view::<3, 1>(0, j).into_owned();
-        xl[p] = x.fixed_view::<3, 1>(0, j).into_owned();
-        xa[p] = x.fixed_view::<3, 1>(3, j).into_owned();
+        let column: Vector6<f64> = jacobian.fixed_view::<6, 1>(0, j).into_owned();
+        let x = chol.solve(&column);
+        jv[p] = column.fixed_rows::<3>(0).into_owned();
+        xl[p] = x.fixed_rows::<3>(0).into_owned();
+        xa[p] = x.fixed_rows::<3>(3).into_owned();
         z[p] = kin.axes[j];
         revolute[p] = !kin.is_prismatic(j);
     }

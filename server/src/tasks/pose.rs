@@ -5,8 +5,6 @@
 
 use nalgebra::{Isometry3, Matrix3, UnitQuaternion, Vector3};
 
-use crate::kinematics::Jacobian;
-
 /// Position error of `pose` in the goal frame: `R_gᵀ (p − p_g)`.
 #[inline]
 pub fn position_error(
@@ -63,27 +61,6 @@ pub fn left_jacobian_inverse(phi: &Vector3<f64>) -> Matrix3<f64> {
     };
     let s = skew(phi);
     Matrix3::identity() - s * 0.5 + s * s * k
-}
-
-/// Rows of `∂χ_P/∂q` (3 × MAX_DOF, goal frame) from the end effector's Jacobian.
-#[inline]
-pub fn position_error_jacobian(
-    jacobian: &Jacobian,
-    goal_rotation: &UnitQuaternion<f64>,
-) -> nalgebra::SMatrix<f64, 3, { crate::model::MAX_DOF }> {
-    let rg_t = goal_rotation.to_rotation_matrix().into_inner().transpose();
-    rg_t * jacobian.fixed_rows::<3>(0)
-}
-
-/// Rows of `∂χ_R/∂q` (3 × MAX_DOF) from the end effector's Jacobian and the current error.
-#[inline]
-pub fn rotation_error_jacobian(
-    jacobian: &Jacobian,
-    goal_rotation: &UnitQuaternion<f64>,
-    error: &Vector3<f64>,
-) -> nalgebra::SMatrix<f64, 3, { crate::model::MAX_DOF }> {
-    let rg_t = goal_rotation.to_rotation_matrix().into_inner().transpose();
-    (left_jacobian_inverse(error) * rg_t) * jacobian.fixed_rows::<3>(3)
 }
 
 #[cfg(test)]
