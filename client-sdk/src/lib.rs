@@ -1,2 +1,5 @@
-//! Client SDK for the rangedik daemon (wire protocol and session API; see issue 3).
+//! Client SDK for the rangedik daemon: the wire protocol ([`protocol`]) and, with the daemon,
+//! the session API.
 #![deny(missing_docs)]
+
+pub mod protocol;
