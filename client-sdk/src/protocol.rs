@@ -260,6 +260,34 @@ impl Answer {
     }
 }
 
+/// A session's telemetry, published on its telemetry service about every 100 ms.
+#[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
+#[repr(C)]
+#[type_name("rangedik::Telemetry.v1")]
+pub struct Telemetry {
+    /// [`PROTOCOL_VERSION`].
+    pub protocol_version: u32,
+    /// Zero.
+    pub reserved: u32,
+    /// The session.
+    pub session: u64,
+    /// Answers sent since the session opened.
+    pub answers: u64,
+    /// Answers that left after the latency budget.
+    pub deadline_misses: u64,
+    /// Answers per [`Status`] (index = status value).
+    pub status_counts: [u64; 5],
+    /// Receive-to-send time percentiles over the session so far (ns, histogram bucket upper
+    /// edges: 1 µs resolution below 100 µs, 10 µs below 1 ms, 100 µs below 10 ms).
+    pub latency_p50_ns: u64,
+    /// 99th percentile (ns).
+    pub latency_p99_ns: u64,
+    /// Largest (ns).
+    pub latency_max_ns: u64,
+    /// Weighted loss per task at the last answer, in [`Task`] order.
+    pub task_losses: [f64; 9],
+}
+
 /// A task kind, for run-time reconfiguration.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Task {
@@ -308,8 +336,8 @@ pub enum Change {
     Weight(Task, f64),
     /// A task's loss parameters.
     Loss(Task, LossParams),
-    /// The smoothness tasks' reference tick (s).
-    TimeScale(f64),
+    /// The time step assumed for the first update after a reset (s).
+    NominalDt(f64),
     /// The look-at cone half-angle (rad).
     LookAtCone(f64),
     /// The manipulability goal value.
@@ -502,11 +530,15 @@ mod tests {
 
     fn bytes_of<T: Copy>(v: &T) -> Vec<u8> {
         // SAFETY: T is a #[repr(C)] plain-data wire type; we read its bytes only.
-        unsafe { core::slice::from_raw_parts((v as *const T).cast::<u8>(), size_of::<T>()).to_vec() }
+        unsafe {
+            core::slice::from_raw_parts((v as *const T).cast::<u8>(), size_of::<T>()).to_vec()
+        }
     }
 
     fn fnv1a(bytes: &[u8]) -> u64 {
-        bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3))
+        bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+            (h ^ u64::from(b)).wrapping_mul(0x0000_0100_0000_01b3)
+        })
     }
 
     #[test]
@@ -514,21 +546,29 @@ mod tests {
         let mut update = GoalUpdate::new(7, 6);
         update.sequence = 42;
         update.timestamp_ns = 1_000_000;
-        update.chains[0] = ChainGoal::with_tolerances([0.4, 0.1, 0.4], [0.0, 1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 0.1, 0.1, f64::INFINITY]);
+        update.chains[0] = ChainGoal::with_tolerances(
+            [0.4, 0.1, 0.4],
+            [0.0, 1.0, 0.0, 0.0],
+            [0.0, 0.0, 0.0, 0.1, 0.1, f64::INFINITY],
+        );
         let bytes = bytes_of(&update);
         // Header: version 1, flags 0, session 7, sequence 42, timestamp 1e6 ns, dof 6, mask 0.
         assert_eq!(
             &bytes[..40],
             &[
-                1, 0, 0, 0, 0, 0, 0, 0, 7, 0, 0, 0, 0, 0, 0, 0, 42, 0, 0, 0, 0, 0, 0, 0, 0x40, 0x42, 0x0f, 0, 0, 0,
-                0, 0, 6, 0, 0, 0, 0, 0, 0, 0
+                1, 0, 0, 0, 0, 0, 0, 0, 7, 0, 0, 0, 0, 0, 0, 0, 42, 0, 0, 0, 0, 0, 0, 0, 0x40,
+                0x42, 0x0f, 0, 0, 0, 0, 0, 6, 0, 0, 0, 0, 0, 0, 0
             ]
         );
         // First chain's x = 0.4 (IEEE 754 little endian) and its `active` byte.
         assert_eq!(&bytes[40..48], &0.4f64.to_le_bytes());
         assert_eq!(bytes[40 + 200], 1);
         // The whole message, pinned by hash: a change here is a protocol version bump.
-        assert_eq!(fnv1a(&bytes), 0xc97a_f5b0_08d4_d19a, "GoalUpdate layout changed: bump PROTOCOL_VERSION");
+        assert_eq!(
+            fnv1a(&bytes),
+            0xc97a_f5b0_08d4_d19a,
+            "GoalUpdate layout changed: bump PROTOCOL_VERSION"
+        );
 
         let mut answer = Answer {
             protocol_version: PROTOCOL_VERSION,
@@ -551,27 +591,56 @@ mod tests {
         let bytes = bytes_of(&answer);
         assert_eq!(&bytes[..8], &[1, 0, 0, 0, 2, 0, 0, 0]);
         assert_eq!(&bytes[152..160], &[6, 0, 0, 0, 3, 0, 0, 0]);
-        assert_eq!(fnv1a(&bytes), 0x003e_6a68_b179_a38e, "Answer layout changed: bump PROTOCOL_VERSION");
+        assert_eq!(
+            fnv1a(&bytes),
+            0x003e_6a68_b179_a38e,
+            "Answer layout changed: bump PROTOCOL_VERSION"
+        );
     }
 
     #[test]
     fn golden_control_bytes() {
-        let open = ControlRequest::OpenSession { protocol_version: 1, robot: "ur5".into(), q0: None };
+        let open = ControlRequest::OpenSession {
+            protocol_version: 1,
+            robot: "ur5".into(),
+            q0: None,
+        };
         assert_eq!(encode(&open), vec![1, 1, 3, b'u', b'r', b'5', 0]);
-        assert_eq!(encode(&ControlRequest::Close { session: 300 }), vec![4, 251, 44, 1]);
+        assert_eq!(
+            encode(&ControlRequest::Close { session: 300 }),
+            vec![4, 251, 44, 1]
+        );
     }
 
     #[test]
     fn decode_rejects_trailing_oversize_and_garbage() {
         let mut bytes = encode(&ControlRequest::ListRobots);
-        assert_eq!(decode::<ControlRequest>(&bytes), Ok(ControlRequest::ListRobots));
+        assert_eq!(
+            decode::<ControlRequest>(&bytes),
+            Ok(ControlRequest::ListRobots)
+        );
         bytes.push(0);
-        assert_eq!(decode::<ControlRequest>(&bytes), Err(DecodeError::TrailingBytes(1)));
-        assert_eq!(decode::<ControlRequest>(&vec![0; MAX_CONTROL_BYTES + 1]), Err(DecodeError::Oversize(MAX_CONTROL_BYTES + 1)));
-        assert!(matches!(decode::<ControlRequest>(&[200, 1, 2]), Err(DecodeError::Malformed(_))));
-        assert!(matches!(decode::<ControlRequest>(&[]), Err(DecodeError::Malformed(_))));
+        assert_eq!(
+            decode::<ControlRequest>(&bytes),
+            Err(DecodeError::TrailingBytes(1))
+        );
+        assert_eq!(
+            decode::<ControlRequest>(&vec![0; MAX_CONTROL_BYTES + 1]),
+            Err(DecodeError::Oversize(MAX_CONTROL_BYTES + 1))
+        );
+        assert!(matches!(
+            decode::<ControlRequest>(&[200, 1, 2]),
+            Err(DecodeError::Malformed(_))
+        ));
+        assert!(matches!(
+            decode::<ControlRequest>(&[]),
+            Err(DecodeError::Malformed(_))
+        ));
         // A string length claiming more than the limit is refused without allocating it.
-        assert!(matches!(decode::<ControlRequest>(&[1, 1, 252, 255, 255, 255, 0x7f]), Err(DecodeError::Malformed(_))));
+        assert!(matches!(
+            decode::<ControlRequest>(&[1, 1, 252, 255, 255, 255, 0x7f]),
+            Err(DecodeError::Malformed(_))
+        ));
     }
 
     proptest::proptest! {

@@ -2,7 +2,8 @@
 //! generator.
 //!
 //! The math — [`model`], [`kinematics`], [`losses`], [`tasks`], [`objective`], [`solver`] —
-//! imports no IPC and allocates nothing per tick after construction.
+//! imports no IPC and allocates nothing per tick after construction; [`daemon`] serves it over
+//! iceoryx2.
 //!
 //! ```no_run
 //! use rangedik::{goals::{Goals, PoseGoal}, robot::Robot, solver::MotionGenerator};
@@ -14,6 +15,7 @@
 //! println!("{:?} {:?}", answer.joints(), answer.status);
 //! ```
 
+pub mod daemon;
 pub mod goals;
 pub mod kinematics;
 pub mod losses;

@@ -1,4 +1,4 @@
-//! The `rangedik` command: `fk`, `track` (and, with the daemon, `serve`).
+//! The `rangedik` command: `serve` (the daemon), `fk`, `track`.
 
 use std::path::PathBuf;
 
@@ -24,6 +24,15 @@ struct Cli {
 
 #[derive(Subcommand)]
 enum Command {
+    /// Run the daemon: RangedIK sessions over iceoryx2 (without --config: the embedded UR5).
+    Serve {
+        /// Daemon config TOML (service prefix, robots, budget, wait strategy, CPUs, log level).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Override the config's service prefix.
+        #[arg(long)]
+        prefix: Option<String>,
+    },
     /// Forward kinematics, Jacobian and manipulability of one chain, as JSON.
     Fk {
         /// A URDF file (with --base and --ee).
@@ -194,8 +203,37 @@ fn run_track(
     Ok(())
 }
 
+fn serve(config: Option<PathBuf>, prefix: Option<String>) -> Result<()> {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    use std::sync::Arc;
+
+    let mut config = match config {
+        Some(path) => rangedik::daemon::config::ServerConfig::load(&path)?,
+        None => rangedik::daemon::config::ServerConfig::embedded_default(),
+    };
+    if let Some(prefix) = prefix {
+        config.service_prefix = prefix;
+    }
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| {
+        tracing_subscriber::EnvFilter::new(format!("{},iceoryx2_bb_loggers=warn", config.log_level))
+    });
+    tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .init();
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Warn);
+
+    let shutdown = Arc::new(AtomicBool::new(false));
+    let flag = shutdown.clone();
+    ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
+        .context("cannot install the SIGINT/SIGTERM handler")?;
+    rangedik::daemon::Daemon::new(config, shutdown).run()?;
+    Ok(())
+}
+
 fn main() -> Result<()> {
     match Cli::parse().command {
+        Command::Serve { config, prefix } => serve(config, prefix),
         Command::Fk {
             urdf,
             base,

@@ -19,7 +19,7 @@ use crate::tasks::pose::{left_jacobian_inverse, position_error, rotation_error};
 use crate::tasks::self_collision::{
     add_distance_gradient, capsule_distance, placed_distance, Capsule, PlacedCapsule,
 };
-use crate::tasks::smoothness::derivatives;
+use crate::tasks::smoothness::tick_differences;
 
 /// Task weights `w_j`. Pose weights are per DoF, self-collision per pair.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -70,11 +70,11 @@ pub struct LossSettings {
     pub position: LossParams,
     /// Rotation error (rad).
     pub rotation: LossParams,
-    /// Velocity, in rad per reference tick.
+    /// Velocity, as the per-tick difference `v·dt` (rad).
     pub velocity: LossParams,
-    /// Acceleration, in rad per reference tick².
+    /// Acceleration, as `a·dt²` (rad).
     pub acceleration: LossParams,
-    /// Jerk, in rad per reference tick³.
+    /// Jerk, as `j·dt³` (rad).
     pub jerk: LossParams,
     /// Manipulability.
     pub manipulability: LossParams,
@@ -122,8 +122,8 @@ pub struct TaskSettings {
     pub weights: Weights,
     /// Loss parameters.
     pub losses: LossSettings,
-    /// The reference tick `τ` (s) the smoothness tasks are scored in (see `tasks::smoothness`).
-    pub time_scale: f64,
+    /// The time step (s) assumed when none is known yet (the first tick after a reset).
+    pub nominal_dt: f64,
     /// The manipulability task's goal value (the paper's Groove at 1, i.e. "more").
     pub manipulability_goal: f64,
     /// The look-at task's cone half-angle (rad); 0 makes it a specific goal.
@@ -135,7 +135,7 @@ impl Default for TaskSettings {
         Self {
             weights: Weights::default(),
             losses: LossSettings::default(),
-            time_scale: 1.0 / 30.0,
+            nominal_dt: 1.0 / 30.0,
             manipulability_goal: 1.0,
             look_at_cone: 0.2,
         }
@@ -244,7 +244,7 @@ impl Objective {
             acceleration_limits,
             goals: Goals::default(),
             history: [q0; 3],
-            dt: robot.tasks.time_scale,
+            dt: robot.tasks.nominal_dt,
             memo_q: [f64::NAN; MAX_DOF],
             memo_value: 0.0,
             memo_grad: [0.0; MAX_DOF],
@@ -255,8 +255,9 @@ impl Objective {
         objective
     }
 
+    /// The velocity and acceleration ranges for this tick: the motor limits times `dt`, `dt²`.
     fn update_smoothness_goals(&mut self) {
-        let tau = self.settings.time_scale;
+        let tau = self.dt;
         for i in 0..self.model.dof() {
             let (v, a) = (
                 self.velocity_limits[i] * tau,
@@ -297,6 +298,7 @@ impl Objective {
         self.goals = *goals;
         self.history = *history;
         self.dt = dt;
+        self.update_smoothness_goals();
         self.memo = Memo::Empty;
     }
 
@@ -416,30 +418,26 @@ impl Objective {
             }
         }
 
-        // Smoothness and joint-space tasks, joint by joint.
-        let tau = s.time_scale;
-        let dt = self.dt;
+        // Smoothness and joint-space tasks, joint by joint, on per-tick differences (see
+        // `tasks::smoothness`): d(Δq)/dq = 1.
         let [h1, h2, h3] = &self.history;
         for i in 0..n {
-            let (v, a, j) = derivatives(q[i], h1[i], h2[i], h3[i], dt);
+            let (v, a, j) = tick_differences(q[i], h1[i], h2[i], h3[i]);
             let mut dqi = 0.0;
             if w.velocity != 0.0 {
-                let (f, df) = self.velocity_goals[i].eval(v * tau, &s.losses.velocity);
+                let (f, df) = self.velocity_goals[i].eval(v, &s.losses.velocity);
                 total += add(|p| &mut p.velocity, w.velocity * f);
-                dqi += w.velocity * df * tau / dt;
+                dqi += w.velocity * df;
             }
             if w.acceleration != 0.0 {
-                let k = (tau / dt) * (tau / dt);
-                let (f, df) =
-                    self.acceleration_goals[i].eval(a * tau * tau, &s.losses.acceleration);
+                let (f, df) = self.acceleration_goals[i].eval(a, &s.losses.acceleration);
                 total += add(|p| &mut p.acceleration, w.acceleration * f);
-                dqi += w.acceleration * df * k;
+                dqi += w.acceleration * df;
             }
             if w.jerk != 0.0 {
-                let k = (tau / dt).powi(3);
-                let (f, df) = Goal::Specific(0.0).eval(j * tau * tau * tau, &s.losses.jerk);
+                let (f, df) = Goal::Specific(0.0).eval(j, &s.losses.jerk);
                 total += add(|p| &mut p.jerk, w.jerk * f);
-                dqi += w.jerk * df * k;
+                dqi += w.jerk * df;
             }
             let joint_goal = self.goals.joints[i];
             if joint_goal.is_active() {

@@ -423,10 +423,10 @@ pub fn validate_tasks(t: &TaskSettings) -> Result<(), (String, String, String)> 
             )
         })?;
     }
-    if !(t.time_scale.is_finite() && t.time_scale > 0.0) {
+    if !(t.nominal_dt.is_finite() && t.nominal_dt > 0.0) {
         return Err((
-            "tasks.time_scale".into(),
-            t.time_scale.to_string(),
+            "tasks.nominal_dt".into(),
+            t.nominal_dt.to_string(),
             "must be positive".into(),
         ));
     }

@@ -1,0 +1,56 @@
+//! Opens a UR5 session on a running daemon, asks for one pose 2 cm from the start with the tool
+//! free to spin about its axis, and prints the answer.
+//!
+//! `cargo run -p rangedik-client --example solve_once -- [PREFIX]` (default prefix `rangedik`).
+
+use std::time::Duration;
+
+use rangedik_client::protocol::ChainGoal;
+use rangedik_client::Client;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let prefix = std::env::args().nth(1).unwrap_or_else(|| "rangedik".into());
+    let client = Client::connect(&prefix)?;
+    let robots = client.list_robots()?;
+    println!(
+        "robots: {:?}",
+        robots.iter().map(|r| &r.name).collect::<Vec<_>>()
+    );
+    let mut session = client.open_session("ur5", None)?;
+    println!(
+        "session {} on {}, budget {} µs, {:?}",
+        session.info().session,
+        session.info().service,
+        session.info().budget_us,
+        session.info().wait
+    );
+    let mut goal = session.goal();
+    // The UR5's start pose (tool0 pointing down at (0.4869, 0.10915, 0.4319)), 2 cm further out.
+    goal.chains[0] = ChainGoal::with_tolerances(
+        [0.5069, 0.10915, 0.431859],
+        [
+            -std::f64::consts::FRAC_1_SQRT_2,
+            std::f64::consts::FRAC_1_SQRT_2,
+            0.0,
+            0.0,
+        ],
+        [0.0, 0.0, 0.0, 0.0, 0.0, f64::INFINITY],
+    );
+    for _ in 0..30 {
+        let answer = session.solve(&goal, Duration::from_millis(100))?;
+        println!(
+            "q = {:?}\nstatus {:?}, {} iterations, {:.1} µs in the daemon, position error {:?} m, deadline missed: {}",
+            answer.joints(),
+            answer.status(),
+            answer.iterations,
+            answer.solve_time_ns as f64 * 1e-3,
+            &answer.pose_errors[0][..3],
+            answer.deadline_missed == 1
+        );
+        if answer.pose_errors[0][..3].iter().all(|e| e.abs() < 1e-3) {
+            break;
+        }
+    }
+    session.close()?;
+    Ok(())
+}

@@ -1,0 +1,368 @@
+//! The session API over iceoryx2: [`Client::connect`], [`Client::open_session`],
+//! [`Session::solve`] (blocking, with a timeout), [`Session::send`] / [`Session::poll`] for
+//! streaming, [`Session::configure`], [`Session::reset`], [`Session::close`].
+
+use std::time::{Duration, Instant};
+
+use iceoryx2::pending_response::PendingResponse;
+use iceoryx2::port::client::Client as IpcClient;
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::prelude::*;
+use thiserror::Error;
+
+use crate::protocol::{
+    decode, encode, Answer, Change, ControlErrorKind, ControlRequest, ControlResponse, GoalUpdate,
+    RobotInfo, SessionInfo, Telemetry, WaitStrategy, PROTOCOL_VERSION,
+};
+
+/// What can go wrong talking to the daemon.
+#[derive(Debug, Error)]
+pub enum Error {
+    /// iceoryx2 refused an operation (the daemon may not be running).
+    #[error("iceoryx2: {0}")]
+    Ipc(String),
+    /// No daemon answered within the timeout.
+    #[error("no answer from the daemon within {0:?}")]
+    Timeout(Duration),
+    /// The daemon is not serving (no server on the service).
+    #[error("the daemon is not serving {0}")]
+    NotServing(String),
+    /// The daemon refused the request; nothing changed.
+    #[error("daemon refused ({kind:?}): {message}")]
+    Refused {
+        /// The kind of refusal.
+        kind: ControlErrorKind,
+        /// The daemon's explanation.
+        message: String,
+    },
+    /// The daemon answered something this SDK does not understand.
+    #[error("unexpected answer from the daemon: {0}")]
+    Protocol(String),
+    /// A streaming request is already in flight; poll it first.
+    #[error("a goal update is already in flight")]
+    Busy,
+}
+
+fn ipc(e: impl std::fmt::Display) -> Error {
+    Error::Ipc(e.to_string())
+}
+
+type ControlPort = IpcClient<ipc::Service, [u8], (), [u8], ()>;
+type SessionPort = IpcClient<ipc::Service, GoalUpdate, (), Answer, ()>;
+type Pending = PendingResponse<ipc::Service, GoalUpdate, (), Answer, ()>;
+
+/// A connection to a daemon (one iceoryx2 node). Not `Send`: use one per thread.
+pub struct Client {
+    node: Node<ipc::Service>,
+    control: ControlPort,
+    prefix: String,
+    timeout: Duration,
+}
+
+impl Client {
+    /// Connects to the daemon serving under `prefix` (its `service_prefix`).
+    pub fn connect(prefix: &str) -> Result<Self, Error> {
+        let node = NodeBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(ipc)?;
+        let name = format!("{prefix}/control");
+        let service_name: ServiceName = name
+            .as_str()
+            .try_into()
+            .map_err(|e| Error::Ipc(format!("{e:?}")))?;
+        let service = node
+            .service_builder(&service_name)
+            .request_response::<[u8], [u8]>()
+            .open()
+            .map_err(|e| Error::NotServing(format!("{name} ({e})")))?;
+        let control = service
+            .client_builder()
+            .initial_max_slice_len(4096)
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .create()
+            .map_err(ipc)?;
+        Ok(Self {
+            node,
+            control,
+            prefix: prefix.to_owned(),
+            timeout: Duration::from_secs(5),
+        })
+    }
+
+    /// The timeout for control requests (default 5 s).
+    pub fn set_control_timeout(&mut self, timeout: Duration) {
+        self.timeout = timeout;
+    }
+
+    /// The service prefix.
+    pub fn prefix(&self) -> &str {
+        &self.prefix
+    }
+
+    /// Sends raw bytes on the control service and returns the raw answer (for tests of the
+    /// daemon's input checks; normal use goes through the typed methods).
+    pub fn control_raw(&self, bytes: &[u8]) -> Result<Vec<u8>, Error> {
+        let request = self.control.loan_slice_uninit(bytes.len()).map_err(ipc)?;
+        let pending = request.write_from_slice(bytes).send().map_err(ipc)?;
+        if pending.number_of_server_connections() == 0 {
+            return Err(Error::NotServing(format!("{}/control", self.prefix)));
+        }
+        let start = Instant::now();
+        loop {
+            if let Some(r) = pending.receive().map_err(ipc)? {
+                return Ok(r.payload().to_vec());
+            }
+            if start.elapsed() > self.timeout {
+                return Err(Error::Timeout(self.timeout));
+            }
+            std::thread::sleep(Duration::from_micros(50));
+        }
+    }
+
+    fn control(&self, request: &ControlRequest) -> Result<ControlResponse, Error> {
+        let bytes = self.control_raw(&encode(request))?;
+        let response: ControlResponse =
+            decode(&bytes).map_err(|e| Error::Protocol(e.to_string()))?;
+        match response {
+            ControlResponse::Error { kind, message } => Err(Error::Refused { kind, message }),
+            other => Ok(other),
+        }
+    }
+
+    fn expect_done(&self, request: &ControlRequest) -> Result<(), Error> {
+        match self.control(request)? {
+            ControlResponse::Done => Ok(()),
+            other => Err(Error::Protocol(format!("{other:?}"))),
+        }
+    }
+
+    /// The robots the daemon offers.
+    pub fn list_robots(&self) -> Result<Vec<RobotInfo>, Error> {
+        match self.control(&ControlRequest::ListRobots)? {
+            ControlResponse::Robots(r) => Ok(r),
+            other => Err(Error::Protocol(format!("{other:?}"))),
+        }
+    }
+
+    /// Opens a session on `robot`, at rest at `q0` (the robot's configured start if `None`).
+    pub fn open_session(&self, robot: &str, q0: Option<&[f64]>) -> Result<Session<'_>, Error> {
+        let request = ControlRequest::OpenSession {
+            protocol_version: PROTOCOL_VERSION,
+            robot: robot.to_owned(),
+            q0: q0.map(<[f64]>::to_vec),
+        };
+        let info = match self.control(&request)? {
+            ControlResponse::SessionOpened(info) => info,
+            other => return Err(Error::Protocol(format!("{other:?}"))),
+        };
+        let name: ServiceName = info
+            .service
+            .as_str()
+            .try_into()
+            .map_err(|e| Error::Ipc(format!("{e:?}")))?;
+        let service = self
+            .node
+            .service_builder(&name)
+            .request_response::<GoalUpdate, Answer>()
+            .open()
+            .map_err(ipc)?;
+        let port = service.client_builder().create().map_err(ipc)?;
+        let notifier = match info.wait {
+            WaitStrategy::Spin => None,
+            WaitStrategy::Hybrid | WaitStrategy::Block => {
+                let events = self
+                    .node
+                    .service_builder(&name)
+                    .event()
+                    .open()
+                    .map_err(ipc)?;
+                Some(events.notifier_builder().create().map_err(ipc)?)
+            }
+        };
+        Ok(Session {
+            client: self,
+            info,
+            port,
+            notifier,
+            pending: None,
+            sequence: 0,
+            epoch: Instant::now(),
+            closed: false,
+        })
+    }
+}
+
+/// An open session: its own solver state and history in the daemon.
+pub struct Session<'c> {
+    client: &'c Client,
+    info: SessionInfo,
+    port: SessionPort,
+    notifier: Option<Notifier<ipc::Service>>,
+    pending: Option<(u64, Pending)>,
+    sequence: u64,
+    epoch: Instant,
+    closed: bool,
+}
+
+impl Session<'_> {
+    /// What the daemon said about the session (id, robot, limits, budget, wait strategy).
+    pub fn info(&self) -> &SessionInfo {
+        &self.info
+    }
+
+    /// A goal update for this session with no goals set yet; fill `chains`, joint ranges,
+    /// `look_at`.
+    pub fn goal(&self) -> GoalUpdate {
+        GoalUpdate::new(self.info.session, self.info.robot.joints.len() as u32)
+    }
+
+    /// Sends a goal update without waiting; its sequence number and timestamp are set here
+    /// (timestamp: now, so the daemon uses the real time step). Returns the sequence number.
+    pub fn send(&mut self, goal: &GoalUpdate) -> Result<u64, Error> {
+        let mut update = *goal;
+        self.sequence += 1;
+        update.sequence = self.sequence;
+        update.timestamp_ns = (self.epoch.elapsed().as_nanos() as u64).max(1);
+        self.send_raw(&update)
+    }
+
+    /// Sends an update exactly as given (sequence and timestamp untouched).
+    pub fn send_raw(&mut self, update: &GoalUpdate) -> Result<u64, Error> {
+        if self.pending.is_some() {
+            return Err(Error::Busy);
+        }
+        let pending = self.port.send_copy(*update).map_err(ipc)?;
+        if pending.number_of_server_connections() == 0 {
+            return Err(Error::NotServing(self.info.service.clone()));
+        }
+        if let Some(n) = &self.notifier {
+            n.notify().map_err(ipc)?;
+        }
+        self.pending = Some((update.sequence, pending));
+        Ok(update.sequence)
+    }
+
+    /// The answer to the update in flight, if it has arrived.
+    pub fn poll(&mut self) -> Result<Option<Answer>, Error> {
+        let Some((_, pending)) = &self.pending else {
+            return Ok(None);
+        };
+        if let Some(r) = pending.receive().map_err(ipc)? {
+            let answer = *r.payload();
+            self.pending = None;
+            return Ok(Some(answer));
+        }
+        if !pending.is_connected() {
+            let last = pending.receive().map_err(ipc)?.map(|r| *r.payload());
+            self.pending = None;
+            return match last {
+                Some(a) => Ok(Some(a)),
+                None => Err(Error::NotServing(self.info.service.clone())),
+            };
+        }
+        Ok(None)
+    }
+
+    /// Sends `goal` and waits (busy, then yielding) for its answer, at most `timeout`.
+    pub fn solve(&mut self, goal: &GoalUpdate, timeout: Duration) -> Result<Answer, Error> {
+        self.send(goal)?;
+        self.wait(timeout)
+    }
+
+    /// Waits for the answer in flight, at most `timeout`. On timeout the request is dropped.
+    pub fn wait(&mut self, timeout: Duration) -> Result<Answer, Error> {
+        let start = Instant::now();
+        loop {
+            if let Some(a) = self.poll()? {
+                return Ok(a);
+            }
+            let waited = start.elapsed();
+            if waited > timeout {
+                self.pending = None;
+                return Err(Error::Timeout(timeout));
+            }
+            if waited > Duration::from_micros(200) {
+                std::thread::yield_now();
+            } else {
+                std::hint::spin_loop();
+            }
+        }
+    }
+
+    /// Changes tasks, weights, loss parameters, budget or iteration cap, all at once between two
+    /// ticks; a bad change is refused and nothing changes.
+    pub fn configure(&self, changes: Vec<Change>) -> Result<(), Error> {
+        self.client.expect_done(&ControlRequest::Configure {
+            session: self.info.session,
+            changes,
+        })
+    }
+
+    /// Restarts the session at rest at `q0`.
+    pub fn reset(&self, q0: &[f64]) -> Result<(), Error> {
+        self.client.expect_done(&ControlRequest::Reset {
+            session: self.info.session,
+            q0: q0.to_vec(),
+        })
+    }
+
+    /// Subscribes to this session's telemetry.
+    pub fn telemetry(&self) -> Result<TelemetryReader, Error> {
+        let name: ServiceName = self
+            .info
+            .telemetry_service
+            .as_str()
+            .try_into()
+            .map_err(|e| Error::Ipc(format!("{e:?}")))?;
+        let service = self
+            .client
+            .node
+            .service_builder(&name)
+            .publish_subscribe::<Telemetry>()
+            .open()
+            .map_err(ipc)?;
+        let subscriber = service
+            .subscriber_builder()
+            .history_request(1)
+            .create()
+            .map_err(ipc)?;
+        Ok(TelemetryReader { subscriber })
+    }
+
+    /// Closes the session in the daemon.
+    pub fn close(mut self) -> Result<(), Error> {
+        self.closed = true;
+        self.pending = None;
+        self.client.expect_done(&ControlRequest::Close {
+            session: self.info.session,
+        })
+    }
+}
+
+impl Drop for Session<'_> {
+    fn drop(&mut self) {
+        if !self.closed {
+            self.pending = None;
+            let _ = self.client.expect_done(&ControlRequest::Close {
+                session: self.info.session,
+            });
+        }
+    }
+}
+
+/// A subscription to a session's telemetry.
+pub struct TelemetryReader {
+    subscriber: iceoryx2::port::subscriber::Subscriber<ipc::Service, Telemetry, ()>,
+}
+
+impl TelemetryReader {
+    /// The newest telemetry sample received since the last call, if any.
+    pub fn latest(&self) -> Result<Option<Telemetry>, Error> {
+        let mut latest = None;
+        while let Some(sample) = self.subscriber.receive().map_err(ipc)? {
+            latest = Some(*sample.payload());
+        }
+        Ok(latest)
+    }
+}

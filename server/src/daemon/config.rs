@@ -1,0 +1,189 @@
+//! The daemon's config file (TOML): service prefix, robots, per-session latency budget, wait
+//! strategy, log level. Parse, then validate; errors name file, key and value.
+
+use std::path::{Path, PathBuf};
+
+use rangedik_client::protocol::WaitStrategy;
+use serde::Deserialize;
+
+use crate::robot::{ConfigError, Robot};
+
+/// A validated daemon config.
+#[derive(Clone, Debug)]
+pub struct ServerConfig {
+    /// Prefix of every service name (`{prefix}/control`, `{prefix}/session/{id}`).
+    pub service_prefix: String,
+    /// The robots offered.
+    pub robots: Vec<Robot>,
+    /// Per-session latency budget (µs), from receiving a goal update to sending its answer.
+    pub budget_us: f64,
+    /// How session workers wait for goal updates.
+    pub wait: WaitStrategy,
+    /// How long a hybrid worker busy-polls before it blocks (µs).
+    pub spin_us: f64,
+    /// The most sessions at once.
+    pub max_sessions: usize,
+    /// CPUs to pin session workers to, round-robin (empty: no pinning).
+    pub cpus: Vec<usize>,
+    /// `tracing` env-filter directive (overridden by `RUST_LOG`).
+    pub log_level: String,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ServerFile {
+    #[serde(default = "default_prefix")]
+    service_prefix: String,
+    #[serde(default)]
+    robot: Vec<RobotEntry>,
+    #[serde(default = "default_budget")]
+    budget_us: f64,
+    #[serde(default = "default_wait")]
+    wait: String,
+    #[serde(default = "default_spin")]
+    spin_us: f64,
+    #[serde(default = "default_max_sessions")]
+    max_sessions: usize,
+    #[serde(default)]
+    cpus: Vec<usize>,
+    #[serde(default = "default_log_level")]
+    log_level: String,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RobotEntry {
+    /// A robot TOML, relative to this file, or `builtin:ur5`.
+    config: String,
+}
+
+fn default_prefix() -> String {
+    "rangedik".into()
+}
+fn default_budget() -> f64 {
+    1000.0
+}
+fn default_wait() -> String {
+    "hybrid".into()
+}
+fn default_spin() -> f64 {
+    100.0
+}
+fn default_max_sessions() -> usize {
+    16
+}
+fn default_log_level() -> String {
+    "info".into()
+}
+
+impl ServerConfig {
+    /// The embedded default: the shipped UR5, prefix `rangedik`, 1 ms budget, hybrid waiting.
+    pub fn embedded_default() -> Self {
+        Self::from_toml_str("", "<embedded default>", Path::new("."))
+            .expect("the embedded default is valid")
+    }
+
+    /// Loads a config file.
+    pub fn load(path: &Path) -> Result<Self, ConfigError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+            file: file.clone(),
+            source,
+        })?;
+        let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
+        Self::from_toml_str(&text, &file, &dir)
+    }
+
+    /// Parses a config; robot paths are relative to `dir`.
+    pub fn from_toml_str(text: &str, file: &str, dir: &Path) -> Result<Self, ConfigError> {
+        let raw: ServerFile = toml::from_str(text).map_err(|e| ConfigError::Toml {
+            file: file.to_owned(),
+            message: e.to_string(),
+        })?;
+        let invalid = |key: &str, value: String, why: &str| ConfigError::Invalid {
+            file: file.to_owned(),
+            key: key.to_owned(),
+            value,
+            why: why.to_owned(),
+        };
+        if raw.service_prefix.is_empty()
+            || raw.service_prefix.len() > 160
+            || !raw.service_prefix.bytes().all(|b| b.is_ascii_graphic())
+        {
+            return Err(invalid(
+                "service_prefix",
+                format!("{:?}", raw.service_prefix),
+                "must be 1 to 160 printable ASCII characters without spaces",
+            ));
+        }
+        let mut robots = Vec::new();
+        for entry in &raw.robot {
+            let robot = if entry.config == "builtin:ur5" {
+                Robot::builtin_ur5()
+            } else {
+                let path: PathBuf = dir.join(&entry.config);
+                Robot::load(&path)?
+            };
+            if robots.iter().any(|r: &Robot| r.name == robot.name) {
+                return Err(invalid(
+                    "robot.config",
+                    format!("{:?}", entry.config),
+                    "offers a robot name twice",
+                ));
+            }
+            robots.push(robot);
+        }
+        if robots.is_empty() {
+            robots.push(Robot::builtin_ur5());
+        }
+        if !(raw.budget_us.is_finite() && raw.budget_us >= 50.0 && raw.budget_us <= 1e6) {
+            return Err(invalid(
+                "budget_us",
+                raw.budget_us.to_string(),
+                "must be between 50 µs and 1 s",
+            ));
+        }
+        let wait = match raw.wait.as_str() {
+            "spin" => WaitStrategy::Spin,
+            "hybrid" => WaitStrategy::Hybrid,
+            "block" => WaitStrategy::Block,
+            other => {
+                return Err(invalid(
+                    "wait",
+                    format!("{other:?}"),
+                    "must be \"spin\", \"hybrid\" or \"block\"",
+                ))
+            }
+        };
+        if !(raw.spin_us.is_finite() && raw.spin_us >= 0.0 && raw.spin_us <= 1e6) {
+            return Err(invalid(
+                "spin_us",
+                raw.spin_us.to_string(),
+                "must be between 0 and 1e6",
+            ));
+        }
+        if raw.max_sessions == 0 || raw.max_sessions > 256 {
+            return Err(invalid(
+                "max_sessions",
+                raw.max_sessions.to_string(),
+                "must be in 1..=256",
+            ));
+        }
+        let cores = std::thread::available_parallelism()
+            .map(|n| n.get())
+            .unwrap_or(1);
+        if let Some(bad) = raw.cpus.iter().find(|&&c| c >= cores.max(1024)) {
+            return Err(invalid("cpus", bad.to_string(), "is not a CPU index"));
+        }
+        Ok(Self {
+            service_prefix: raw.service_prefix,
+            robots,
+            budget_us: raw.budget_us,
+            wait,
+            spin_us: raw.spin_us,
+            max_sessions: raw.max_sessions,
+            cpus: raw.cpus,
+            log_level: raw.log_level,
+        })
+    }
+}

@@ -1,0 +1,454 @@
+//! The daemon: RangedIK served over iceoryx2.
+//!
+//! - `{prefix}/control`: request-response of bincode bytes ([`ControlRequest`] →
+//!   [`ControlResponse`]), served by the main thread: list robots, open/configure/reset/close
+//!   sessions. Requests are validated here; a bad one changes nothing.
+//! - `{prefix}/session/{id}`: each session's zero-copy request-response (`GoalUpdate` →
+//!   `Answer`) and event service, served by the session's own worker thread
+//!   ([`session`]); `{prefix}/session/{id}/telemetry` publishes its telemetry.
+
+pub mod config;
+pub mod session;
+pub mod wire;
+
+use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, Sender};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use iceoryx2::prelude::*;
+use rangedik_client::protocol::{
+    decode, encode, Change, ControlErrorKind, ControlRequest, ControlResponse, RobotInfo,
+    SessionInfo, Task, MAX_CONTROL_BYTES, PROTOCOL_VERSION,
+};
+use tracing::{info, warn};
+
+use self::config::ServerConfig;
+use self::session::{Command, SessionSpec};
+use crate::losses::LossParams;
+use crate::objective::TaskSettings;
+use crate::robot::{validate_tasks, Robot};
+use crate::solver::SolverSettings;
+
+/// Why the daemon could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum DaemonError {
+    /// iceoryx2 refused something at start-up.
+    #[error("iceoryx2: {0}")]
+    Ipc(String),
+}
+
+struct SessionHandle {
+    robot: usize,
+    commands: Sender<Command>,
+    thread: JoinHandle<()>,
+    tasks: TaskSettings,
+    solver: SolverSettings,
+    budget_us: f64,
+}
+
+/// The daemon's state on the control thread.
+pub struct Daemon {
+    config: ServerConfig,
+    shutdown: Arc<AtomicBool>,
+    sessions: HashMap<u64, SessionHandle>,
+    next_session: u64,
+}
+
+fn robot_info(robot: &Robot) -> RobotInfo {
+    let m = &robot.model;
+    RobotInfo {
+        name: robot.name.clone(),
+        joints: m.vars.iter().map(|v| v.name.clone()).collect(),
+        end_effectors: m
+            .chains
+            .iter()
+            .map(|c| m.links[c.ee_link].name.clone())
+            .collect(),
+        lower: m.lower_limits(),
+        upper: m.upper_limits(),
+        q0: robot.q0.clone(),
+        has_camera: robot.camera.is_some(),
+    }
+}
+
+fn error(kind: ControlErrorKind, message: impl Into<String>) -> ControlResponse {
+    ControlResponse::Error {
+        kind,
+        message: message.into(),
+    }
+}
+
+impl Daemon {
+    /// A daemon for `config`; it stops when `shutdown` is set.
+    pub fn new(config: ServerConfig, shutdown: Arc<AtomicBool>) -> Self {
+        Self {
+            config,
+            shutdown,
+            sessions: HashMap::new(),
+            // Session ids differ across restarts, so a client of a previous run is told its
+            // session is unknown rather than talking to someone else's.
+            next_session: (std::process::id() as u64) << 20,
+        }
+    }
+
+    /// Serves until shutdown; then closes every session and removes the services.
+    pub fn run(mut self) -> Result<(), DaemonError> {
+        let node = NodeBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| DaemonError::Ipc(format!("node: {e}")))?;
+        let name = format!("{}/control", self.config.service_prefix);
+        let name: ServiceName = name
+            .as_str()
+            .try_into()
+            .map_err(|e| DaemonError::Ipc(format!("service name {name}: {e:?}")))?;
+        let control = node
+            .service_builder(&name)
+            .request_response::<[u8], [u8]>()
+            .max_clients(32)
+            .max_nodes(64)
+            .open_or_create()
+            .map_err(|e| DaemonError::Ipc(format!("control service: {e}")))?;
+        let server = control
+            .server_builder()
+            .initial_max_slice_len(4096)
+            .allocation_strategy(AllocationStrategy::PowerOfTwo)
+            .create()
+            .map_err(|e| DaemonError::Ipc(format!("control server: {e}")))?;
+        info!(prefix = %self.config.service_prefix, robots = self.config.robots.len(), "rangedik daemon serving");
+
+        let mut last_cleanup = Instant::now();
+        while !self.shutdown.load(Ordering::Relaxed) {
+            let mut served = false;
+            loop {
+                match server.receive() {
+                    Ok(Some(active)) => {
+                        served = true;
+                        let response = self.handle_bytes(active.payload());
+                        let bytes = encode(&response);
+                        match active.loan_slice_uninit(bytes.len()) {
+                            Ok(out) => {
+                                if let Err(e) = out.write_from_slice(&bytes).send() {
+                                    warn!(error = %e, "control answer not delivered");
+                                }
+                            }
+                            Err(e) => warn!(error = %e, "cannot loan a control answer"),
+                        }
+                    }
+                    Ok(None) => break,
+                    Err(e) => {
+                        warn!(error = %e, "control receive failed");
+                        break;
+                    }
+                }
+            }
+            if last_cleanup.elapsed() > Duration::from_secs(1) {
+                last_cleanup = Instant::now();
+                let state = node.try_cleanup_dead_nodes();
+                if state.cleanups > 0 {
+                    info!(
+                        cleanups = state.cleanups,
+                        "removed the resources of dead processes"
+                    );
+                }
+                self.reap_finished();
+            }
+            if !served {
+                std::thread::sleep(Duration::from_micros(500));
+            }
+        }
+        info!("shutting down");
+        for (_, s) in self.sessions.drain() {
+            let _ = s.commands.send(Command::Close);
+            let _ = s.thread.join();
+        }
+        Ok(())
+    }
+
+    fn reap_finished(&mut self) {
+        self.sessions.retain(|_, s| !s.thread.is_finished());
+    }
+
+    /// Decodes and handles one control request.
+    pub fn handle_bytes(&mut self, bytes: &[u8]) -> ControlResponse {
+        if bytes.len() > MAX_CONTROL_BYTES {
+            return error(
+                ControlErrorKind::Malformed,
+                format!("{} bytes is over the limit", bytes.len()),
+            );
+        }
+        match decode::<ControlRequest>(bytes) {
+            Ok(request) => self.handle(request),
+            Err(e) => error(ControlErrorKind::Malformed, e.to_string()),
+        }
+    }
+
+    fn handle(&mut self, request: ControlRequest) -> ControlResponse {
+        match request {
+            ControlRequest::ListRobots => {
+                ControlResponse::Robots(self.config.robots.iter().map(robot_info).collect())
+            }
+            ControlRequest::OpenSession {
+                protocol_version,
+                robot,
+                q0,
+            } => self.open(protocol_version, &robot, q0),
+            ControlRequest::Configure { session, changes } => self.configure(session, &changes),
+            ControlRequest::Reset { session, q0 } => {
+                let Some(s) = self.sessions.get(&session) else {
+                    return error(
+                        ControlErrorKind::UnknownSession,
+                        format!("no session {session}"),
+                    );
+                };
+                let robot = &self.config.robots[s.robot];
+                if let Err(e) = check_q(robot, &q0) {
+                    return error(ControlErrorKind::InvalidValue, format!("q0: {e}"));
+                }
+                let _ = s.commands.send(Command::Reset(q0));
+                ControlResponse::Done
+            }
+            ControlRequest::Close { session } => match self.sessions.remove(&session) {
+                Some(s) => {
+                    let _ = s.commands.send(Command::Close);
+                    let _ = s.thread.join();
+                    ControlResponse::Done
+                }
+                None => error(
+                    ControlErrorKind::UnknownSession,
+                    format!("no session {session}"),
+                ),
+            },
+        }
+    }
+
+    fn open(
+        &mut self,
+        protocol_version: u32,
+        robot: &str,
+        q0: Option<Vec<f64>>,
+    ) -> ControlResponse {
+        if protocol_version != PROTOCOL_VERSION {
+            return error(
+                ControlErrorKind::ProtocolVersion,
+                format!("client speaks protocol {protocol_version}, daemon {PROTOCOL_VERSION}"),
+            );
+        }
+        let Some(index) = self.config.robots.iter().position(|r| r.name == robot) else {
+            let names: Vec<&str> = self.config.robots.iter().map(|r| r.name.as_str()).collect();
+            return error(
+                ControlErrorKind::UnknownRobot,
+                format!("no robot {robot:?}; offered: {names:?}"),
+            );
+        };
+        self.reap_finished();
+        if self.sessions.len() >= self.config.max_sessions {
+            return error(
+                ControlErrorKind::Capacity,
+                format!("{} sessions open, the maximum", self.sessions.len()),
+            );
+        }
+        let r = self.config.robots[index].clone();
+        let q0 = q0.unwrap_or_else(|| r.q0.clone());
+        if let Err(e) = check_q(&r, &q0) {
+            return error(ControlErrorKind::InvalidValue, format!("q0: {e}"));
+        }
+        let id = self.next_session;
+        self.next_session += 1;
+        let service = format!("{}/session/{id}", self.config.service_prefix);
+        let telemetry_service = format!("{service}/telemetry");
+        let spec = SessionSpec {
+            id,
+            service: service.clone(),
+            telemetry_service: telemetry_service.clone(),
+            robot: r.clone(),
+            q0,
+            budget_us: self.config.budget_us,
+            wait: self.config.wait,
+            spin_us: self.config.spin_us,
+        };
+        let (commands, receiver) = mpsc::channel();
+        let (ready_tx, ready_rx) = mpsc::sync_channel(1);
+        let shutdown = self.shutdown.clone();
+        let cpu = (!self.config.cpus.is_empty())
+            .then(|| self.config.cpus[(id as usize) % self.config.cpus.len()]);
+        let thread = std::thread::Builder::new()
+            .name(format!("session-{id}"))
+            .spawn(move || {
+                if let Some(cpu) = cpu {
+                    pin_to_cpu(cpu);
+                }
+                session::run(spec, shutdown, receiver, ready_tx)
+            });
+        let thread = match thread {
+            Ok(t) => t,
+            Err(e) => {
+                return error(
+                    ControlErrorKind::Internal,
+                    format!("cannot start a worker: {e}"),
+                )
+            }
+        };
+        match ready_rx.recv_timeout(Duration::from_secs(5)) {
+            Ok(Ok(())) => {}
+            Ok(Err(e)) => return error(ControlErrorKind::Internal, e),
+            Err(_) => return error(ControlErrorKind::Internal, "session worker did not start"),
+        }
+        self.sessions.insert(
+            id,
+            SessionHandle {
+                robot: index,
+                commands,
+                thread,
+                tasks: r.tasks,
+                solver: r.solver,
+                budget_us: self.config.budget_us,
+            },
+        );
+        ControlResponse::SessionOpened(SessionInfo {
+            session: id,
+            service,
+            telemetry_service,
+            robot: robot_info(&r),
+            budget_us: self.config.budget_us,
+            wait: self.config.wait,
+        })
+    }
+
+    fn configure(&mut self, session: u64, changes: &[Change]) -> ControlResponse {
+        let Some(s) = self.sessions.get_mut(&session) else {
+            return error(
+                ControlErrorKind::UnknownSession,
+                format!("no session {session}"),
+            );
+        };
+        let mut tasks = s.tasks;
+        let mut solver = s.solver;
+        let mut budget_us = s.budget_us;
+        for change in changes {
+            match *change {
+                Change::Weight(task, w) => *weight_of(&mut tasks, task) = w,
+                Change::Loss(task, p) => {
+                    *loss_of(&mut tasks, task) = LossParams {
+                        c: p.c,
+                        a1: p.a1,
+                        a2: p.a2,
+                        m: p.m,
+                        n: p.n,
+                        one_sided_width: p.one_sided_width,
+                    }
+                }
+                Change::NominalDt(t) => tasks.nominal_dt = t,
+                Change::LookAtCone(c) => tasks.look_at_cone = c,
+                Change::ManipulabilityGoal(g) => tasks.manipulability_goal = g,
+                Change::BudgetMicros(b) => budget_us = b,
+                Change::MaxIterations(n) => solver.max_iterations = n as usize,
+            }
+        }
+        if let Err((key, value, why)) = validate_tasks(&tasks) {
+            return error(
+                ControlErrorKind::InvalidValue,
+                format!("{key} = {value}: {why}"),
+            );
+        }
+        if let Err((key, value, why)) = solver.validate() {
+            return error(
+                ControlErrorKind::InvalidValue,
+                format!("{key} = {value}: {why}"),
+            );
+        }
+        if !(budget_us.is_finite() && (50.0..=1e6).contains(&budget_us)) {
+            return error(
+                ControlErrorKind::InvalidValue,
+                format!("budget {budget_us} µs is outside [50, 1e6]"),
+            );
+        }
+        s.tasks = tasks;
+        s.solver = solver;
+        s.budget_us = budget_us;
+        let _ = s.commands.send(Command::Configure {
+            tasks: Box::new(tasks),
+            solver,
+            budget_us,
+        });
+        ControlResponse::Done
+    }
+}
+
+fn weight_of(t: &mut TaskSettings, task: Task) -> &mut f64 {
+    let w = &mut t.weights;
+    match task {
+        Task::Position => &mut w.position,
+        Task::Rotation => &mut w.rotation,
+        Task::Velocity => &mut w.velocity,
+        Task::Acceleration => &mut w.acceleration,
+        Task::Jerk => &mut w.jerk,
+        Task::Manipulability => &mut w.manipulability,
+        Task::SelfCollision => &mut w.self_collision,
+        Task::LookAt => &mut w.look_at,
+        Task::Joint => &mut w.joint,
+    }
+}
+
+fn loss_of(t: &mut TaskSettings, task: Task) -> &mut LossParams {
+    let l = &mut t.losses;
+    match task {
+        Task::Position => &mut l.position,
+        Task::Rotation => &mut l.rotation,
+        Task::Velocity => &mut l.velocity,
+        Task::Acceleration => &mut l.acceleration,
+        Task::Jerk => &mut l.jerk,
+        Task::Manipulability => &mut l.manipulability,
+        Task::SelfCollision => &mut l.self_collision,
+        Task::LookAt => &mut l.look_at,
+        Task::Joint => &mut l.joint,
+    }
+}
+
+fn check_q(robot: &Robot, q: &[f64]) -> Result<(), String> {
+    let m = &robot.model;
+    if q.len() != m.dof() {
+        return Err(format!(
+            "{} values, the robot has {} joints",
+            q.len(),
+            m.dof()
+        ));
+    }
+    for (v, x) in m.vars.iter().zip(q) {
+        if !(*x >= v.lower && *x <= v.upper) {
+            return Err(format!(
+                "{} = {x} is NaN or outside [{}, {}]",
+                v.name, v.lower, v.upper
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Pins the calling thread to `cpu` (Linux); logs and carries on if it cannot.
+fn pin_to_cpu(cpu: usize) {
+    #[cfg(target_os = "linux")]
+    {
+        // A CPU mask with one bit, passed to sched_setaffinity(2) for this thread (pid 0).
+        const WORDS: usize = 16;
+        if cpu >= WORDS * 64 {
+            warn!(cpu, "CPU index too large to pin to");
+            return;
+        }
+        let mut mask = [0u64; WORDS];
+        mask[cpu / 64] |= 1 << (cpu % 64);
+        unsafe extern "C" {
+            fn sched_setaffinity(pid: i32, size: usize, mask: *const u64) -> i32;
+        }
+        // SAFETY: `mask` is a valid cpu_set_t-sized buffer that outlives the call.
+        let rc = unsafe { sched_setaffinity(0, std::mem::size_of_val(&mask), mask.as_ptr()) };
+        if rc != 0 {
+            warn!(cpu, "could not pin the session worker");
+        }
+    }
+    #[cfg(not(target_os = "linux"))]
+    warn!(cpu, "CPU pinning is only supported on Linux");
+}

@@ -1,0 +1,343 @@
+//! One session: its own worker thread, solver state, history and iceoryx2 services.
+//!
+//! The hot path — receive a goal update, solve, answer — takes no lock and allocates nothing of
+//! ours: commands from the control thread arrive on a channel read with `try_recv` between two
+//! ticks, already validated.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, SyncSender};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use iceoryx2::prelude::*;
+use rangedik_client::protocol::{self as wire, ErrorCode, WaitStrategy, PROTOCOL_VERSION};
+use tracing::{debug, info, warn};
+
+use super::wire::{answer_to_wire, goals_from_wire, rejection};
+use crate::objective::TaskSettings;
+use crate::robot::Robot;
+use crate::solver::{MotionGenerator, SolverSettings};
+
+/// A change for a session, validated by the control thread.
+#[derive(Debug)]
+pub enum Command {
+    /// New task settings and solver settings and budget, applied together.
+    Configure {
+        /// Tasks.
+        tasks: Box<TaskSettings>,
+        /// Solver.
+        solver: SolverSettings,
+        /// Latency budget (µs).
+        budget_us: f64,
+    },
+    /// Restart at rest at this (checked) configuration.
+    Reset(Vec<f64>),
+    /// Stop the session.
+    Close,
+}
+
+/// What a session worker needs.
+pub struct SessionSpec {
+    /// Session id.
+    pub id: u64,
+    /// Request-response and event service name.
+    pub service: String,
+    /// Telemetry service name.
+    pub telemetry_service: String,
+    /// The robot.
+    pub robot: Robot,
+    /// Start configuration (checked).
+    pub q0: Vec<f64>,
+    /// Latency budget (µs).
+    pub budget_us: f64,
+    /// Wait strategy.
+    pub wait: WaitStrategy,
+    /// Hybrid spin window (µs).
+    pub spin_us: f64,
+}
+
+/// The solver's share of the latency budget; the rest covers the last iteration, the answer's
+/// checks and the send.
+pub const SOLVER_SHARE_OF_BUDGET: f64 = 0.7;
+
+/// The solver settings for a budget.
+pub fn solver_for_budget(solver: SolverSettings, budget_us: f64) -> SolverSettings {
+    SolverSettings {
+        time_budget_us: budget_us * SOLVER_SHARE_OF_BUDGET,
+        ..solver
+    }
+}
+
+/// Latency histogram: 1 µs buckets below 100 µs, 10 µs below 1 ms, 100 µs below 10 ms, then one.
+struct Histogram {
+    buckets: [u64; 281],
+    count: u64,
+    max_ns: u64,
+}
+
+impl Histogram {
+    fn new() -> Self {
+        Self {
+            buckets: [0; 281],
+            count: 0,
+            max_ns: 0,
+        }
+    }
+
+    fn bucket(ns: u64) -> usize {
+        let us = ns / 1000;
+        match us {
+            0..=99 => us as usize,
+            100..=999 => 100 + ((us - 100) / 10) as usize,
+            1000..=9999 => 190 + ((us - 1000) / 100) as usize,
+            _ => 280,
+        }
+    }
+
+    fn upper_edge_ns(b: usize) -> u64 {
+        let us = match b {
+            0..=99 => b as u64 + 1,
+            100..=189 => 100 + (b as u64 - 99) * 10,
+            190..=279 => 1000 + (b as u64 - 189) * 100,
+            _ => u64::MAX / 1000,
+        };
+        us * 1000
+    }
+
+    fn record(&mut self, ns: u64) {
+        self.buckets[Self::bucket(ns)] += 1;
+        self.count += 1;
+        self.max_ns = self.max_ns.max(ns);
+    }
+
+    fn percentile(&self, p: f64) -> u64 {
+        if self.count == 0 {
+            return 0;
+        }
+        let target = ((self.count as f64) * p).ceil().max(1.0) as u64;
+        let mut seen = 0;
+        for (b, &n) in self.buckets.iter().enumerate() {
+            seen += n;
+            if seen >= target {
+                return Self::upper_edge_ns(b).min(self.max_ns.max(1));
+            }
+        }
+        self.max_ns
+    }
+}
+
+/// Runs a session until it is closed or the daemon shuts down. Reports readiness (its services
+/// exist) or the reason it could not start on `ready` first.
+pub fn run(
+    spec: SessionSpec,
+    shutdown: Arc<AtomicBool>,
+    commands: Receiver<Command>,
+    ready: SyncSender<Result<(), String>>,
+) {
+    let ports = match Ports::create(&spec) {
+        Ok(p) => p,
+        Err(e) => {
+            let _ = ready.send(Err(e));
+            return;
+        }
+    };
+    let mut generator = MotionGenerator::new(&spec.robot);
+    let mut budget = Duration::from_secs_f64(spec.budget_us * 1e-6);
+    let _ = generator.set_settings(solver_for_budget(spec.robot.solver, spec.budget_us));
+    if let Err(e) = generator.reset(&spec.q0) {
+        let _ = ready.send(Err(e.to_string()));
+        return;
+    }
+    let _ = ready.send(Ok(()));
+    info!(session = spec.id, robot = %spec.robot.name, service = %spec.service, "session open");
+
+    let nominal_dt = spec.robot.tasks.nominal_dt;
+    let mut last_timestamp = 0u64;
+    let mut histogram = Histogram::new();
+    let mut status_counts = [0u64; 5];
+    let mut misses = 0u64;
+    let mut last_telemetry = Instant::now();
+    let mut idle_since = Instant::now();
+    let spin = Duration::from_secs_f64(spec.spin_us * 1e-6);
+
+    'serve: while !shutdown.load(Ordering::Relaxed) {
+        while let Ok(command) = commands.try_recv() {
+            match command {
+                Command::Configure {
+                    tasks,
+                    solver,
+                    budget_us,
+                } => {
+                    // Validated by the control thread; these cannot fail here.
+                    let _ = generator.set_tasks(*tasks);
+                    let _ = generator.set_settings(solver_for_budget(solver, budget_us));
+                    budget = Duration::from_secs_f64(budget_us * 1e-6);
+                    debug!(session = spec.id, "reconfigured");
+                }
+                Command::Reset(q0) => {
+                    let _ = generator.reset(&q0);
+                    last_timestamp = 0;
+                }
+                Command::Close => break 'serve,
+            }
+        }
+        let request = match ports.server.receive() {
+            Ok(r) => r,
+            Err(e) => {
+                warn!(session = spec.id, error = %e, "receive failed");
+                std::thread::sleep(Duration::from_millis(1));
+                continue;
+            }
+        };
+        let Some(active) = request else {
+            let block = match spec.wait {
+                WaitStrategy::Spin => false,
+                WaitStrategy::Hybrid => idle_since.elapsed() >= spin,
+                WaitStrategy::Block => true,
+            };
+            if block {
+                let _ = ports.listener.timed_wait(|_| {}, Duration::from_millis(10));
+            } else {
+                std::hint::spin_loop();
+            }
+            continue;
+        };
+        let received = Instant::now();
+        let update = *active.payload();
+        let mut answer = match goals_from_wire(&update, spec.id, generator.dof()) {
+            Err(r) => answer_to_wire(spec.id, update.sequence, &generator.rejected(), Some(r)),
+            Ok(goals) => {
+                let dt = if update.timestamp_ns == 0 || last_timestamp == 0 {
+                    Ok(nominal_dt)
+                } else if update.timestamp_ns > last_timestamp {
+                    Ok((update.timestamp_ns - last_timestamp) as f64 * 1e-9)
+                } else {
+                    Err((ErrorCode::BadTimeStep, 0))
+                };
+                match dt.and_then(|dt| generator.step(&goals, dt).map_err(|e| rejection(&e))) {
+                    Ok(a) => {
+                        last_timestamp = update.timestamp_ns;
+                        answer_to_wire(spec.id, update.sequence, &a, None)
+                    }
+                    Err(r) => {
+                        answer_to_wire(spec.id, update.sequence, &generator.rejected(), Some(r))
+                    }
+                }
+            }
+        };
+        let elapsed = received.elapsed();
+        answer.solve_time_ns = elapsed.as_nanos() as u64;
+        if elapsed > budget {
+            answer.deadline_missed = 1;
+            misses += 1;
+        }
+        if let Err(e) = active.send_copy(answer) {
+            debug!(session = spec.id, error = %e, "answer not delivered");
+        }
+        histogram.record(answer.solve_time_ns);
+        if let Some(c) = status_counts.get_mut(answer.status as usize) {
+            *c += 1;
+        }
+        idle_since = Instant::now();
+
+        if last_telemetry.elapsed() >= Duration::from_millis(100) {
+            last_telemetry = Instant::now();
+            let losses = generator.task_losses();
+            let telemetry = wire::Telemetry {
+                protocol_version: PROTOCOL_VERSION,
+                reserved: 0,
+                session: spec.id,
+                answers: histogram.count,
+                deadline_misses: misses,
+                status_counts,
+                latency_p50_ns: histogram.percentile(0.5),
+                latency_p99_ns: histogram.percentile(0.99),
+                latency_max_ns: histogram.max_ns,
+                task_losses: [
+                    losses.position,
+                    losses.rotation,
+                    losses.velocity,
+                    losses.acceleration,
+                    losses.jerk,
+                    losses.manipulability,
+                    losses.self_collision,
+                    losses.look_at,
+                    losses.joint,
+                ],
+            };
+            let _ = ports.telemetry.send_copy(telemetry);
+        }
+    }
+    info!(
+        session = spec.id,
+        answers = histogram.count,
+        deadline_misses = misses,
+        "session closed"
+    );
+}
+
+/// A session's iceoryx2 ports (not `Send`: created on the worker thread).
+struct Ports {
+    _node: Node<ipc::Service>,
+    server: iceoryx2::port::server::Server<ipc::Service, wire::GoalUpdate, (), wire::Answer, ()>,
+    listener: iceoryx2::port::listener::Listener<ipc::Service>,
+    telemetry: iceoryx2::port::publisher::Publisher<ipc::Service, wire::Telemetry, ()>,
+}
+
+impl Ports {
+    fn create(spec: &SessionSpec) -> Result<Self, String> {
+        let node = NodeBuilder::new()
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| format!("node: {e}"))?;
+        let name: ServiceName = spec
+            .service
+            .as_str()
+            .try_into()
+            .map_err(|e| format!("service name: {e:?}"))?;
+        let service = node
+            .service_builder(&name)
+            .request_response::<wire::GoalUpdate, wire::Answer>()
+            .max_clients(8)
+            .max_servers(1)
+            .max_active_requests_per_client(4)
+            .max_nodes(16)
+            .open_or_create()
+            .map_err(|e| format!("session service: {e}"))?;
+        let server = service
+            .server_builder()
+            .create()
+            .map_err(|e| format!("server: {e}"))?;
+        let events = node
+            .service_builder(&name)
+            .event()
+            .open_or_create()
+            .map_err(|e| format!("event service: {e}"))?;
+        let listener = events
+            .listener_builder()
+            .create()
+            .map_err(|e| format!("listener: {e}"))?;
+        let telemetry_name: ServiceName = spec
+            .telemetry_service
+            .as_str()
+            .try_into()
+            .map_err(|e| format!("telemetry name: {e:?}"))?;
+        let telemetry = node
+            .service_builder(&telemetry_name)
+            .publish_subscribe::<wire::Telemetry>()
+            .history_size(1)
+            .max_subscribers(8)
+            .open_or_create()
+            .map_err(|e| format!("telemetry service: {e}"))?;
+        let telemetry = telemetry
+            .publisher_builder()
+            .create()
+            .map_err(|e| format!("publisher: {e}"))?;
+        Ok(Self {
+            _node: node,
+            server,
+            listener,
+            telemetry,
+        })
+    }
+}

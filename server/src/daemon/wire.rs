@@ -1,0 +1,124 @@
+//! Conversions between the wire protocol and the solver's types, with every check of the edge.
+
+use nalgebra::Point3;
+use rangedik_client::protocol::{self as wire, ErrorCode, FLAG_LOOK_AT, PROTOCOL_VERSION};
+
+use crate::goals::{DofRange, GoalError, Goals, PoseGoal, MAX_CHAINS};
+use crate::model::MAX_DOF;
+use crate::solver::{Answer, Status};
+
+// The wire's fixed slots are the solver's.
+const _: () = assert!(wire::MAX_DOF == MAX_DOF && wire::MAX_CHAINS == MAX_CHAINS);
+
+/// A rejected update: the code and its detail.
+pub type Rejection = (ErrorCode, u32);
+
+fn range(lower: f64, upper: f64, preferred: f64) -> DofRange {
+    DofRange {
+        lower,
+        upper,
+        preferred: (!preferred.is_nan()).then_some(preferred),
+    }
+}
+
+/// Maps a solver goal error to its wire code and detail.
+pub fn rejection(e: &GoalError) -> Rejection {
+    match *e {
+        GoalError::NonFinitePose { chain } => (ErrorCode::NonFinitePose, chain as u32),
+        GoalError::NonUnitQuaternion { chain, .. } => (ErrorCode::NonUnitQuaternion, chain as u32),
+        GoalError::PoseRange { chain, dof, .. } => (ErrorCode::BadRange, (chain * 8 + dof) as u32),
+        GoalError::JointRange { joint, .. } => (ErrorCode::BadJointRange, joint as u32),
+        GoalError::UnknownChain { chain, .. } => (ErrorCode::UnknownChain, chain as u32),
+        GoalError::WrongDof { expected, .. } => (ErrorCode::WrongDof, expected as u32),
+        GoalError::JointOutOfLimits { joint, .. } => (ErrorCode::BadJointRange, joint as u32),
+        GoalError::BadTimeStep(_) => (ErrorCode::BadTimeStep, 0),
+        GoalError::NonFiniteTarget | GoalError::NoCamera => (ErrorCode::BadLookAt, 0),
+    }
+}
+
+/// Checks and converts a goal update for a session `session` of a robot with `dof` joints.
+pub fn goals_from_wire(
+    update: &wire::GoalUpdate,
+    session: u64,
+    dof: usize,
+) -> Result<Goals, Rejection> {
+    if update.protocol_version != PROTOCOL_VERSION {
+        return Err((ErrorCode::ProtocolVersion, PROTOCOL_VERSION));
+    }
+    if update.session != session {
+        return Err((ErrorCode::UnknownSession, 0));
+    }
+    if update.dof as usize != dof || (dof < 32 && update.joint_mask >> dof != 0) {
+        return Err((ErrorCode::WrongDof, dof as u32));
+    }
+    let mut goals = Goals::default();
+    for (c, chain) in update.chains.iter().enumerate() {
+        match chain.active {
+            0 => {}
+            1 => {
+                let mut ranges = [DofRange::EXACT; 6];
+                for (i, r) in ranges.iter_mut().enumerate() {
+                    *r = range(chain.lower[i], chain.upper[i], chain.preferred[i]);
+                }
+                let goal = PoseGoal::new(c, chain.position, chain.quaternion, ranges)
+                    .map_err(|e| rejection(&e))?;
+                goals.poses[c] = Some(goal);
+            }
+            _ => return Err((ErrorCode::Malformed, c as u32)),
+        }
+    }
+    for j in 0..dof {
+        if update.joint_mask & (1 << j) != 0 {
+            let r = range(
+                update.joint_lower[j],
+                update.joint_upper[j],
+                update.joint_preferred[j],
+            );
+            goals.set_joint(j, r).map_err(|e| rejection(&e))?;
+        }
+    }
+    if update.flags & !FLAG_LOOK_AT != 0 {
+        return Err((ErrorCode::Malformed, update.flags));
+    }
+    if update.flags & FLAG_LOOK_AT != 0 {
+        goals.look_at = Some(Point3::from(update.look_at));
+    }
+    Ok(goals)
+}
+
+fn status_to_wire(s: Status) -> wire::Status {
+    match s {
+        Status::Converged => wire::Status::Converged,
+        Status::IterationCap => wire::Status::IterationCap,
+        Status::TimeBudget => wire::Status::Budget,
+        Status::Rejected => wire::Status::Rejected,
+        Status::NumericalFailure => wire::Status::NumericalFailure,
+    }
+}
+
+/// The wire answer for a solver answer (`rejection` set for a rejected update).
+pub fn answer_to_wire(
+    session: u64,
+    sequence: u64,
+    a: &Answer,
+    rejection: Option<Rejection>,
+) -> wire::Answer {
+    let (error, error_detail) = rejection.map_or((ErrorCode::None, 0), |r| r);
+    wire::Answer {
+        protocol_version: PROTOCOL_VERSION,
+        status: status_to_wire(a.status) as u32,
+        session,
+        sequence,
+        q: a.q,
+        dof: a.dof as u32,
+        iterations: a.iterations as u32,
+        solve_time_ns: a.solve_time.as_nanos() as u64,
+        loss: a.loss,
+        pose_errors: a.pose_errors,
+        goals_held: a.goals_held,
+        error: error as u32,
+        error_detail,
+        deadline_missed: 0,
+        reserved: [0; 3],
+    }
+}

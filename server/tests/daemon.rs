@@ -1,0 +1,526 @@
+//! The real daemon binary, driven by real SDK clients over real iceoryx2 services.
+//!
+//! Every test starts its own daemon with a unique service prefix and kills it when done; a
+//! watchdog in each wait loop bounds every test. Latency is never asserted here (debug builds
+//! miss the 1 ms budget); the benchmark measures it.
+
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::time::{Duration, Instant};
+
+use rangedik_client::protocol::{
+    encode, ChainGoal, Change, ControlErrorKind, ControlRequest, ControlResponse, ErrorCode,
+    GoalUpdate, Status, Task, MAX_CONTROL_BYTES,
+};
+use rangedik_client::{Client, Error, Session};
+
+static COUNTER: AtomicU32 = AtomicU32::new(0);
+
+fn unique_prefix() -> String {
+    format!(
+        "rdk_test_{}_{}",
+        std::process::id(),
+        COUNTER.fetch_add(1, Ordering::Relaxed)
+    )
+}
+
+/// A daemon process, killed on drop.
+struct Daemon {
+    child: Child,
+    prefix: String,
+}
+
+impl Daemon {
+    fn start(prefix: &str, extra: &[&str]) -> Self {
+        let child = Command::new(env!("CARGO_BIN_EXE_rangedik"))
+            .args(["serve", "--prefix", prefix])
+            .args(extra)
+            .env("RUST_LOG", "warn")
+            .stdout(Stdio::null())
+            .stderr(Stdio::inherit())
+            .spawn()
+            .expect("daemon starts");
+        let daemon = Self {
+            child,
+            prefix: prefix.to_owned(),
+        };
+        daemon.wait_until_serving();
+        daemon
+    }
+
+    fn wait_until_serving(&self) {
+        let start = Instant::now();
+        loop {
+            if let Ok(c) = Client::connect(&self.prefix) {
+                if c.list_robots().is_ok() {
+                    return;
+                }
+            }
+            assert!(
+                start.elapsed() < Duration::from_secs(20),
+                "daemon did not come up"
+            );
+            std::thread::sleep(Duration::from_millis(20));
+        }
+    }
+
+    fn signal(&self, signal: &str) {
+        let status = Command::new("kill")
+            .args([signal, &self.child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(status.success());
+    }
+
+    fn wait_exit(&mut self, timeout: Duration) -> std::process::ExitStatus {
+        let start = Instant::now();
+        loop {
+            if let Some(status) = self.child.try_wait().unwrap() {
+                return status;
+            }
+            assert!(start.elapsed() < timeout, "daemon did not exit");
+            std::thread::sleep(Duration::from_millis(10));
+        }
+    }
+}
+
+impl Drop for Daemon {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+const UR5_START: [f64; 3] = [0.4869, 0.10915, 0.431859];
+const DOWN: [f64; 4] = [
+    -std::f64::consts::FRAC_1_SQRT_2,
+    std::f64::consts::FRAC_1_SQRT_2,
+    0.0,
+    0.0,
+];
+const TIMEOUT: Duration = Duration::from_secs(2);
+
+fn circle_goal(session: &Session, k: usize) -> GoalUpdate {
+    let theta = 0.02 * k as f64;
+    let mut goal = session.goal();
+    goal.chains[0] = ChainGoal::with_tolerances(
+        [
+            UR5_START[0],
+            UR5_START[1] + 0.05 * (theta.cos() - 1.0),
+            UR5_START[2] + 0.05 * theta.sin(),
+        ],
+        DOWN,
+        [0.0, 0.0, 0.0, 0.0, 0.0, f64::INFINITY],
+    );
+    goal
+}
+
+fn assert_valid(session: &Session, answer: &rangedik_client::protocol::Answer) {
+    let robot = &session.info().robot;
+    assert_eq!(answer.dof as usize, robot.joints.len());
+    for (i, q) in answer.joints().iter().enumerate() {
+        assert!(
+            q.is_finite() && *q >= robot.lower[i] && *q <= robot.upper[i],
+            "joint {i} = {q}"
+        );
+    }
+}
+
+#[test]
+fn several_clients_stream_on_their_own_sessions() {
+    let daemon = Daemon::start(&unique_prefix(), &[]);
+    let threads: Vec<_> = (0..3)
+        .map(|c| {
+            let prefix = daemon.prefix.clone();
+            std::thread::spawn(move || {
+                let client = Client::connect(&prefix).unwrap();
+                let mut session = client.open_session("ur5", None).unwrap();
+                // Each client its own fixed goal, 2 cm apart.
+                let mut goal = session.goal();
+                let offset = 0.02 * (c as f64 - 1.0);
+                goal.chains[0] = ChainGoal::with_tolerances(
+                    [UR5_START[0], UR5_START[1] + offset, UR5_START[2]],
+                    DOWN,
+                    [0.0, 0.0, 0.0, 0.0, 0.0, f64::INFINITY],
+                );
+                let mut last = None;
+                for _ in 0..150 {
+                    let answer = session.solve(&goal, TIMEOUT).unwrap();
+                    assert_eq!(answer.session, session.info().session);
+                    assert_ne!(answer.status(), Some(Status::Rejected), "{answer:?}");
+                    assert_valid(&session, &answer);
+                    last = Some(answer);
+                }
+                let last = last.unwrap();
+                // Each session reached its own goal.
+                assert!(
+                    last.pose_errors[0][..3].iter().all(|e| e.abs() < 0.003),
+                    "{:?}",
+                    last.pose_errors[0]
+                );
+                session.info().session
+            })
+        })
+        .collect();
+    let mut ids: Vec<u64> = threads.into_iter().map(|t| t.join().unwrap()).collect();
+    ids.sort_unstable();
+    ids.dedup();
+    assert_eq!(ids.len(), 3, "sessions must be distinct");
+}
+
+#[test]
+fn bad_inputs_get_clear_errors_and_others_keep_being_served() {
+    let daemon = Daemon::start(&unique_prefix(), &[]);
+    // A well-behaved client streaming in the background the whole time.
+    let prefix = daemon.prefix.clone();
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let stop2 = stop.clone();
+    let served = std::sync::Arc::new(AtomicU32::new(0));
+    let served2 = served.clone();
+    let good = std::thread::spawn(move || {
+        let client = Client::connect(&prefix).unwrap();
+        let mut session = client.open_session("ur5", None).unwrap();
+        let mut k = 0;
+        while !stop2.load(Ordering::Relaxed) {
+            let answer = session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
+            assert_ne!(answer.status(), Some(Status::Rejected));
+            assert_valid(&session, &answer);
+            k += 1;
+            served2.fetch_add(1, Ordering::Relaxed);
+        }
+        k
+    });
+    while served.load(Ordering::Relaxed) == 0 {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+
+    let client = Client::connect(&daemon.prefix).unwrap();
+    let mut session = client.open_session("ur5", None).unwrap();
+    let good_answer = session.solve(&circle_goal(&session, 0), TIMEOUT).unwrap();
+    let q_before = good_answer.q;
+
+    let mut cases: Vec<(&str, GoalUpdate, ErrorCode)> = Vec::new();
+    let mut g = circle_goal(&session, 1);
+    g.chains[0].position[1] = f64::NAN;
+    cases.push(("NaN position", g, ErrorCode::NonFinitePose));
+    let mut g = circle_goal(&session, 1);
+    g.chains[0].lower[2] = 0.1;
+    g.chains[0].upper[2] = -0.1;
+    cases.push(("l > u", g, ErrorCode::BadRange));
+    let mut g = circle_goal(&session, 1);
+    g.chains[0].quaternion = [0.0, 0.0, 0.0, 3.0];
+    cases.push(("non-unit quaternion", g, ErrorCode::NonUnitQuaternion));
+    let mut g = circle_goal(&session, 1);
+    g.dof = 7;
+    cases.push(("wrong DoF count", g, ErrorCode::WrongDof));
+    let mut g = circle_goal(&session, 1);
+    g.joint_mask = 1 << 9;
+    cases.push(("joint range beyond the DoF", g, ErrorCode::WrongDof));
+    let mut g = circle_goal(&session, 1);
+    g.session += 12345;
+    cases.push(("unknown session", g, ErrorCode::UnknownSession));
+    let mut g = circle_goal(&session, 1);
+    g.protocol_version = 99;
+    cases.push(("protocol version", g, ErrorCode::ProtocolVersion));
+    let mut g = circle_goal(&session, 1);
+    g.chains[2].active = 1;
+    cases.push((
+        "goal for a chain the robot lacks",
+        g,
+        ErrorCode::UnknownChain,
+    ));
+    let mut g = circle_goal(&session, 1);
+    g.flags = 1;
+    cases.push(("look-at without a camera", g, ErrorCode::BadLookAt));
+    let mut g = circle_goal(&session, 1);
+    g.chains[0].active = 7;
+    cases.push(("malformed active flag", g, ErrorCode::Malformed));
+    for (what, goal, code) in cases {
+        let answer = session.solve(&goal, TIMEOUT).unwrap();
+        assert_eq!(answer.status(), Some(Status::Rejected), "{what}");
+        assert_eq!(answer.error(), Some(code), "{what}");
+        assert_eq!(
+            answer.q, q_before,
+            "{what}: a rejected input moved the robot"
+        );
+        assert!(answer.q.iter().all(|q| q.is_finite()));
+    }
+    // A timestamp going backwards is a bad time step.
+    let mut g = circle_goal(&session, 2);
+    g.sequence = 1000;
+    g.timestamp_ns = 1;
+    session.send_raw(&g).unwrap();
+    let answer = session.wait(TIMEOUT).unwrap();
+    assert_eq!(answer.error(), Some(ErrorCode::BadTimeStep));
+
+    // Control messages: malformed, oversize, trailing bytes, unknown robot, bad q0, unknown session.
+    let expect_error = |bytes: &[u8], kind: ControlErrorKind| {
+        let reply = client.control_raw(bytes).unwrap();
+        match rangedik_client::protocol::decode::<ControlResponse>(&reply).unwrap() {
+            ControlResponse::Error { kind: k, message } => {
+                assert_eq!(k, kind, "{message}");
+                assert!(!message.is_empty());
+            }
+            other => panic!("expected an error, got {other:?}"),
+        }
+    };
+    expect_error(&[0xff, 0x13, 0x37], ControlErrorKind::Malformed);
+    let mut trailing = encode(&ControlRequest::ListRobots);
+    trailing.push(0);
+    expect_error(&trailing, ControlErrorKind::Malformed);
+    expect_error(
+        &vec![1u8; MAX_CONTROL_BYTES + 10],
+        ControlErrorKind::Malformed,
+    );
+    let open = |robot: &str, q0: Option<Vec<f64>>| ControlRequest::OpenSession {
+        protocol_version: 1,
+        robot: robot.into(),
+        q0,
+    };
+    expect_error(
+        &encode(&open("hal9000", None)),
+        ControlErrorKind::UnknownRobot,
+    );
+    expect_error(
+        &encode(&open("ur5", Some(vec![0.0; 5]))),
+        ControlErrorKind::InvalidValue,
+    );
+    expect_error(
+        &encode(&open("ur5", Some(vec![f64::NAN; 6]))),
+        ControlErrorKind::InvalidValue,
+    );
+    expect_error(
+        &encode(&ControlRequest::OpenSession {
+            protocol_version: 42,
+            robot: "ur5".into(),
+            q0: None,
+        }),
+        ControlErrorKind::ProtocolVersion,
+    );
+    expect_error(
+        &encode(&ControlRequest::Close { session: 1 }),
+        ControlErrorKind::UnknownSession,
+    );
+    expect_error(
+        &encode(&ControlRequest::Reset {
+            session: session.info().session,
+            q0: vec![9.0; 6],
+        }),
+        ControlErrorKind::InvalidValue,
+    );
+    // A bad reconfiguration is refused as a whole.
+    let err = session
+        .configure(vec![
+            Change::Weight(Task::Jerk, 0.1),
+            Change::Weight(Task::Position, -1.0),
+        ])
+        .unwrap_err();
+    assert!(
+        matches!(err, Error::Refused { kind: ControlErrorKind::InvalidValue, ref message } if message.contains("position")),
+        "{err}"
+    );
+
+    // The session still works after all that.
+    let answer = session.solve(&circle_goal(&session, 3), TIMEOUT).unwrap();
+    assert_ne!(answer.status(), Some(Status::Rejected));
+    // The good client is still being served after all of the above.
+    let before = served.load(Ordering::Relaxed);
+    let start = Instant::now();
+    while served.load(Ordering::Relaxed) < before + 3 {
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "the good client stopped being served"
+        );
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    stop.store(true, Ordering::Relaxed);
+    good.join().unwrap();
+}
+
+#[test]
+fn reconfiguration_mid_stream_applies_between_ticks() {
+    let daemon = Daemon::start(&unique_prefix(), &[]);
+    let client = Client::connect(&daemon.prefix).unwrap();
+    let mut session = client.open_session("ur5", None).unwrap();
+    for k in 0..20 {
+        session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
+    }
+    session
+        .configure(vec![
+            Change::Weight(Task::Position, 0.0),
+            Change::Weight(Task::Rotation, 0.0),
+            Change::Weight(Task::Manipulability, 0.0),
+            Change::MaxIterations(50),
+        ])
+        .unwrap();
+    // With only the smoothness tasks left the robot stops following and comes to rest.
+    let first = session.solve(&circle_goal(&session, 60), TIMEOUT).unwrap();
+    let mut last = first;
+    for k in 61..80 {
+        last = session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
+    }
+    let moved: f64 = first
+        .joints()
+        .iter()
+        .zip(last.joints())
+        .map(|(a, b)| (a - b).abs())
+        .sum();
+    assert!(
+        moved < 0.05,
+        "robot kept tracking after its pose weights were set to 0 (moved {moved} rad)"
+    );
+    // And back.
+    assert!(
+        last.pose_errors[0][..3].iter().any(|e| e.abs() > 0.005),
+        "still tracking: {:?}",
+        last.pose_errors[0]
+    );
+    session
+        .configure(vec![
+            Change::Weight(Task::Position, 50.0),
+            Change::Weight(Task::Rotation, 10.0),
+        ])
+        .unwrap();
+    let mut hold = session.goal();
+    hold.chains[0] =
+        ChainGoal::with_tolerances(UR5_START, DOWN, [0.0, 0.0, 0.0, 0.0, 0.0, f64::INFINITY]);
+    let start = Instant::now();
+    while !last.pose_errors[0][..3].iter().all(|e| e.abs() < 0.003) {
+        last = session.solve(&hold, TIMEOUT).unwrap();
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "did not resume tracking: {last:?}"
+        );
+    }
+    session.reset(&session.info().robot.q0.clone()).unwrap();
+    session.close().unwrap();
+}
+
+#[test]
+fn a_client_killed_mid_stream_does_not_disturb_the_others() {
+    let daemon = Daemon::start(&unique_prefix(), &[]);
+    // The victim: this test binary re-run as a streaming client, SIGKILLed mid-stream.
+    let mut victim = Command::new(std::env::current_exe().unwrap())
+        .args(["--exact", "streaming_child", "--nocapture", "--ignored"])
+        .env("RANGEDIK_CHILD_PREFIX", &daemon.prefix)
+        .stdout(Stdio::piped())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let client = Client::connect(&daemon.prefix).unwrap();
+    let mut session = client.open_session("ur5", None).unwrap();
+    // Wait until the victim streams (it prints once it has answers).
+    let mut out = victim.stdout.take().unwrap();
+    let mut buf = [0u8; 64];
+    let start = Instant::now();
+    loop {
+        use std::io::Read;
+        let n = out.read(&mut buf).unwrap();
+        if n > 0 && buf[..n].contains(&b'!') {
+            break;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "victim never streamed"
+        );
+    }
+    victim.kill().unwrap();
+    victim.wait().unwrap();
+    for k in 0..100 {
+        let answer = session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
+        assert_ne!(answer.status(), Some(Status::Rejected));
+    }
+    // New clients are still welcome after the daemon's periodic dead-node cleanup.
+    std::thread::sleep(Duration::from_millis(1500));
+    let other = Client::connect(&daemon.prefix).unwrap();
+    let mut s2 = other.open_session("ur5", None).unwrap();
+    assert_ne!(
+        s2.solve(&circle_goal(&s2, 0), TIMEOUT).unwrap().status(),
+        Some(Status::Rejected)
+    );
+}
+
+/// Not a test on its own: the victim process of the test above.
+#[test]
+#[ignore]
+fn streaming_child() {
+    let Ok(prefix) = std::env::var("RANGEDIK_CHILD_PREFIX") else {
+        return;
+    };
+    let client = Client::connect(&prefix).unwrap();
+    let mut session = client.open_session("ur5", None).unwrap();
+    for k in 0.. {
+        session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
+        if k == 5 {
+            use std::io::Write;
+            print!("!");
+            std::io::stdout().flush().unwrap();
+        }
+    }
+}
+
+#[test]
+fn sigterm_stops_cleanly_and_a_killed_daemon_restarts_on_the_same_names() {
+    let prefix = unique_prefix();
+    let mut daemon = Daemon::start(&prefix, &[]);
+    {
+        let client = Client::connect(&prefix).unwrap();
+        let mut session = client.open_session("ur5", None).unwrap();
+        session.solve(&circle_goal(&session, 0), TIMEOUT).unwrap();
+        std::mem::forget(session); // leave it open: shutdown must cope
+    }
+    daemon.signal("-TERM");
+    let status = daemon.wait_exit(Duration::from_secs(10));
+    assert!(status.success(), "daemon exited with {status}");
+    assert!(
+        Client::connect(&prefix)
+            .and_then(|c| c.list_robots())
+            .is_err(),
+        "services outlived the daemon"
+    );
+
+    // kill -9 leaves stale resources; a new daemon on the same prefix must come up and serve.
+    let mut daemon = Daemon::start(&prefix, &[]);
+    {
+        let client = Client::connect(&prefix).unwrap();
+        let mut session = client.open_session("ur5", None).unwrap();
+        session.solve(&circle_goal(&session, 0), TIMEOUT).unwrap();
+        std::mem::forget(session);
+    }
+    daemon.signal("-KILL");
+    daemon.wait_exit(Duration::from_secs(10));
+    let daemon = Daemon::start(&prefix, &[]);
+    let client = Client::connect(&daemon.prefix).unwrap();
+    let mut session = client.open_session("ur5", None).unwrap();
+    let answer = session.solve(&circle_goal(&session, 0), TIMEOUT).unwrap();
+    assert_ne!(answer.status(), Some(Status::Rejected));
+}
+
+#[test]
+fn telemetry_reports_answers_and_statuses() {
+    let daemon = Daemon::start(&unique_prefix(), &[]);
+    let client = Client::connect(&daemon.prefix).unwrap();
+    let mut session = client.open_session("ur5", None).unwrap();
+    let telemetry = session.telemetry().unwrap();
+    let start = Instant::now();
+    let mut k = 0;
+    let sample = loop {
+        session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
+        k += 1;
+        if let Some(t) = telemetry.latest().unwrap() {
+            if t.answers >= 5 {
+                break t;
+            }
+        }
+        assert!(start.elapsed() < Duration::from_secs(20), "no telemetry");
+    };
+    assert_eq!(sample.session, session.info().session);
+    assert_eq!(sample.status_counts.iter().sum::<u64>(), sample.answers);
+    assert!(sample.latency_p50_ns > 0 && sample.latency_p50_ns <= sample.latency_p99_ns);
+    assert!(sample.latency_p99_ns <= sample.latency_max_ns.max(1) + 100_000);
+    assert!(
+        sample.task_losses[0] < 0.0,
+        "position loss {:?}",
+        sample.task_losses
+    );
+}
