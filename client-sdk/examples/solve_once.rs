@@ -1,5 +1,5 @@
-//! Opens a UR5 session on a running daemon, asks for one pose 2 cm from the start with the tool
-//! free to spin about its axis, and prints the answer.
+//! Opens a UR5 session on a running daemon and asks, at 250 Hz, for one pose 2 cm from the start
+//! with the tool free to spin about its axis, until the robot is there; prints each answer.
 //!
 //! `cargo run -p rangedik-client --example solve_once -- [PREFIX]` (default prefix `rangedik`).
 
@@ -36,7 +36,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ],
         [0.0, 0.0, 0.0, 0.0, 0.0, f64::INFINITY],
     );
-    for _ in 0..30 {
+    for _ in 0..500 {
         let answer = session.solve(&goal, Duration::from_millis(100))?;
         println!(
             "q = {:?}\nstatus {:?}, {} iterations, {:.1} µs in the daemon, position error {:?} m, deadline missed: {}",
@@ -50,6 +50,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         if answer.pose_errors[0][..3].iter().all(|e| e.abs() < 1e-3) {
             break;
         }
+        std::thread::sleep(Duration::from_millis(4));
     }
     session.close()?;
     Ok(())

@@ -255,13 +255,17 @@ impl Objective {
         objective
     }
 
-    /// The velocity and acceleration ranges for this tick: the motor limits times `dt`, `dt²`.
+    /// The velocity and acceleration ranges for this tick: the motor limits times `dt` and
+    /// `max(dt, nominal_dt)²`. Below the nominal time step the acceleration range keeps its
+    /// nominal width: a per-tick acceleration wall at a high rate (1.5e-5 rad per tick² for
+    /// 15 rad/s² at 1 kHz) makes the greedy one-tick solution oscillate and diverge while the
+    /// robot catches up with a moving goal (measured: metres of error at 1 kHz, 35 µm without).
     fn update_smoothness_goals(&mut self) {
-        let tau = self.dt;
+        let tau_a = self.dt.max(self.settings.nominal_dt);
         for i in 0..self.model.dof() {
             let (v, a) = (
-                self.velocity_limits[i] * tau,
-                self.acceleration_limits[i] * tau * tau,
+                self.velocity_limits[i] * self.dt,
+                self.acceleration_limits[i] * tau_a * tau_a,
             );
             self.velocity_goals[i] = if v.is_finite() {
                 Goal::RangePreferred(-v, v, 0.0)

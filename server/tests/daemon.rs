@@ -231,7 +231,11 @@ fn bad_inputs_get_clear_errors_and_others_keep_being_served() {
     ));
     let mut g = circle_goal(&session, 1);
     g.flags = 1;
-    cases.push(("look-at without a camera", g, ErrorCode::BadLookAt));
+    g.look_at = [0.5, f64::INFINITY, 0.0];
+    cases.push(("non-finite look-at target", g, ErrorCode::BadLookAt));
+    let mut g = circle_goal(&session, 1);
+    g.flags = 0x10;
+    cases.push(("unknown flag", g, ErrorCode::Malformed));
     let mut g = circle_goal(&session, 1);
     g.chains[0].active = 7;
     cases.push(("malformed active flag", g, ErrorCode::Malformed));

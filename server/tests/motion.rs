@@ -179,7 +179,7 @@ fn bad_input_is_rejected_and_changes_nothing() {
         (
             Ok({
                 let mut g = goals[1];
-                g.look_at = Some(nalgebra::Point3::new(1.0, 0.0, 0.0));
+                g.look_at = Some(nalgebra::Point3::new(f64::NAN, 0.0, 0.0));
                 g
             }),
             1.0 / 30.0,

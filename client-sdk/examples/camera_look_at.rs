@@ -1,0 +1,64 @@
+//! The paper's camera-in-hand demonstration: the UR5 carries a camera on its tool flange and
+//! keeps a moving target (a hand waving in front of the robot) in view with a ranged look-at task
+//! — anywhere in a 0.2 rad cone is fine, centred is preferred — while the tool may move within a
+//! 10 cm box around its start and turn freely.
+//!
+//! `cargo run -p rangedik-client --example camera_look_at -- [PREFIX]`
+
+use std::time::Duration;
+
+use rangedik_client::protocol::{ChainGoal, Change, FLAG_LOOK_AT};
+use rangedik_client::Client;
+
+fn main() -> Result<(), Box<dyn std::error::Error>> {
+    let prefix = std::env::args().nth(1).unwrap_or_else(|| "rangedik".into());
+    let client = Client::connect(&prefix)?;
+    let mut session = client.open_session("ur5", None)?;
+    assert!(
+        session.info().robot.has_camera,
+        "the UR5 config has a camera on tool0"
+    );
+    // Ranged look-at: cone of 0.2 rad, preferring the centre.
+    session.configure(vec![Change::LookAtCone(0.2)])?;
+    let telemetry = session.telemetry()?;
+    let mut goal = session.goal();
+    // The tool may wander ±10 cm around its start and turn any way: the camera task decides.
+    goal.chains[0] = ChainGoal::with_tolerances(
+        [0.4869, 0.10915, 0.431859],
+        [
+            -std::f64::consts::FRAC_1_SQRT_2,
+            std::f64::consts::FRAC_1_SQRT_2,
+            0.0,
+            0.0,
+        ],
+        [0.1, 0.1, 0.1, f64::INFINITY, f64::INFINITY, f64::INFINITY],
+    );
+    goal.flags = FLAG_LOOK_AT;
+    for k in 0..300 {
+        let t = k as f64 / 100.0;
+        // The hand waves side to side 40 cm below the tool.
+        goal.look_at = [
+            0.55 + 0.05 * (1.3 * t).sin(),
+            0.1 + 0.2 * (0.8 * t).sin(),
+            0.05,
+        ];
+        let answer = session.solve(&goal, Duration::from_millis(100))?;
+        if k % 50 == 0 {
+            let look_at_loss = telemetry.latest()?.map(|t| t.task_losses[7]);
+            println!(
+                "t = {t:.2} s target {:?}: q = {:?} ({:?}, look-at loss {:?}; −5 is centred)",
+                goal.look_at,
+                answer
+                    .joints()
+                    .iter()
+                    .map(|q| (q * 1000.0).round() / 1000.0)
+                    .collect::<Vec<_>>(),
+                answer.status(),
+                look_at_loss
+            );
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    session.close()?;
+    Ok(())
+}
