@@ -407,7 +407,8 @@ pub struct RobotInfo {
 pub enum WaitStrategy {
     /// Busy-poll: lowest latency, one core per session.
     Spin,
-    /// Busy-poll for a while, then block on an event; the client notifies after each send.
+    /// Busy-poll through the client's expected gap, then block on an event; the client notifies
+    /// after each send.
     Hybrid,
     /// Block on an event; the client notifies after each send.
     Block,

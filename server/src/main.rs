@@ -32,6 +32,12 @@ enum Command {
         /// Override the config's service prefix.
         #[arg(long)]
         prefix: Option<String>,
+        /// Override the config's wait strategy: spin, hybrid or block.
+        #[arg(long)]
+        wait: Option<String>,
+        /// Answer without solving (to measure the IPC path; never for a real robot).
+        #[arg(long)]
+        echo: bool,
     },
     /// Forward kinematics, Jacobian and manipulability of one chain, as JSON.
     Fk {
@@ -203,7 +209,12 @@ fn run_track(
     Ok(())
 }
 
-fn serve(config: Option<PathBuf>, prefix: Option<String>) -> Result<()> {
+fn serve(
+    config: Option<PathBuf>,
+    prefix: Option<String>,
+    wait: Option<String>,
+    echo: bool,
+) -> Result<()> {
     use std::sync::atomic::{AtomicBool, Ordering};
     use std::sync::Arc;
 
@@ -214,6 +225,15 @@ fn serve(config: Option<PathBuf>, prefix: Option<String>) -> Result<()> {
     if let Some(prefix) = prefix {
         config.service_prefix = prefix;
     }
+    if let Some(wait) = wait {
+        config.wait = match wait.as_str() {
+            "spin" => rangedik_client::protocol::WaitStrategy::Spin,
+            "hybrid" => rangedik_client::protocol::WaitStrategy::Hybrid,
+            "block" => rangedik_client::protocol::WaitStrategy::Block,
+            other => bail!("--wait must be spin, hybrid or block, not {other:?}"),
+        };
+    }
+    config.echo |= echo;
     let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| {
         tracing_subscriber::EnvFilter::new(format!("{},iceoryx2_bb_loggers=warn", config.log_level))
     });
@@ -233,7 +253,12 @@ fn serve(config: Option<PathBuf>, prefix: Option<String>) -> Result<()> {
 
 fn main() -> Result<()> {
     match Cli::parse().command {
-        Command::Serve { config, prefix } => serve(config, prefix),
+        Command::Serve {
+            config,
+            prefix,
+            wait,
+            echo,
+        } => serve(config, prefix, wait, echo),
         Command::Fk {
             urdf,
             base,

@@ -27,6 +27,9 @@ pub struct ServerConfig {
     pub cpus: Vec<usize>,
     /// `tracing` env-filter directive (overridden by `RUST_LOG`).
     pub log_level: String,
+    /// Answer every update with the current configuration without solving (measures the IPC
+    /// path; never for a real robot).
+    pub echo: bool,
 }
 
 #[derive(Debug, Deserialize)]
@@ -48,6 +51,8 @@ struct ServerFile {
     cpus: Vec<usize>,
     #[serde(default = "default_log_level")]
     log_level: String,
+    #[serde(default)]
+    echo: bool,
 }
 
 #[derive(Debug, Deserialize)]
@@ -184,6 +189,7 @@ impl ServerConfig {
             max_sessions: raw.max_sessions,
             cpus: raw.cpus,
             log_level: raw.log_level,
+            echo: raw.echo,
         })
     }
 }

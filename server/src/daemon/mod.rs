@@ -269,6 +269,7 @@ impl Daemon {
             budget_us: self.config.budget_us,
             wait: self.config.wait,
             spin_us: self.config.spin_us,
+            echo: self.config.echo,
         };
         let (commands, receiver) = mpsc::channel();
         let (ready_tx, ready_rx) = mpsc::sync_channel(1);

@@ -54,6 +54,8 @@ pub struct SessionSpec {
     pub wait: WaitStrategy,
     /// Hybrid spin window (µs).
     pub spin_us: f64,
+    /// Answer without solving (IPC measurements).
+    pub echo: bool,
 }
 
 /// The solver's share of the latency budget; the rest covers the last iteration, the answer's
@@ -159,6 +161,11 @@ pub fn run(
     let mut last_telemetry = Instant::now();
     let mut idle_since = Instant::now();
     let spin = Duration::from_secs_f64(spec.spin_us * 1e-6);
+    // Hybrid waiting follows the client's rhythm: it spins through the expected gap to the next
+    // update (1.25 × the smoothed inter-arrival time, at most 10 ms) and only then blocks, so a
+    // steady stream is served at busy-poll latency and an idle session costs no CPU.
+    let mut period = Duration::ZERO;
+    let mut last_arrival: Option<Instant> = None;
 
     'serve: while !shutdown.load(Ordering::Relaxed) {
         while let Ok(command) = commands.try_recv() {
@@ -192,7 +199,10 @@ pub fn run(
         let Some(active) = request else {
             let block = match spec.wait {
                 WaitStrategy::Spin => false,
-                WaitStrategy::Hybrid => idle_since.elapsed() >= spin,
+                WaitStrategy::Hybrid => {
+                    let window = spin.max((period * 5 / 4).min(Duration::from_millis(10)));
+                    idle_since.elapsed() >= window
+                }
                 WaitStrategy::Block => true,
             };
             if block {
@@ -203,8 +213,22 @@ pub fn run(
             continue;
         };
         let received = Instant::now();
+        if let Some(last) = last_arrival {
+            let gap = received - last;
+            period = if period.is_zero() {
+                gap
+            } else {
+                (period * 7 + gap) / 8
+            };
+        }
+        last_arrival = Some(received);
         let update = *active.payload();
         let mut answer = match goals_from_wire(&update, spec.id, generator.dof()) {
+            Ok(_) if spec.echo => {
+                let mut a = generator.rejected();
+                a.status = crate::solver::Status::Converged;
+                answer_to_wire(spec.id, update.sequence, &a, None)
+            }
             Err(r) => answer_to_wire(spec.id, update.sequence, &generator.rejected(), Some(r)),
             Ok(goals) => {
                 let dt = if update.timestamp_ns == 0 || last_timestamp == 0 {
