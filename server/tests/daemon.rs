@@ -402,7 +402,16 @@ fn reconfiguration_mid_stream_applies_between_ticks() {
 
 #[test]
 fn a_client_killed_mid_stream_does_not_disturb_the_others() {
-    let daemon = Daemon::start(&unique_prefix(), &[]);
+    // Room for two sessions: the victim's and ours.
+    let dir = std::env::temp_dir().join(format!("rdk-kill-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = dir.join("server.toml");
+    std::fs::write(
+        &config,
+        "max_sessions = 2\n[[robot]]\nconfig = \"builtin:ur5\"\n",
+    )
+    .unwrap();
+    let daemon = Daemon::start(&unique_prefix(), &["--config", config.to_str().unwrap()]);
     // The victim: this test binary re-run as a streaming client, SIGKILLed mid-stream.
     let mut victim = Command::new(std::env::current_exe().unwrap())
         .args(["--exact", "streaming_child", "--nocapture", "--ignored"])
@@ -434,14 +443,47 @@ fn a_client_killed_mid_stream_does_not_disturb_the_others() {
         let answer = session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
         assert_ne!(answer.status(), Some(Status::Rejected));
     }
-    // New clients are still welcome after the daemon's periodic dead-node cleanup.
-    std::thread::sleep(Duration::from_millis(1500));
+    // The victim's session still holds the second slot...
     let other = Client::connect(&daemon.prefix).unwrap();
-    let mut s2 = other.open_session("ur5", None).unwrap();
+    match other.open_session("ur5", None) {
+        Err(Error::Refused {
+            kind: ControlErrorKind::Capacity,
+            ..
+        }) => {}
+        Err(e) => panic!("expected a capacity refusal, got {e}"),
+        Ok(_) => panic!("expected a capacity refusal, got a session"),
+    }
+    // ...until the daemon's dead-node cleanup and the orphan timeout reclaim it.
+    let start = Instant::now();
+    let mut s2 = loop {
+        match other.open_session("ur5", None) {
+            Ok(s) => break s,
+            Err(Error::Refused {
+                kind: ControlErrorKind::Capacity,
+                ..
+            }) => {
+                assert!(
+                    start.elapsed() < Duration::from_secs(20),
+                    "the dead client's session was never reclaimed"
+                );
+                std::thread::sleep(Duration::from_millis(100));
+            }
+            Err(e) => panic!("{e}"),
+        }
+    };
     assert_ne!(
         s2.solve(&circle_goal(&s2, 0), TIMEOUT).unwrap().status(),
         Some(Status::Rejected)
     );
+    // Our own session was never disturbed.
+    assert_ne!(
+        session
+            .solve(&circle_goal(&session, 100), TIMEOUT)
+            .unwrap()
+            .status(),
+        Some(Status::Rejected)
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// Not a test on its own: the victim process of the test above.

@@ -193,3 +193,59 @@ impl ServerConfig {
         })
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<ServerConfig, ConfigError> {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../config");
+        ServerConfig::from_toml_str(text, "server.toml", &dir)
+    }
+
+    #[test]
+    fn defaults_and_the_shipped_example_are_valid() {
+        let c = ServerConfig::embedded_default();
+        assert_eq!(c.service_prefix, "rangedik");
+        assert_eq!(c.robots.len(), 1);
+        assert_eq!(c.robots[0].name, "ur5");
+        assert_eq!(c.budget_us, 1000.0);
+        assert_eq!(c.wait, WaitStrategy::Hybrid);
+        let shipped = ServerConfig::load(
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy/server.toml"),
+        )
+        .unwrap();
+        assert_eq!(shipped.service_prefix, "rangedik");
+        let two = parse(
+            "[[robot]]\nconfig = \"robots/sawyer.toml\"\n[[robot]]\nconfig = \"builtin:ur5\"\n",
+        )
+        .unwrap();
+        let names: Vec<&str> = two.robots.iter().map(|r| r.name.as_str()).collect();
+        assert_eq!(names, ["sawyer", "ur5"]);
+    }
+
+    #[test]
+    fn invalid_values_name_file_key_and_value() {
+        for (text, needle) in [
+            ("budget_us = 10", "`budget_us` = 10"),
+            ("wait = \"sometimes\"", "`wait` = \"sometimes\""),
+            ("service_prefix = \"has space\"", "`service_prefix`"),
+            ("max_sessions = 0", "`max_sessions` = 0"),
+            ("colour = 1", "unknown field `colour`"),
+            ("[[robot]]\nconfig = \"robots/nope.toml\"", "nope.toml"),
+            (
+                "[[robot]]\nconfig = \"builtin:ur5\"\n[[robot]]\nconfig = \"builtin:ur5\"",
+                "twice",
+            ),
+        ] {
+            let err = parse(text).unwrap_err().to_string();
+            assert!(err.contains(needle), "`{err}` does not contain `{needle}`");
+            if !needle.contains("nope") {
+                assert!(
+                    err.starts_with("server.toml"),
+                    "`{err}` does not name the file"
+                );
+            }
+        }
+    }
+}

@@ -166,6 +166,12 @@ pub fn run(
     // steady stream is served at busy-poll latency and an idle session costs no CPU.
     let mut period = Duration::ZERO;
     let mut last_arrival: Option<Instant> = None;
+    // A session whose clients are all gone (closed without `close`, or killed: the daemon's
+    // dead-node cleanup removes their ports) is closed after this long.
+    let orphan_after = Duration::from_secs(3);
+    let mut had_client = false;
+    let mut clientless_since: Option<Instant> = None;
+    let mut last_client_check = Instant::now();
 
     'serve: while !shutdown.load(Ordering::Relaxed) {
         while let Ok(command) = commands.try_recv() {
@@ -186,6 +192,26 @@ pub fn run(
                     last_timestamp = 0;
                 }
                 Command::Close => break 'serve,
+            }
+        }
+        if last_client_check.elapsed() >= Duration::from_millis(250) {
+            last_client_check = Instant::now();
+            let clients = ports.service.dynamic_config().number_of_clients();
+            if clients > 0 {
+                had_client = true;
+                clientless_since = None;
+            } else {
+                let since = *clientless_since.get_or_insert_with(Instant::now);
+                // A client that never connected gets longer than one that left.
+                let limit = if had_client {
+                    orphan_after
+                } else {
+                    orphan_after * 4
+                };
+                if since.elapsed() >= limit {
+                    info!(session = spec.id, "all clients gone: closing the session");
+                    break 'serve;
+                }
             }
         }
         let request = match ports.server.receive() {
@@ -303,6 +329,13 @@ pub fn run(
 /// A session's iceoryx2 ports (not `Send`: created on the worker thread).
 struct Ports {
     _node: Node<ipc::Service>,
+    service: iceoryx2::service::port_factory::request_response::PortFactory<
+        ipc::Service,
+        wire::GoalUpdate,
+        (),
+        wire::Answer,
+        (),
+    >,
     server: iceoryx2::port::server::Server<ipc::Service, wire::GoalUpdate, (), wire::Answer, ()>,
     listener: iceoryx2::port::listener::Listener<ipc::Service>,
     telemetry: iceoryx2::port::publisher::Publisher<ipc::Service, wire::Telemetry, ()>,
@@ -332,6 +365,7 @@ impl Ports {
             .server_builder()
             .create()
             .map_err(|e| format!("server: {e}"))?;
+        let service_factory = service;
         let events = node
             .service_builder(&name)
             .event()
@@ -359,6 +393,7 @@ impl Ports {
             .map_err(|e| format!("publisher: {e}"))?;
         Ok(Self {
             _node: node,
+            service: service_factory,
             server,
             listener,
             telemetry,
