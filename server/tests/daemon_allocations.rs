@@ -1,0 +1,204 @@
+//! A session worker's steady-state tick — receive a goal update, solve, answer, and the periodic
+//! telemetry — allocates nothing of ours. Two allocations of the libraries are allowed, by size:
+//! optimization_engine 0.12's n-float Lipschitz workspace, once per PANOC solve (at most
+//! `MAX_RESTARTS` a tick), and iceoryx2 0.10's two per request: a 24-byte `Arc` in
+//! `Server::receive` (`create_active_request`) and a 48-byte `Rc` in `ActiveRequest::loan_uninit`
+//! (`ChunkMutSharedState::new`, behind `send_copy`). The Sawyer (n = 7, a 56-byte workspace)
+//! keeps the three sizes apart. Anything else fails the test.
+//!
+//! The worker runs in-process (the same `daemon::session::run` the daemon uses) on a thread whose
+//! allocations a counting global allocator records while the test switches counting on, after a
+//! warm-up; a real SDK client streams to it over iceoryx2.
+
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{mpsc, Arc};
+use std::time::Duration;
+
+use rangedik::daemon::session::{self, SessionSpec};
+use rangedik::robot::Robot;
+use rangedik_client::protocol::{ChainGoal, WaitStrategy};
+
+struct Counting;
+
+static ON: AtomicBool = AtomicBool::new(false);
+static COUNT: AtomicUsize = AtomicUsize::new(0);
+static WRONG_SIZE: AtomicUsize = AtomicUsize::new(0);
+static IPC_ARCS: AtomicUsize = AtomicUsize::new(0);
+static IPC_RCS: AtomicUsize = AtomicUsize::new(0);
+/// iceoryx2 0.10's per-request `Arc` in `Server::create_active_request`.
+const ICEORYX2_ACTIVE_REQUEST_ARC: usize = 24;
+/// iceoryx2 0.10's per-response `Rc` in `ChunkMutSharedState::new`.
+const ICEORYX2_RESPONSE_RC: usize = 48;
+static EXPECTED: AtomicUsize = AtomicUsize::new(0);
+static LAST_WRONG: AtomicUsize = AtomicUsize::new(0);
+
+thread_local! {
+    static WORKER: Cell<bool> = const { Cell::new(false) };
+}
+
+fn record(size: usize) {
+    if ON.load(Ordering::Relaxed) && WORKER.try_with(Cell::get).unwrap_or(false) {
+        if size == EXPECTED.load(Ordering::Relaxed) {
+            COUNT.fetch_add(1, Ordering::Relaxed);
+        } else if size == ICEORYX2_ACTIVE_REQUEST_ARC {
+            IPC_ARCS.fetch_add(1, Ordering::Relaxed);
+        } else if size == ICEORYX2_RESPONSE_RC {
+            IPC_RCS.fetch_add(1, Ordering::Relaxed);
+        } else {
+            WRONG_SIZE.fetch_add(1, Ordering::Relaxed);
+            LAST_WRONG.store(size, Ordering::Relaxed);
+        }
+    }
+}
+
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        record(layout.size());
+        // SAFETY: forwarded unchanged to the system allocator.
+        unsafe { System.alloc(layout) }
+    }
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: `ptr` came from `System.alloc` with this layout.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        record(new_size);
+        // SAFETY: as for `alloc`/`dealloc`.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
+
+#[test]
+fn a_session_tick_allocates_nothing_of_ours() {
+    let robot = Robot::load(
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/robots/sawyer.toml"),
+    )
+    .unwrap();
+    let n = robot.model.dof();
+    // The start pose of the hand, as the goal stream's centre.
+    let mut kin = rangedik::kinematics::KinematicState::new(&robot.model);
+    kin.update(&robot.model, &robot.q0);
+    let pose = *kin.pose(robot.model.chains[0].ee_link);
+    let p0 = [pose.translation.x, pose.translation.y, pose.translation.z];
+    let r = pose.rotation.as_ref();
+    let q0 = [r.i, r.j, r.k, r.w];
+    EXPECTED.store(n * 8, Ordering::Relaxed);
+    let prefix = format!("rdk_alloc_{}", std::process::id());
+    let service = format!("{prefix}/session/1");
+    let spec = SessionSpec {
+        id: 1,
+        service: service.clone(),
+        telemetry_service: format!("{service}/telemetry"),
+        q0: robot.q0.clone(),
+        robot,
+        budget_us: 100_000.0,
+        wait: WaitStrategy::Spin,
+        spin_us: 0.0,
+        echo: false,
+    };
+    let shutdown = Arc::new(AtomicBool::new(false));
+    let (commands_tx, commands_rx) = mpsc::channel();
+    let (ready_tx, ready_rx) = mpsc::sync_channel(1);
+    let stop = shutdown.clone();
+    let worker = std::thread::spawn(move || {
+        WORKER.with(|w| w.set(true));
+        session::run(spec, stop, commands_rx, ready_tx);
+    });
+    ready_rx
+        .recv_timeout(Duration::from_secs(10))
+        .unwrap()
+        .unwrap();
+
+    // The SDK's session port, opened on the worker's service directly (no control thread here).
+    let node = iceoryx2::prelude::NodeBuilder::new()
+        .signal_handling_mode(iceoryx2::prelude::SignalHandlingMode::Disabled)
+        .create::<iceoryx2::prelude::ipc::Service>()
+        .unwrap();
+    let name: iceoryx2::prelude::ServiceName = service.as_str().try_into().unwrap();
+    let port = node
+        .service_builder(&name)
+        .request_response::<rangedik_client::protocol::GoalUpdate, rangedik_client::protocol::Answer>()
+        .open()
+        .unwrap()
+        .client_builder()
+        .create()
+        .unwrap();
+    let mut solves = 0u64;
+    let mut tick = |k: usize| {
+        let theta = 0.01 * k as f64;
+        let mut goal = rangedik_client::protocol::GoalUpdate::new(1, n as u32);
+        goal.sequence = k as u64;
+        goal.timestamp_ns = 1 + k as u64 * 2_000_000;
+        goal.chains[0] = ChainGoal::with_tolerances(
+            [
+                p0[0],
+                p0[1] + 0.05 * (theta.cos() - 1.0),
+                p0[2] + 0.05 * theta.sin(),
+            ],
+            q0,
+            [0.0, 0.02, 0.0, 0.2, 0.2, f64::INFINITY],
+        );
+        let pending = port.send_copy(goal).unwrap();
+        loop {
+            if let Some(answer) = pending.receive().unwrap() {
+                assert_eq!(answer.sequence, k as u64);
+                solves += 1;
+                break;
+            }
+            std::hint::spin_loop();
+        }
+    };
+    for k in 0..50 {
+        tick(k);
+    }
+    ON.store(true, Ordering::Relaxed);
+    // Long enough to include several telemetry publications (every 100 ms).
+    let start = std::time::Instant::now();
+    let mut k = 50;
+    while start.elapsed() < Duration::from_millis(400) || k < 250 {
+        tick(k);
+        k += 1;
+    }
+    ON.store(false, Ordering::Relaxed);
+    let measured = start.elapsed();
+    let (count, wrong) = (
+        COUNT.load(Ordering::Relaxed),
+        WRONG_SIZE.load(Ordering::Relaxed),
+    );
+    let ticks = k - 50;
+    assert_eq!(
+        wrong, 0,
+        "the worker made {wrong} allocations that are not PANOC's {n}-float workspace (last: {} bytes)",
+        LAST_WRONG.load(Ordering::Relaxed)
+    );
+    let (arcs, rcs) = (
+        IPC_ARCS.load(Ordering::Relaxed),
+        IPC_RCS.load(Ordering::Relaxed),
+    );
+    // The telemetry publisher's `send_copy` takes the same iceoryx2 path every 100 ms.
+    let publications = (measured.as_millis() / 100 + 1) as usize;
+    assert!(
+        rcs <= ticks + 2 * publications,
+        "{rcs} 48-byte allocations in {ticks} ticks and {publications} telemetry samples: more than iceoryx2's one per send"
+    );
+    assert!(
+        arcs <= ticks,
+        "{arcs} 24-byte allocations in {ticks} ticks: more than iceoryx2's one per request"
+    );
+    assert!(
+        count >= ticks,
+        "fewer workspace allocations ({count}) than ticks ({ticks}): is the counter on?"
+    );
+    assert!(
+        count <= ticks * rangedik::solver::MAX_RESTARTS,
+        "{count} allocations in {ticks} ticks"
+    );
+    let _ = commands_tx.send(session::Command::Close);
+    shutdown.store(true, Ordering::Relaxed);
+    worker.join().unwrap();
+}
