@@ -28,8 +28,15 @@ fn percentiles(v: &mut [f64]) -> String {
     )
 }
 
+/// Waits for the next 1 kHz tick: sleeps most of the gap (freeing the core, as a real control
+/// loop would), then spins the last 100 µs.
 fn pace(start: Instant, k: usize) {
     let next = start + Duration::from_micros(1000 * (k as u64 + 1));
+    if let Some(gap) = next.checked_duration_since(Instant::now()) {
+        if gap > Duration::from_micros(150) {
+            std::thread::sleep(gap - Duration::from_micros(100));
+        }
+    }
     while Instant::now() < next {
         std::hint::spin_loop();
     }

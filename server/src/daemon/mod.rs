@@ -157,7 +157,8 @@ impl Daemon {
                 self.reap_finished();
             }
             if !served {
-                std::thread::sleep(Duration::from_micros(500));
+                // Control is not latency-critical: stay off the cores the session workers spin on.
+                std::thread::sleep(Duration::from_millis(2));
             }
         }
         info!("shutting down");
