@@ -122,6 +122,27 @@ struct CameraFile {
     axis: [f64; 3],
 }
 
+/// Parses TOML into `T`, the error naming `file`.
+pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(
+    text: &str,
+    file: &str,
+) -> Result<T, ConfigError> {
+    toml::from_str(text).map_err(|e| ConfigError::Toml {
+        file: file.to_owned(),
+        message: e.to_string(),
+    })
+}
+
+/// An invalid value in `file`.
+pub(crate) fn invalid_value(file: &str, key: &str, value: String, why: &str) -> ConfigError {
+    ConfigError::Invalid {
+        file: file.to_owned(),
+        key: key.to_owned(),
+        value,
+        why: why.to_owned(),
+    }
+}
+
 /// A loaded, validated robot.
 #[derive(Clone, Debug)]
 pub struct Robot {
@@ -179,16 +200,8 @@ impl Robot {
         file: &str,
         read_urdf: impl FnOnce(&str) -> Result<String, ConfigError>,
     ) -> Result<Self, ConfigError> {
-        let raw: RobotFile = toml::from_str(text).map_err(|e| ConfigError::Toml {
-            file: file.to_owned(),
-            message: e.to_string(),
-        })?;
-        let invalid = |key: &str, value: String, why: &str| ConfigError::Invalid {
-            file: file.to_owned(),
-            key: key.to_owned(),
-            value,
-            why: why.to_owned(),
-        };
+        let raw: RobotFile = parse_toml(text, file)?;
+        let invalid = |key: &str, value: String, why: &str| invalid_value(file, key, value, why);
         let urdf = read_urdf(&raw.urdf)?;
         let ees: Vec<&str> = raw.ee_links.iter().map(String::as_str).collect();
         let model = RobotModel::from_urdf_str(&urdf, &raw.base_link, &ees).map_err(|source| {

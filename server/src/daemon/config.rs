@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use rangedik_client::protocol::WaitStrategy;
 use serde::Deserialize;
 
-use crate::robot::{ConfigError, Robot};
+use crate::robot::{invalid_value, parse_toml, ConfigError, Robot};
 
 /// A validated daemon config.
 #[derive(Clone, Debug)]
@@ -101,16 +101,8 @@ impl ServerConfig {
 
     /// Parses a config; robot paths are relative to `dir`.
     pub fn from_toml_str(text: &str, file: &str, dir: &Path) -> Result<Self, ConfigError> {
-        let raw: ServerFile = toml::from_str(text).map_err(|e| ConfigError::Toml {
-            file: file.to_owned(),
-            message: e.to_string(),
-        })?;
-        let invalid = |key: &str, value: String, why: &str| ConfigError::Invalid {
-            file: file.to_owned(),
-            key: key.to_owned(),
-            value,
-            why: why.to_owned(),
-        };
+        let raw: ServerFile = parse_toml(text, file)?;
+        let invalid = |key: &str, value: String, why: &str| invalid_value(file, key, value, why);
         if raw.service_prefix.is_empty()
             || raw.service_prefix.len() > 160
             || !raw.service_prefix.bytes().all(|b| b.is_ascii_graphic())
