@@ -162,7 +162,7 @@ pub fn run(
     let mut idle_since = Instant::now();
     let spin = Duration::from_secs_f64(spec.spin_us * 1e-6);
     // Hybrid waiting follows the client's rhythm: it spins through the expected gap to the next
-    // update (1.25 × the smoothed inter-arrival time, at most 10 ms) and only then blocks, so a
+    // update (twice the smoothed inter-arrival time, at most 10 ms) and only then blocks, so a
     // steady stream is served at busy-poll latency and an idle session costs no CPU.
     let mut period = Duration::ZERO;
     let mut last_arrival: Option<Instant> = None;
@@ -226,7 +226,7 @@ pub fn run(
             let block = match spec.wait {
                 WaitStrategy::Spin => false,
                 WaitStrategy::Hybrid => {
-                    let window = spin.max((period * 5 / 4).min(Duration::from_millis(10)));
+                    let window = spin.max((period * 2).min(Duration::from_millis(10)));
                     idle_since.elapsed() >= window
                 }
                 WaitStrategy::Block => true,
