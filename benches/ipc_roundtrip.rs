@@ -51,12 +51,35 @@ impl Drop for Daemon {
     }
 }
 
-fn daemon_run(wait: &str, echo: bool, seconds: f64) {
-    let prefix = format!("rdk_bench_{}_{wait}_{echo}", std::process::id());
+/// Pins the calling thread to `cpu` (Linux), as a real-time client would be.
+fn pin_to_cpu(cpu: usize) {
+    let mut mask = [0u64; 16];
+    mask[cpu / 64] |= 1 << (cpu % 64);
+    unsafe extern "C" {
+        fn sched_setaffinity(pid: i32, size: usize, mask: *const u64) -> i32;
+    }
+    // SAFETY: `mask` is a valid cpu_set_t-sized buffer that outlives the call.
+    let rc = unsafe { sched_setaffinity(0, std::mem::size_of_val(&mask), mask.as_ptr()) };
+    assert_eq!(rc, 0, "cannot pin to CPU {cpu}");
+}
+
+fn daemon_run(wait: &str, echo: bool, seconds: f64, pinned: bool) {
+    let prefix = format!("rdk_bench_{}_{wait}_{echo}_{pinned}", std::process::id());
+    // Pinned: the session worker on CPU 1 (the daemon's `cpus`), this client on CPU 0.
+    let config = std::env::temp_dir().join(format!("{prefix}.toml"));
+    std::fs::write(&config, if pinned { "cpus = [1]\n" } else { "" }).unwrap();
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_rangedik"));
-    cmd.args(["serve", "--prefix", &prefix, "--wait", wait])
-        .env("RUST_LOG", "warn")
-        .stdout(Stdio::null());
+    cmd.args([
+        "serve",
+        "--config",
+        config.to_str().unwrap(),
+        "--prefix",
+        &prefix,
+        "--wait",
+        wait,
+    ])
+    .env("RUST_LOG", "warn")
+    .stdout(Stdio::null());
     if echo {
         cmd.arg("--echo");
     }
@@ -105,13 +128,19 @@ fn daemon_run(wait: &str, echo: bool, seconds: f64) {
         misses += usize::from(answer.deadline_missed == 1);
         pace(start, k);
     }
+    let _ = std::fs::remove_file(&config);
     let mode = if echo { "echo " } else { "solve" };
+    let wait = if pinned {
+        format!("{wait} pinned")
+    } else {
+        wait.to_owned()
+    };
     println!(
-        "{wait:6} {mode} round trip          {}  ({misses} deadline misses)",
+        "{wait:13} {mode} round trip          {}  ({misses} deadline misses)",
         percentiles(&mut rt)
     );
     println!(
-        "{wait:6} {mode} round trip − daemon {}",
+        "{wait:13} {mode} round trip − daemon {}",
         percentiles(&mut ipc)
     );
 }
@@ -208,8 +237,17 @@ fn main() {
     raw_ping_pong(seconds);
     for wait in ["spin", "hybrid", "block"] {
         for echo in [true, false] {
-            daemon_run(wait, echo, seconds);
+            daemon_run(wait, echo, seconds, false);
         }
     }
     raw_ping_pong(seconds);
+    // The deployment setup: session worker and client pinned to cores of their own.
+    if std::thread::available_parallelism().map_or(1, |n| n.get()) >= 2 {
+        pin_to_cpu(0);
+        for wait in ["spin", "hybrid"] {
+            for echo in [true, false] {
+                daemon_run(wait, echo, seconds, true);
+            }
+        }
+    }
 }
