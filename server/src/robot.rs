@@ -3,7 +3,7 @@
 //!
 //! Parse, then validate: every error names the file, the key and the bad value.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::sync::Arc;
 
 use nalgebra::{Point3, Unit, Vector3};
@@ -122,6 +122,14 @@ struct CameraFile {
     axis: [f64; 3],
 }
 
+/// Reads a text file, the error naming it.
+pub(crate) fn read_text(path: &Path) -> Result<String, ConfigError> {
+    std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
+        file: path.display().to_string(),
+        source,
+    })
+}
+
 /// Parses TOML into `T`, the error naming `file`.
 pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(
     text: &str,
@@ -171,18 +179,10 @@ pub struct Robot {
 impl Robot {
     /// Loads a robot config file; its `urdf` path is relative to the file.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
-            file: file.clone(),
-            source,
-        })?;
+        let text = read_text(path)?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        Self::from_toml_str(&text, &file, |urdf| {
-            let urdf_path: PathBuf = dir.join(urdf);
-            std::fs::read_to_string(&urdf_path).map_err(|source| ConfigError::Io {
-                file: urdf_path.display().to_string(),
-                source,
-            })
+        Self::from_toml_str(&text, &path.display().to_string(), |urdf| {
+            read_text(&dir.join(urdf))
         })
     }
 

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use rangedik_client::protocol::WaitStrategy;
 use serde::Deserialize;
 
-use crate::robot::{invalid_value, parse_toml, ConfigError, Robot};
+use crate::robot::{invalid_value, parse_toml, read_text, ConfigError, Robot};
 
 /// A validated daemon config.
 #[derive(Clone, Debug)]
@@ -90,13 +90,9 @@ impl ServerConfig {
 
     /// Loads a config file.
     pub fn load(path: &Path) -> Result<Self, ConfigError> {
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
-            file: file.clone(),
-            source,
-        })?;
+        let text = read_text(path)?;
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
-        Self::from_toml_str(&text, &file, &dir)
+        Self::from_toml_str(&text, &path.display().to_string(), &dir)
     }
 
     /// Parses a config; robot paths are relative to `dir`.

@@ -333,16 +333,7 @@ impl Daemon {
         for change in changes {
             match *change {
                 Change::Weight(task, w) => *weight_of(&mut tasks, task) = w,
-                Change::Loss(task, p) => {
-                    *loss_of(&mut tasks, task) = LossParams {
-                        c: p.c,
-                        a1: p.a1,
-                        a2: p.a2,
-                        m: p.m,
-                        n: p.n,
-                        one_sided_width: p.one_sided_width,
-                    }
-                }
+                Change::Loss(task, p) => *loss_of(&mut tasks, task) = p.into(),
                 Change::NominalDt(t) => tasks.nominal_dt = t,
                 Change::LookAtCone(c) => tasks.look_at_cone = c,
                 Change::ManipulabilityGoal(g) => tasks.manipulability_goal = g,

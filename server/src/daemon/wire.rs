@@ -4,6 +4,7 @@ use nalgebra::Point3;
 use rangedik_client::protocol::{self as wire, ErrorCode, FLAG_LOOK_AT, PROTOCOL_VERSION};
 
 use crate::goals::{DofRange, GoalError, Goals, PoseGoal, MAX_CHAINS};
+use crate::losses::LossParams;
 use crate::model::MAX_DOF;
 use crate::solver::{Answer, Status};
 
@@ -84,6 +85,19 @@ pub fn goals_from_wire(
         goals.look_at = Some(Point3::from(update.look_at));
     }
     Ok(goals)
+}
+
+impl From<wire::LossParams> for LossParams {
+    fn from(p: wire::LossParams) -> Self {
+        Self {
+            c: p.c,
+            a1: p.a1,
+            a2: p.a2,
+            m: p.m,
+            n: p.n,
+            one_sided_width: p.one_sided_width,
+        }
+    }
 }
 
 fn status_to_wire(s: Status) -> wire::Status {
