@@ -342,7 +342,7 @@ impl MotionGenerator {
         let loss = self.objective.eval(&u[..n], None);
 
         self.history = [u, self.history[0], self.history[1]];
-        let (pose_errors, goals_held) = self.pose_report(&u[..n]);
+        let (pose_errors, goals_held) = self.pose_report();
         Ok(Answer {
             q: u,
             dof: n,
@@ -423,10 +423,9 @@ impl MotionGenerator {
         self.objective.breakdown(&q[..self.dof()])
     }
 
-    /// Pose errors in each goal frame at `q`, and which DoF goals hold.
-    fn pose_report(&mut self, q: &[f64]) -> ([[f64; 6]; MAX_CHAINS], [u8; MAX_CHAINS]) {
-        // The last evaluation was at `q` (the final loss), so the kinematic state is current.
-        let _ = q;
+    /// Pose errors in each goal frame at the final `q`, and which DoF goals hold. Reads the
+    /// kinematic state of the last evaluation, which `step` makes the final `q`'s.
+    fn pose_report(&self) -> ([[f64; 6]; MAX_CHAINS], [u8; MAX_CHAINS]) {
         let kin = self.objective.kinematics();
         let model = self.objective.model();
         let mut errors = [[f64::NAN; 6]; MAX_CHAINS];
