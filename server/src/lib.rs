@@ -16,6 +16,7 @@
 //! ```
 
 pub mod daemon;
+pub mod eval;
 pub mod goals;
 pub mod kinematics;
 pub mod losses;

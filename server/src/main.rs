@@ -1,4 +1,4 @@
-//! The `rangedik` command: `serve` (the daemon), `fk`, `track`.
+//! The `rangedik` command: `serve` (the daemon), `fk`, `track`, `eval`.
 
 use std::path::PathBuf;
 
@@ -74,6 +74,28 @@ enum Command {
         /// Print the summary as JSON on stdout.
         #[arg(long)]
         json: bool,
+    },
+    /// Reproduce the paper's evaluation: four applications × robots × three methods, with
+    /// Markdown tables, a CSV of every run and SVG plots in --out.
+    Eval {
+        /// Output folder (created if missing).
+        #[arg(long)]
+        out: PathBuf,
+        /// Scene files (robot + board + filling cubes); default: the embedded UR5 and Sawyer.
+        #[arg(long)]
+        scene: Vec<PathBuf>,
+        /// Number of seeds (0, 1, ...); default 10.
+        #[arg(long)]
+        seeds: Option<u64>,
+        /// Goal poses per application run; default 2000.
+        #[arg(long)]
+        poses: Option<usize>,
+        /// CI mode: 1 seed, 300 poses per application.
+        #[arg(long)]
+        quick: bool,
+        /// Only these applications (comma-separated: writing,spraying,wiping,filling).
+        #[arg(long, value_delimiter = ',')]
+        apps: Vec<String>,
     },
 }
 
@@ -209,6 +231,116 @@ fn run_track(
     Ok(())
 }
 
+fn run_eval(
+    out: PathBuf,
+    scenes: Vec<PathBuf>,
+    seeds: Option<u64>,
+    poses: Option<usize>,
+    quick: bool,
+    apps: Vec<String>,
+) -> Result<()> {
+    use rangedik::eval::{self, apps::App, scene::Scene, EvalSettings};
+    let mut settings = if quick {
+        EvalSettings::quick()
+    } else {
+        EvalSettings::full()
+    };
+    if let Some(n) = seeds {
+        if n == 0 {
+            bail!("--seeds must be at least 1");
+        }
+        settings.seeds = (0..n).collect();
+    }
+    if let Some(p) = poses {
+        if p < 4 {
+            bail!("--poses must be at least 4");
+        }
+        settings.poses = p;
+    }
+    if !apps.is_empty() {
+        settings.apps = apps
+            .iter()
+            .map(|a| {
+                App::from_name(a).with_context(|| {
+                    format!(
+                        "--apps: unknown application {a:?} (writing, spraying, wiping, filling)"
+                    )
+                })
+            })
+            .collect::<Result<_>>()?;
+    }
+    let scenes = if scenes.is_empty() {
+        Scene::builtin()
+    } else {
+        scenes
+            .iter()
+            .map(|p| Scene::load(p))
+            .collect::<Result<Vec<_>, _>>()?
+    };
+    std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
+    let runs = eval::run_all(&scenes, &settings, |p| {
+        let m = &p.run.metrics;
+        let eta = p.elapsed / p.done as f64 * (p.total - p.done) as f64;
+        eprintln!(
+            "[{:>4}/{}] {:<7} {:<9} seed {:<2} {:<27} pos {:.2e} m, jerk {:>9.3}, exceeded {:>4}, \
+             solve p50 {:>7.1} µs  (ETA {:.0} s)",
+            p.done,
+            p.total,
+            p.run.robot,
+            p.run.app.name(),
+            p.run.seed,
+            p.run.method.name(),
+            m.position_error,
+            m.jerk,
+            m.exceeded,
+            m.solve_us_p50,
+            eta
+        );
+    })?;
+    let command: Vec<String> = std::env::args().collect();
+    let header = format!(
+        "# rangedik eval\n\nCommand: `{}`\n\n{} robot(s), {} application(s), {} seed(s), {} poses \
+         per run at 30 Hz, {} method(s): {} runs, {} solves. Machine: {}.\n",
+        command.join(" "),
+        scenes.len(),
+        settings.apps.len(),
+        settings.seeds.len(),
+        settings.poses,
+        settings.methods.len(),
+        runs.len(),
+        runs.iter().map(|r| r.metrics.ticks).sum::<usize>(),
+        machine()
+    );
+    let write = |name: &str, text: String| {
+        let path = out.join(name);
+        std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))
+    };
+    write("results.md", eval::report::markdown(&runs, &header))?;
+    write("runs.csv", eval::report::csv(&runs))?;
+    let plots = eval::plots::write_all(&runs, &out)?;
+    eprintln!(
+        "wrote {}: results.md, runs.csv, {}",
+        out.display(),
+        plots.join(", ")
+    );
+    Ok(())
+}
+
+/// The CPU model and core count, for result headers.
+fn machine() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|s| s.trim().to_owned())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
+    format!("{cpu}, {cores} cores, {}", std::env::consts::OS)
+}
+
 fn serve(
     config: Option<PathBuf>,
     prefix: Option<String>,
@@ -273,5 +405,13 @@ fn main() -> Result<()> {
             q0,
             json,
         } => run_track(robot, goals, out, q0, json),
+        Command::Eval {
+            out,
+            scene,
+            seeds,
+            poses,
+            quick,
+            apps,
+        } => run_eval(out, scene, seeds, poses, quick, apps),
     }
 }

@@ -1,0 +1,242 @@
+//! The paper's metrics (§V-F) of one run, computed from the joint trajectory alone (forward
+//! kinematics and finite differences here, not the solver's own report).
+
+use serde::Serialize;
+
+use crate::kinematics::{Jacobian, KinematicState};
+use crate::model::{RobotModel, MAX_DOF};
+use crate::tasks::manipulability::manipulability;
+use crate::tasks::pose::{position_error, rotation_error};
+use crate::tasks::smoothness::derivatives;
+use crate::track::GoalRow;
+
+/// How far outside a tolerance a DoF must be to count as exceeding it (numerical slack).
+pub const EXCEED_SLACK: f64 = 1e-9;
+
+/// The metrics of one run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct RunMetrics {
+    /// Ticks.
+    pub ticks: usize,
+    /// Mean position error norm over the DoFs without tolerance (m); NaN if there are none.
+    pub position_error: f64,
+    /// Mean rotation error norm over the DoFs without tolerance (rad); NaN if there are none.
+    pub rotation_error: f64,
+    /// Mean |joint velocity| over joints and ticks (rad/s).
+    pub velocity: f64,
+    /// Mean |joint acceleration| (rad/s²).
+    pub acceleration: f64,
+    /// Mean |joint jerk| (rad/s³).
+    pub jerk: f64,
+    /// Mean Yoshikawa manipulability.
+    pub manipulability: f64,
+    /// Ticks where some DoF with a finite, nonzero tolerance is outside it.
+    pub exceeded: usize,
+    /// Total joint movement Σ|Δq| over joints and ticks (rad).
+    pub movement: f64,
+    /// Ticks with a joint outside its limits.
+    pub limit_violations: usize,
+    /// Ticks with a non-finite joint value.
+    pub non_finite: usize,
+    /// Largest strict-DoF position error (m).
+    pub position_error_max: f64,
+    /// Solve time per tick, median (µs).
+    pub solve_us_p50: f64,
+    /// 99th percentile (µs).
+    pub solve_us_p99: f64,
+}
+
+/// The `p`-quantile (nearest rank) of sorted values; 0 for none.
+pub fn quantile(sorted: &[f64], p: f64) -> f64 {
+    if sorted.is_empty() {
+        return 0.0;
+    }
+    sorted[((sorted.len() - 1) as f64 * p).round() as usize]
+}
+
+/// Computes the metrics of trajectory `qs` (one configuration per goal row, started at rest at
+/// `q_start`) with per-tick solve times `solve_us`.
+pub fn measure(
+    model: &RobotModel,
+    rows: &[GoalRow],
+    q_start: &[f64],
+    qs: &[[f64; MAX_DOF]],
+    solve_us: &[f64],
+    dt: f64,
+) -> RunMetrics {
+    let n = model.dof();
+    let chain = &model.chains[0];
+    let (lower, upper) = (model.lower_limits(), model.upper_limits());
+    let mut kin = KinematicState::new(model);
+    let mut jacobian = Jacobian::zeros();
+    let mut m = RunMetrics {
+        ticks: qs.len(),
+        ..Default::default()
+    };
+    let mut start = [0.0; MAX_DOF];
+    start[..n].copy_from_slice(q_start);
+    let mut history = [start; 3];
+    let (mut pos_sum, mut pos_ticks, mut rot_sum, mut rot_ticks) = (0.0, 0, 0.0, 0);
+    let (mut v_sum, mut a_sum, mut j_sum, mut manip_sum) = (0.0, 0.0, 0.0, 0.0);
+    for (q, row) in qs.iter().zip(rows) {
+        let q = &q[..n];
+        if q.iter().any(|v| !v.is_finite()) {
+            m.non_finite += 1;
+            continue;
+        }
+        if q.iter()
+            .zip(lower.iter().zip(&upper))
+            .any(|(v, (l, u))| v < l || v > u)
+        {
+            m.limit_violations += 1;
+        }
+        for j in 0..n {
+            let (v, a, jk) = derivatives(q[j], history[0][j], history[1][j], history[2][j], dt);
+            v_sum += v.abs();
+            a_sum += a.abs();
+            j_sum += jk.abs();
+            m.movement += (q[j] - history[0][j]).abs();
+        }
+        let mut current = [0.0; MAX_DOF];
+        current[..n].copy_from_slice(q);
+        history = [current, history[0], history[1]];
+
+        kin.update(model, q);
+        kin.jacobian(model, chain.ee_link, &mut jacobian);
+        manip_sum += manipulability(&jacobian);
+        let (p, quat, tol) = row.chains[0];
+        let goal_p = nalgebra::Vector3::from(p);
+        let goal_r = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+            quat[3], quat[0], quat[1], quat[2],
+        ));
+        let pose = kin.pose(chain.ee_link);
+        let ep = position_error(pose, &goal_p, &goal_r);
+        let er = rotation_error(&pose.rotation, &goal_r);
+        let e = [ep.x, ep.y, ep.z, er.x, er.y, er.z];
+        let strict = |range: std::ops::Range<usize>| {
+            let mut any = false;
+            let sq: f64 = range
+                .filter(|&i| tol[i] == 0.0)
+                .map(|i| {
+                    any = true;
+                    e[i] * e[i]
+                })
+                .sum();
+            any.then(|| sq.sqrt())
+        };
+        if let Some(ep) = strict(0..3) {
+            pos_sum += ep;
+            pos_ticks += 1;
+            m.position_error_max = m.position_error_max.max(ep);
+        }
+        if let Some(er) = strict(3..6) {
+            rot_sum += er;
+            rot_ticks += 1;
+        }
+        if (0..6).any(|i| tol[i] > 0.0 && tol[i].is_finite() && e[i].abs() > tol[i] + EXCEED_SLACK)
+        {
+            m.exceeded += 1;
+        }
+    }
+    let finite_ticks = (qs.len() - m.non_finite).max(1) as f64;
+    let per_joint = finite_ticks * n as f64;
+    m.position_error = if pos_ticks > 0 {
+        pos_sum / pos_ticks as f64
+    } else {
+        f64::NAN
+    };
+    m.rotation_error = if rot_ticks > 0 {
+        rot_sum / rot_ticks as f64
+    } else {
+        f64::NAN
+    };
+    m.velocity = v_sum / per_joint;
+    m.acceleration = a_sum / per_joint;
+    m.jerk = j_sum / per_joint;
+    m.manipulability = manip_sum / finite_ticks;
+    let mut times = solve_us.to_vec();
+    times.sort_by(f64::total_cmp);
+    m.solve_us_p50 = quantile(&times, 0.5);
+    m.solve_us_p99 = quantile(&times, 0.99);
+    m
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::Robot;
+
+    fn row_at(model: &RobotModel, q: &[f64], tol: [f64; 6]) -> GoalRow {
+        let mut kin = KinematicState::new(model);
+        kin.update(model, q);
+        let pose = kin.pose(model.chains[0].ee_link);
+        let r = pose.rotation.as_ref();
+        let p = pose.translation.vector;
+        let mut chains = [([0.0; 3], [0.0, 0.0, 0.0, 1.0], [0.0; 6]); crate::goals::MAX_CHAINS];
+        chains[0] = ([p.x, p.y, p.z], [r.i, r.j, r.k, r.w], tol);
+        GoalRow {
+            t: 0.0,
+            chains,
+            count: 1,
+        }
+    }
+
+    #[test]
+    fn a_constant_velocity_ramp_has_the_expected_derivatives() {
+        let robot = Robot::builtin_ur5();
+        let model = &robot.model;
+        let dt = 1.0 / 30.0;
+        let q0 = robot.q0.clone();
+        // Joint 0 moves at 0.3 rad/s from rest: one acceleration jump, then constant velocity.
+        let qs: Vec<[f64; MAX_DOF]> = (1..=10)
+            .map(|k| {
+                let mut q = [0.0; MAX_DOF];
+                q[..6].copy_from_slice(&q0);
+                q[0] += 0.3 * dt * k as f64;
+                q
+            })
+            .collect();
+        let rows: Vec<GoalRow> = qs
+            .iter()
+            .map(|q| row_at(model, &q[..6], [0.0; 6]))
+            .collect();
+        let m = measure(model, &rows, &q0, &qs, &[1.0; 10], dt);
+        assert!((m.velocity - 0.3 / 6.0).abs() < 1e-9, "{}", m.velocity);
+        assert!((m.movement - 0.3 * dt * 10.0).abs() < 1e-12);
+        // Σ|a| = 0.3/dt (the one jump), Σ|j| = 0.3/dt² + 0.3/dt² (up, then down).
+        assert!((m.acceleration - 0.3 / dt / 60.0).abs() < 1e-9);
+        assert!((m.jerk - 2.0 * 0.3 / dt / dt / 60.0).abs() < 1e-6);
+        assert!(m.position_error < 1e-12 && m.rotation_error < 1e-12);
+        assert_eq!((m.exceeded, m.limit_violations, m.non_finite), (0, 0, 0));
+        assert!(m.manipulability > 0.0);
+    }
+
+    #[test]
+    fn exceedances_strict_errors_and_bad_outputs_are_counted() {
+        let robot = Robot::builtin_ur5();
+        let model = &robot.model;
+        let q0 = robot.q0.clone();
+        let mut moved = q0.clone();
+        moved[0] += 0.2; // the tool swings ~0.1 m sideways
+                         // Goal at q0, x/y ±1 cm, the rest free: `moved` exceeds, q0 does not.
+        let inf = f64::INFINITY;
+        let row = row_at(model, &q0, [0.01, 0.01, inf, inf, inf, inf]);
+        let mut a = [0.0; MAX_DOF];
+        a[..6].copy_from_slice(&q0);
+        let mut b = [0.0; MAX_DOF];
+        b[..6].copy_from_slice(&moved);
+        let mut nan = a;
+        nan[2] = f64::NAN;
+        let mut out = a;
+        out[1] = 100.0;
+        let m = measure(model, &[row; 2], &q0, &[a, b], &[1.0; 2], 1.0 / 30.0);
+        assert_eq!(m.exceeded, 1, "b exceeds, a does not");
+        assert_eq!((m.non_finite, m.limit_violations), (0, 0));
+        let bad = measure(model, &[row; 2], &q0, &[nan, out], &[1.0; 2], 1.0 / 30.0);
+        assert_eq!((bad.non_finite, bad.limit_violations), (1, 1));
+        assert!(
+            m.position_error.is_nan() && m.rotation_error.is_nan(),
+            "no strict DoF"
+        );
+    }
+}
