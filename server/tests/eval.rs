@@ -1,0 +1,118 @@
+//! `rangedik eval --quick` (CI's run of the paper's benchmark) and the properties that must hold
+//! whatever the seed: RangedIK never exceeds a tolerance, its joint jerk is below the Eq. 13
+//! baseline's, nothing is NaN, every output is within the joint limits.
+
+mod common;
+
+use std::collections::HashMap;
+use std::process::Command;
+
+use common::root;
+use rangedik::eval::apps::{generate, App};
+use rangedik::eval::scene::Scene;
+use rangedik::eval::{run_method, start_configuration, Method};
+
+#[test]
+fn quick_eval_writes_its_tables_and_plots_and_the_claims_hold() {
+    let out = std::env::temp_dir().join(format!("rangedik-eval-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&out);
+    let status = Command::new(env!("CARGO_BIN_EXE_rangedik"))
+        .args(["eval", "--quick", "--out"])
+        .arg(&out)
+        .current_dir(root())
+        .output()
+        .expect("runs");
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    let progress = String::from_utf8_lossy(&status.stderr);
+    assert!(
+        progress.contains("[  24/24]"),
+        "progress is shown: {progress}"
+    );
+
+    let md = std::fs::read_to_string(out.join("results.md")).unwrap();
+    assert!(md.contains("| ur5 | RangedIK |") && md.contains("| sawyer | Eq. 13 DLS"));
+    for app in App::ALL {
+        assert!(md.contains(&format!("## {}", app.name())), "{app:?} table");
+    }
+    for svg in [
+        "bars_jerk.svg",
+        "bars_exceeded.svg",
+        "bars_movement.svg",
+        "jerk_trace.svg",
+        "loss_functions.svg",
+    ] {
+        let text = std::fs::read_to_string(out.join(svg)).unwrap();
+        assert!(text.starts_with("<svg") && text.len() > 2000, "{svg}");
+    }
+
+    let csv = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let runs: Vec<Vec<String>> = lines
+        .map(|l| l.split(',').map(str::to_owned).collect())
+        .collect();
+    assert_eq!(
+        runs.len(),
+        2 * 4 * 3,
+        "2 robots × 4 applications × 3 methods"
+    );
+    let mut jerk: HashMap<(String, String), Vec<f64>> = HashMap::new();
+    for r in &runs {
+        let (robot, method) = (r[col("robot")].clone(), r[col("method")].clone());
+        let num = |name: &str| r[col(name)].parse::<f64>().unwrap();
+        assert_eq!(num("ticks"), 300.0);
+        assert_eq!(num("non_finite"), 0.0, "{r:?}");
+        assert_eq!(num("limit_violations"), 0.0, "{r:?}");
+        if method == "rangedik" {
+            assert_eq!(num("exceeded"), 0.0, "RangedIK exceeded a tolerance: {r:?}");
+        }
+        jerk.entry((robot, method)).or_default().push(num("jerk"));
+    }
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    for robot in ["ur5", "sawyer"] {
+        let ours = mean(&jerk[&(robot.to_owned(), "rangedik".to_owned())]);
+        let baseline = mean(&jerk[&(robot.to_owned(), "eq13_dls".to_owned())]);
+        assert!(
+            ours < baseline,
+            "{robot}: RangedIK mean jerk {ours} is not below the Eq. 13 baseline's {baseline}"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn every_method_stays_within_the_joint_limits_on_another_seed() {
+    // Independent of the metrics code: the raw trajectories against the model's limits.
+    for scene in Scene::builtin() {
+        let (lower, upper) = (
+            scene.robot.model.lower_limits(),
+            scene.robot.model.upper_limits(),
+        );
+        for app in App::ALL {
+            let mut path = generate(app, &scene, 12345, 2000);
+            path.rows.truncate(120);
+            let q0 = start_configuration(&scene, &path).unwrap();
+            for method in Method::ALL {
+                let run = run_method(&scene, method, &path, &q0);
+                assert_eq!(run.trajectory.len(), 120);
+                for q in &run.trajectory {
+                    for (j, v) in q[..lower.len()].iter().enumerate() {
+                        assert!(
+                            v.is_finite() && *v >= lower[j] && *v <= upper[j],
+                            "{} {app:?} {method:?}: joint {j} = {v}",
+                            scene.robot.name
+                        );
+                    }
+                }
+                if method == Method::RangedIk {
+                    assert_eq!(run.metrics.exceeded, 0, "{} {app:?}", scene.robot.name);
+                }
+            }
+        }
+    }
+}
