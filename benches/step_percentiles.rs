@@ -5,14 +5,16 @@
 //! ticks, and prints p50 / p90 / p99 / p99.9 / max of the wall time per step, with the mean
 //! iterations and objective evaluations.
 //!
-//! Run: `cargo bench -p rangedik --bench step_percentiles`.
+//! Each robot runs with the projected Newton solver (the default) and with PANOC.
+//!
+//! Run: `cargo bench -p rangedik --bench step_percentiles [-- ROBOT...]`.
 
 use std::path::Path;
 use std::time::Instant;
 
 use rangedik::kinematics::KinematicState;
 use rangedik::robot::Robot;
-use rangedik::solver::MotionGenerator;
+use rangedik::solver::{MotionGenerator, SolverMethod};
 use rangedik::track::circle_goal;
 
 const TICKS: usize = 20_000;
@@ -30,12 +32,22 @@ fn main() {
         }
         let path =
             Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../config/robots/{name}.toml"));
-        let robot = Robot::load(&path).expect("shipped robot");
+        let shipped = Robot::load(&path).expect("shipped robot");
+        for method in [SolverMethod::Newton, SolverMethod::Panoc] {
+            let mut robot = shipped.clone();
+            robot.solver.method = method;
+            run(name, &robot);
+        }
+    }
+}
+
+fn run(name: &str, robot: &Robot) {
+    {
         let mut kin = KinematicState::new(&robot.model);
         kin.update(&robot.model, &robot.q0);
         let start = *kin.pose(robot.model.chains[0].ee_link);
         let goal = |k: usize| circle_goal(&start, 0.1, 0.006, [0.02, 0.02, 0.05, 0.2, 0.2, 0.2], k);
-        let mut generator = MotionGenerator::new(&robot);
+        let mut generator = MotionGenerator::new(robot);
         for k in 0..WARM_UP {
             generator.step(&goal(k), 1.0 / 30.0).expect("step");
         }
@@ -52,8 +64,9 @@ fn main() {
         times.sort_by(f64::total_cmp);
         let p = |q: f64| times[((times.len() - 1) as f64 * q).round() as usize];
         println!(
-            "{name:7} step: p50 {:7.1} µs  p90 {:7.1}  p99 {:7.1}  p99.9 {:7.1}  max {:7.1}   \
+            "{name:7} {:6} step: p50 {:7.1} µs  p90 {:7.1}  p99 {:7.1}  p99.9 {:7.1}  max {:7.1}   \
              mean iterations {:.2}, evaluations {:.1} ({} DoF, {} capsule pairs)",
+            format!("{:?}", robot.solver.method).to_lowercase(),
             p(0.5),
             p(0.9),
             p(0.99),

@@ -146,20 +146,43 @@ pub enum LossError {
     },
 }
 
+/// Value, first and second derivative of a loss at `χ`.
+pub type Jet = (f64, f64, f64);
+
 /// Eq. 6: `f = −exp(−(χ − g)²/2c²)`.
 #[inline]
 pub fn gaussian(chi: f64, g: f64, c: f64) -> (f64, f64) {
+    let (f, d, _) = gaussian_jet(chi, g, c);
+    (f, d)
+}
+
+/// Eq. 6 with its second derivative `e/c² · (1 − d²/c²)`.
+#[inline]
+pub fn gaussian_jet(chi: f64, g: f64, c: f64) -> Jet {
     let d = chi - g;
-    let e = (-d * d / (2.0 * c * c)).exp();
-    (-e, d / (c * c) * e)
+    let c2 = c * c;
+    let e = (-d * d / (2.0 * c2)).exp();
+    (-e, d / c2 * e, e / c2 * (1.0 - d * d / c2))
 }
 
 /// Eq. 8: `f = a2 (χ − g)^m`.
 #[inline]
 pub fn polynomial(chi: f64, g: f64, a2: f64, m: i32) -> (f64, f64) {
+    let (f, d, _) = polynomial_jet(chi, g, a2, m);
+    (f, d)
+}
+
+/// Eq. 8 with its second derivative `a2 m (m − 1) (χ − g)^(m−2)`.
+#[inline]
+pub fn polynomial_jet(chi: f64, g: f64, a2: f64, m: i32) -> Jet {
     let d = chi - g;
-    let dm1 = d.powi(m - 1);
-    (a2 * dm1 * d, a2 * f64::from(m) * dm1)
+    let dm2 = d.powi(m - 2);
+    let mf = f64::from(m);
+    (
+        a2 * dm2 * d * d,
+        a2 * mf * dm2 * d,
+        a2 * mf * (mf - 1.0) * dm2,
+    )
 }
 
 /// The scaled value `χ'` of a range and `dχ'/dχ`, with the one-sided rule (see the module doc).
@@ -190,50 +213,88 @@ pub fn scaled(chi: f64, l: f64, u: f64, one_sided_width: f64) -> (f64, f64) {
     }
 }
 
-/// `1 − exp(−(x/b)ⁿ)` and its derivative in `x`.
+/// `1 − exp(−(x/b)ⁿ)` and its first and second derivatives in `x`.
 #[inline]
-fn wall_unit(x: f64, n: i32, b: f64) -> (f64, f64) {
+fn wall_unit(x: f64, n: i32, b: f64) -> Jet {
     let xb = x / b;
-    let xbn1 = xb.powi(n - 1);
+    let nf = f64::from(n);
+    let xbn2 = xb.powi(n - 2);
+    let xbn1 = xbn2 * xb;
     let e = (-xbn1 * xb).exp();
-    (1.0 - e, e * f64::from(n) * xbn1 / b)
+    let d1 = nf * xbn1 / b;
+    (
+        1.0 - e,
+        e * d1,
+        e * (nf * (nf - 1.0) * xbn2 / (b * b) - d1 * d1),
+    )
 }
 
 /// Eq. 7: `f = a1 (1 − exp(−χ'ⁿ/bⁿ))`.
 #[inline]
 pub fn wall(chi: f64, l: f64, u: f64, p: &LossParams) -> (f64, f64) {
+    let (f, d, _) = wall_jet(chi, l, u, p);
+    (f, d)
+}
+
+/// Eq. 7 with its second derivative.
+#[inline]
+pub fn wall_jet(chi: f64, l: f64, u: f64, p: &LossParams) -> Jet {
     let (x, dx) = scaled(chi, l, u, p.one_sided_width);
-    let (w, dw) = wall_unit(x, p.n, p.b());
-    (p.a1 * w, p.a1 * dw * dx)
+    let (w, dw, d2w) = wall_unit(x, p.n, p.b());
+    (p.a1 * w, p.a1 * dw * dx, p.a1 * d2w * dx * dx)
 }
 
 /// Eq. 9, the Groove loss for a specific goal: Gaussian plus polynomial.
 #[inline]
 pub fn groove(chi: f64, g: f64, p: &LossParams) -> (f64, f64) {
-    let (f1, d1) = gaussian(chi, g, p.c);
-    let (f2, d2) = polynomial(chi, g, p.a2, p.m);
-    (f1 + f2, d1 + d2)
+    let (f, d, _) = groove_jet(chi, g, p);
+    (f, d)
+}
+
+/// Eq. 9 with its second derivative.
+#[inline]
+pub fn groove_jet(chi: f64, g: f64, p: &LossParams) -> Jet {
+    let (f1, d1, s1) = gaussian_jet(chi, g, p.c);
+    let (f2, d2, s2) = polynomial_jet(chi, g, p.a2, p.m);
+    (f1 + f2, d1 + d2, s1 + s2)
 }
 
 /// Eq. 10, the Swamp loss for a range of equally valid goals:
 /// `(a1 + a2 χ'^m)(1 − exp(−χ'ⁿ/bⁿ)) − 1`.
 #[inline]
 pub fn swamp(chi: f64, l: f64, u: f64, p: &LossParams) -> (f64, f64) {
+    let (f, d, _) = swamp_jet(chi, l, u, p);
+    (f, d)
+}
+
+/// Eq. 10 with its second derivative.
+#[inline]
+pub fn swamp_jet(chi: f64, l: f64, u: f64, p: &LossParams) -> Jet {
     let (x, dx) = scaled(chi, l, u, p.one_sided_width);
-    let (w, dw) = wall_unit(x, p.n, p.b());
-    let xm1 = x.powi(p.m - 1);
-    let poly = p.a1 + p.a2 * xm1 * x;
-    let dpoly = p.a2 * f64::from(p.m) * xm1;
-    (poly * w - 1.0, (dpoly * w + poly * dw) * dx)
+    let (w, dw, d2w) = wall_unit(x, p.n, p.b());
+    let (xm, dxm, d2xm) = polynomial_jet(x, 0.0, p.a2, p.m);
+    let poly = p.a1 + xm;
+    (
+        poly * w - 1.0,
+        (dxm * w + poly * dw) * dx,
+        (d2xm * w + 2.0 * dxm * dw + poly * d2w) * dx * dx,
+    )
 }
 
 /// Eq. 11, the Swamp Groove loss for a range with a preferred goal `g` (anywhere in `[l, u]`):
 /// Groove around `g` plus the Wall of `[l, u]`.
 #[inline]
 pub fn swamp_groove(chi: f64, l: f64, u: f64, g: f64, p: &LossParams) -> (f64, f64) {
-    let (f1, d1) = groove(chi, g, p);
-    let (f2, d2) = wall(chi, l, u, p);
-    (f1 + f2, d1 + d2)
+    let (f, d, _) = swamp_groove_jet(chi, l, u, g, p);
+    (f, d)
+}
+
+/// Eq. 11 with its second derivative.
+#[inline]
+pub fn swamp_groove_jet(chi: f64, l: f64, u: f64, g: f64, p: &LossParams) -> Jet {
+    let (f1, d1, s1) = groove_jet(chi, g, p);
+    let (f2, d2, s2) = wall_jet(chi, l, u, p);
+    (f1 + f2, d1 + d2, s1 + s2)
 }
 
 /// A task's goal, and so the loss it is scored with.
@@ -289,11 +350,18 @@ impl Goal {
     /// Value and derivative of this goal's loss at `χ`. `Free` is `(0, 0)`.
     #[inline]
     pub fn eval(&self, chi: f64, p: &LossParams) -> (f64, f64) {
+        let (f, d, _) = self.jet(chi, p);
+        (f, d)
+    }
+
+    /// Value, derivative and second derivative of this goal's loss at `χ`. `Free` is zero.
+    #[inline]
+    pub fn jet(&self, chi: f64, p: &LossParams) -> Jet {
         match *self {
-            Self::Free => (0.0, 0.0),
-            Self::Specific(g) => groove(chi, g, p),
-            Self::Range(l, u) => swamp(chi, l, u, p),
-            Self::RangePreferred(l, u, g) => swamp_groove(chi, l, u, g, p),
+            Self::Free => (0.0, 0.0, 0.0),
+            Self::Specific(g) => groove_jet(chi, g, p),
+            Self::Range(l, u) => swamp_jet(chi, l, u, p),
+            Self::RangePreferred(l, u, g) => swamp_groove_jet(chi, l, u, g, p),
         }
     }
 
@@ -431,6 +499,19 @@ mod tests {
             check_derivative(|x| swamp_groove(x, l, u, g, &p), x);
             check_derivative(|x| swamp(x, l, f64::INFINITY, &p), x);
             check_derivative(|x| swamp(x, f64::NEG_INFINITY, u, &p), x);
+            // Second derivatives against finite differences of the analytic slopes.
+            let second = |jet: &dyn Fn(f64) -> Jet| check_derivative(|x| (jet(x).1, jet(x).2), x);
+            second(&|x| gaussian_jet(x, g, c));
+            second(&|x| polynomial_jet(x, g, 10.0, m));
+            second(&|x| groove_jet(x, g, &p));
+            second(&|x| wall_jet(x, l, u, &p));
+            second(&|x| swamp_jet(x, l, u, &p));
+            second(&|x| swamp_groove_jet(x, l, u, g, &p));
+            second(&|x| swamp_jet(x, l, f64::INFINITY, &p));
+            second(&|x| swamp_jet(x, f64::NEG_INFINITY, u, &p));
+            for goal in [Goal::Specific(g), Goal::Range(l, u), Goal::RangePreferred(l, u, g)] {
+                second(&|x| goal.jet(x, &p));
+            }
         }
 
         #[test]

@@ -10,7 +10,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::goals::{Goals, MAX_CHAINS};
 use crate::kinematics::{Jacobian, KinematicState};
-use crate::losses::{swamp, Goal, LossParams};
+use crate::losses::{swamp_jet, Goal, LossParams};
 use crate::model::{RobotModel, MAX_DOF};
 use crate::robot::Robot;
 use crate::tasks::look_at::{look_at_angle, Camera};
@@ -20,6 +20,27 @@ use crate::tasks::self_collision::{
     add_distance_gradient, capsule_distance, placed_distance, Capsule, PlacedCapsule,
 };
 use crate::tasks::smoothness::tick_differences;
+
+/// The solver's Gauss–Newton model of `∇²F`: `Σ w f''⁺(χ) ∇χ ∇χᵀ` (only the first `dof` rows
+/// and columns are used).
+pub type Hessian = nalgebra::SMatrix<f64, MAX_DOF, MAX_DOF>;
+
+/// `H += s · v vᵀ` over the first `n` entries.
+#[inline]
+fn add_outer(h: &mut Hessian, v: &[f64], s: f64, n: usize) {
+    if s <= 0.0 {
+        return;
+    }
+    for r in 0..n {
+        let vr = s * v[r];
+        if vr == 0.0 {
+            continue;
+        }
+        for c in 0..n {
+            h[(r, c)] += vr * v[c];
+        }
+    }
+}
 
 /// Task weights `w_j`. Pose weights are per DoF, self-collision per pair.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -329,7 +350,7 @@ impl Objective {
             // PANOC asks for the gradient at most points whose cost it asks for, right after;
             // the gradient costs a fraction of the kinematics, so compute both at once.
             grad => {
-                let value = self.evaluate(q, true, None);
+                let value = self.evaluate(q, true, None, None);
                 if let Some(g) = grad {
                     g.copy_from_slice(&self.memo_grad[..n]);
                 }
@@ -341,18 +362,43 @@ impl Objective {
         }
     }
 
+    /// `F(q)`, `∇F(q)` into `grad`, and the Gauss–Newton model of the Hessian into `hess`:
+    /// `Σ w max(f''(χ), 0) ∇χ ∇χᵀ` — exact for the curvature of each loss, without the
+    /// second derivatives of the task functions (small near the optimum, where the pose tasks'
+    /// slopes vanish), and positive semi-definite.
+    pub fn eval_with_hessian(&mut self, q: &[f64], grad: &mut [f64], hess: &mut Hessian) -> f64 {
+        let n = self.model.dof();
+        let value = self.evaluate(q, true, None, Some(hess));
+        grad.copy_from_slice(&self.memo_grad[..n]);
+        self.memo_q[..n].copy_from_slice(q);
+        self.memo_value = value;
+        self.memo = Memo::ValueAndGradient;
+        value
+    }
+
     /// Per-task-kind losses at `q`.
     pub fn breakdown(&mut self, q: &[f64]) -> TaskLosses {
         let mut losses = TaskLosses::default();
-        self.evaluate(q, false, Some(&mut losses));
+        self.evaluate(q, false, Some(&mut losses), None);
         self.memo = Memo::Empty;
         losses
     }
 
-    /// The full evaluation; the gradient, when asked for, goes to `self.memo_grad`.
-    fn evaluate(&mut self, q: &[f64], with_grad: bool, mut parts: Option<&mut TaskLosses>) -> f64 {
+    /// The full evaluation; the gradient, when asked for, goes to `self.memo_grad`, and the
+    /// Gauss–Newton Hessian into `hess` when given (which implies the gradient).
+    fn evaluate(
+        &mut self,
+        q: &[f64],
+        with_grad: bool,
+        mut parts: Option<&mut TaskLosses>,
+        mut hess: Option<&mut Hessian>,
+    ) -> f64 {
         self.evaluations += 1;
         let n = self.model.dof();
+        let with_grad = with_grad || hess.is_some();
+        if let Some(h) = hess.as_deref_mut() {
+            h.view_mut((0, 0), (n, n)).fill(0.0);
+        }
         let model = self.model.clone();
         let model: &RobotModel = &model;
         self.kin.update(model, q);
@@ -383,16 +429,40 @@ impl Objective {
                 // ∂/∂q_j Σ_i w f_i(e_i) = (R_g · w f'_p) · Jv_j + (R_g J_l⁻ᵀ(e_r) · w f'_r) · Jω_j.
                 let mut dp = Vector3::zeros();
                 let mut dr = Vector3::zeros();
+                let mut curv = [0.0; 6];
                 for i in 0..3 {
                     if goal.position_goals[i].is_active() {
-                        let (f, df) = goal.position_goals[i].eval(ep[i], &s.losses.position);
+                        let (f, df, d2f) = goal.position_goals[i].jet(ep[i], &s.losses.position);
                         total += add(|p| &mut p.position, w.position * f);
                         dp[i] = w.position * df;
+                        curv[i] = w.position * d2f;
                     }
                     if goal.rotation_goals[i].is_active() {
-                        let (f, df) = goal.rotation_goals[i].eval(er[i], &s.losses.rotation);
+                        let (f, df, d2f) = goal.rotation_goals[i].jet(er[i], &s.losses.rotation);
                         total += add(|p| &mut p.rotation, w.rotation * f);
                         dr[i] = w.rotation * df;
+                        curv[i + 3] = w.rotation * d2f;
+                    }
+                }
+                if let Some(h) = hess.as_deref_mut() {
+                    // Rows of ∂χ/∂q: R_gᵀ J_v and J_l⁻¹(e_r) R_gᵀ J_ω.
+                    let rgt = goal
+                        .orientation
+                        .to_rotation_matrix()
+                        .transpose()
+                        .into_inner();
+                    let rows_p = rgt * self.jacobian.fixed_rows::<3>(0);
+                    let rows_r =
+                        (left_jacobian_inverse(&er) * rgt) * self.jacobian.fixed_rows::<3>(3);
+                    let mut row = [0.0; MAX_DOF];
+                    for (i, &k) in curv.iter().enumerate() {
+                        if k > 0.0 {
+                            let m = if i < 3 { &rows_p } else { &rows_r };
+                            for (j, r) in row.iter_mut().enumerate().take(n) {
+                                *r = m[(i % 3, j)];
+                            }
+                            add_outer(h, &row, k, n);
+                        }
                     }
                 }
                 if with_grad {
@@ -412,12 +482,15 @@ impl Objective {
                 } else {
                     manipulability(&self.jacobian)
                 };
-                let (f, df) = goal.eval(m, &s.losses.manipulability);
+                let (f, df, d2f) = goal.jet(m, &s.losses.manipulability);
                 total += add(|p| &mut p.manipulability, w.manipulability * f);
                 if with_grad {
                     for (g, dm) in grad.iter_mut().zip(&self.scratch) {
                         *g += w.manipulability * df * dm;
                     }
+                }
+                if let Some(h) = hess.as_deref_mut() {
+                    add_outer(h, &self.scratch, w.manipulability * d2f, n);
                 }
             }
         }
@@ -428,28 +501,39 @@ impl Objective {
         for i in 0..n {
             let (v, a, j) = tick_differences(q[i], h1[i], h2[i], h3[i]);
             let mut dqi = 0.0;
+            let mut curv = 0.0;
+            let mut term = |goal: &Goal, x: f64, weight: f64, p: &LossParams| {
+                let (f, df, d2f) = goal.jet(x, p);
+                dqi += weight * df;
+                curv += weight * d2f.max(0.0);
+                weight * f
+            };
             if w.velocity != 0.0 {
-                let (f, df) = self.velocity_goals[i].eval(v, &s.losses.velocity);
-                total += add(|p| &mut p.velocity, w.velocity * f);
-                dqi += w.velocity * df;
+                let f = term(&self.velocity_goals[i], v, w.velocity, &s.losses.velocity);
+                total += add(|p| &mut p.velocity, f);
             }
             if w.acceleration != 0.0 {
-                let (f, df) = self.acceleration_goals[i].eval(a, &s.losses.acceleration);
-                total += add(|p| &mut p.acceleration, w.acceleration * f);
-                dqi += w.acceleration * df;
+                let f = term(
+                    &self.acceleration_goals[i],
+                    a,
+                    w.acceleration,
+                    &s.losses.acceleration,
+                );
+                total += add(|p| &mut p.acceleration, f);
             }
             if w.jerk != 0.0 {
-                let (f, df) = Goal::Specific(0.0).eval(j, &s.losses.jerk);
-                total += add(|p| &mut p.jerk, w.jerk * f);
-                dqi += w.jerk * df;
+                let f = term(&Goal::Specific(0.0), j, w.jerk, &s.losses.jerk);
+                total += add(|p| &mut p.jerk, f);
             }
             let joint_goal = self.goals.joints[i];
             if joint_goal.is_active() {
-                let (f, df) = joint_goal.eval(q[i], &s.losses.joint);
-                total += add(|p| &mut p.joint, w.joint * f);
-                dqi += w.joint * df;
+                let f = term(&joint_goal, q[i], w.joint, &s.losses.joint);
+                total += add(|p| &mut p.joint, f);
             }
             grad[i] += dqi;
+            if let Some(h) = hess.as_deref_mut() {
+                h[(i, i)] += curv;
+            }
         }
 
         if w.self_collision != 0.0 && !self.pairs.is_empty() {
@@ -468,14 +552,23 @@ impl Objective {
                 }
                 let (ca, cb) = (&self.capsules[a], &self.capsules[b]);
                 let d = placed_distance(pa, pb);
-                let (f, df) = swamp(
+                let (f, df, d2f) = swamp_jet(
                     d.distance,
                     self.min_distance,
                     f64::INFINITY,
                     &s.losses.self_collision,
                 );
                 total += add(|p| &mut p.self_collision, w.self_collision * f);
-                if with_grad && df != 0.0 {
+                if let Some(h) = hess.as_deref_mut() {
+                    if df != 0.0 {
+                        let mut dd = [0.0; MAX_DOF];
+                        add_distance_gradient(&self.kin, model, ca, cb, &d, 1.0, &mut dd[..n]);
+                        for (g, x) in grad.iter_mut().zip(&dd) {
+                            *g += w.self_collision * df * x;
+                        }
+                        add_outer(h, &dd, w.self_collision * d2f, n);
+                    }
+                } else if with_grad && df != 0.0 {
                     add_distance_gradient(
                         &self.kin,
                         model,
@@ -503,12 +596,15 @@ impl Objective {
             } else {
                 Goal::Specific(0.0)
             };
-            let (f, df) = goal.eval(theta, &s.losses.look_at);
+            let (f, df, d2f) = goal.jet(theta, &s.losses.look_at);
             total += add(|p| &mut p.look_at, w.look_at * f);
             if with_grad {
                 for (g, dt) in grad.iter_mut().zip(&self.scratch[..n]) {
                     *g += w.look_at * df * dt;
                 }
+            }
+            if let Some(h) = hess {
+                add_outer(h, &self.scratch, w.look_at * d2f, n);
             }
         }
         total

@@ -16,14 +16,31 @@ use serde::{Deserialize, Serialize};
 
 use crate::goals::{GoalError, Goals, MAX_CHAINS};
 use crate::model::MAX_DOF;
-use crate::objective::{Objective, TaskLosses, TaskSettings};
+use crate::objective::{Hessian, Objective, TaskLosses, TaskSettings};
 use crate::robot::Robot;
 use crate::tasks::pose::{position_error, rotation_error};
+
+/// Which optimizer solves each tick.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SolverMethod {
+    /// Projected Gauss–Newton: Newton steps on the loss-curvature model of the Hessian
+    /// ([`Objective::eval_with_hessian`]) over the joints not held at a bound, with a projected
+    /// Armijo line search.
+    Newton,
+    /// PANOC (optimization_engine): L-BFGS directions on the gradient alone, as in the paper's
+    /// prototype.
+    Panoc,
+}
 
 /// Solver limits.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct SolverSettings {
+    /// The optimizer.
+    pub method: SolverMethod,
+    /// Newton: converged when the largest joint step of a Newton step is below this (rad or m).
+    pub step_tolerance: f64,
     /// PANOC's tolerance on ‖γ · fixed-point residual‖.
     pub tolerance: f64,
     /// Iteration cap per tick.
@@ -40,6 +57,8 @@ pub struct SolverSettings {
 impl Default for SolverSettings {
     fn default() -> Self {
         Self {
+            method: SolverMethod::Newton,
+            step_tolerance: 1e-7,
             tolerance: 1e-4,
             max_iterations: 100,
             time_budget_us: 0.0,
@@ -56,6 +75,13 @@ impl SolverSettings {
             return Err((
                 "solver.tolerance".into(),
                 self.tolerance.to_string(),
+                "must be positive".into(),
+            ));
+        }
+        if !(self.step_tolerance.is_finite() && self.step_tolerance > 0.0) {
+            return Err((
+                "solver.step_tolerance".into(),
+                self.step_tolerance.to_string(),
                 "must be positive".into(),
             ));
         }
@@ -156,6 +182,120 @@ impl Answer {
     }
 }
 
+/// The Newton direction `−(H_FF + μI)⁻¹ g_F` on the free joints `F` (zero on the others), by an
+/// in-place Cholesky factorisation of the free block. `μ` starts at 1e-10 of the largest
+/// diagonal entry (so that a flat direction cannot make the system singular) and grows a
+/// hundredfold until the block factorises. `None` if it never does (non-finite input).
+fn newton_direction(
+    hess: &Hessian,
+    grad: &[f64],
+    free: &[bool],
+    l: &mut [[f64; MAX_DOF]; MAX_DOF],
+) -> Option<[f64; MAX_DOF]> {
+    let n = grad.len();
+    let idx: arrayvec_lite::Indices = free
+        .iter()
+        .enumerate()
+        .filter(|(_, f)| **f)
+        .map(|(j, _)| j)
+        .collect();
+    let k = idx.len();
+    let mut step = [0.0; MAX_DOF];
+    if k == 0 {
+        return Some(step);
+    }
+    let scale = idx
+        .iter()
+        .map(|&j| hess[(j, j)].abs())
+        .fold(0.0_f64, f64::max)
+        .max(1e-12);
+    let mut mu = 1e-10 * scale;
+    for _ in 0..12 {
+        if cholesky(hess, &idx, mu, l) {
+            // L y = −g_F, then Lᵀ x = y.
+            let mut y = [0.0; MAX_DOF];
+            for r in 0..k {
+                let mut v = -grad[idx[r]];
+                for c in 0..r {
+                    v -= l[r][c] * y[c];
+                }
+                y[r] = v / l[r][r];
+            }
+            for r in (0..k).rev() {
+                let mut v = y[r];
+                for c in r + 1..k {
+                    v -= l[c][r] * step[idx[c]];
+                }
+                step[idx[r]] = v / l[r][r];
+            }
+            debug_assert!(step[..n].iter().all(|v| v.is_finite()) || !scale.is_finite());
+            return step[..n].iter().all(|v| v.is_finite()).then_some(step);
+        }
+        mu *= 100.0;
+    }
+    None
+}
+
+/// Cholesky factor of `H[idx, idx] + μI` into `l`; false if it is not positive definite.
+fn cholesky(hess: &Hessian, idx: &[usize], mu: f64, l: &mut [[f64; MAX_DOF]; MAX_DOF]) -> bool {
+    let k = idx.len();
+    for r in 0..k {
+        for c in 0..=r {
+            let mut v = hess[(idx[r], idx[c])];
+            if r == c {
+                v += mu;
+            }
+            let (row_r, row_c) = (l[r], l[c]);
+            v -= row_r[..c]
+                .iter()
+                .zip(&row_c[..c])
+                .map(|(a, b)| a * b)
+                .sum::<f64>();
+            if r == c {
+                if !(v > 0.0 && v.is_finite()) {
+                    return false;
+                }
+                l[r][r] = v.sqrt();
+            } else {
+                l[r][c] = v / l[c][c];
+            }
+        }
+    }
+    true
+}
+
+/// A fixed-capacity list of joint indices (no allocation on the hot path).
+mod arrayvec_lite {
+    use crate::model::MAX_DOF;
+
+    /// Up to [`MAX_DOF`] indices.
+    pub struct Indices {
+        items: [usize; MAX_DOF],
+        len: usize,
+    }
+
+    impl FromIterator<usize> for Indices {
+        fn from_iter<I: IntoIterator<Item = usize>>(iter: I) -> Self {
+            let mut out = Self {
+                items: [0; MAX_DOF],
+                len: 0,
+            };
+            for j in iter.into_iter().take(MAX_DOF) {
+                out.items[out.len] = j;
+                out.len += 1;
+            }
+            out
+        }
+    }
+
+    impl std::ops::Deref for Indices {
+        type Target = [usize];
+        fn deref(&self) -> &[usize] {
+            &self.items[..self.len]
+        }
+    }
+}
+
 /// A stateful RangedIK motion generator for one robot.
 pub struct MotionGenerator {
     objective: Objective,
@@ -168,6 +308,15 @@ pub struct MotionGenerator {
     settings: SolverSettings,
     chains: usize,
     has_camera: bool,
+    /// The Newton solver's matrices (2 KB each), kept here so a tick does not zero them.
+    newton: Box<NewtonScratch>,
+}
+
+/// Scratch matrices of [`MotionGenerator::solve_newton`].
+struct NewtonScratch {
+    hess: Hessian,
+    trial_hess: Hessian,
+    factor: [[f64; MAX_DOF]; MAX_DOF],
 }
 
 /// The most PANOC solves per tick (see [`SolverSettings::gradient_tolerance`]).
@@ -194,6 +343,11 @@ impl MotionGenerator {
             settings: robot.solver,
             chains: robot.model.chains.len(),
             has_camera: robot.camera.is_some(),
+            newton: Box::new(NewtonScratch {
+                hess: Hessian::zeros(),
+                trial_hess: Hessian::zeros(),
+                factor: [[0.0; MAX_DOF]; MAX_DOF],
+            }),
         }
     }
 
@@ -284,6 +438,126 @@ impl MotionGenerator {
         self.objective.set_tick(goals, &self.history, dt);
 
         let mut u = self.history[0];
+        let (status, iterations) = match self.settings.method {
+            SolverMethod::Newton => {
+                let deadline = self.settings.budget().map(|b| start + b);
+                let before = u;
+                match self.solve_newton(&mut u[..n], deadline) {
+                    Ok(r) => r,
+                    Err(()) => {
+                        u = before;
+                        (Status::NumericalFailure, 0)
+                    }
+                }
+            }
+            SolverMethod::Panoc => self.solve_panoc(&mut u, start),
+        };
+        let status = if u[..n].iter().all(|v| v.is_finite()) {
+            status
+        } else {
+            Status::NumericalFailure
+        };
+        if status == Status::NumericalFailure {
+            u = self.history[0];
+        }
+        // The solvers return projected (feasible) points; clamp anyway so no rounding leaks out.
+        for ((x, &l), &h) in u[..n].iter_mut().zip(&self.lower).zip(&self.upper) {
+            *x = x.clamp(l, h);
+        }
+        let loss = self.objective.eval(&u[..n], None);
+
+        self.history = [u, self.history[0], self.history[1]];
+        let (pose_errors, goals_held) = self.pose_report();
+        Ok(Answer {
+            q: u,
+            dof: n,
+            status,
+            iterations,
+            evaluations: self.objective.evaluations() - evaluations_before,
+            loss,
+            solve_time: start.elapsed(),
+            pose_errors,
+            goals_held,
+        })
+    }
+
+    /// Projected Gauss–Newton from `u`, in place, until the Newton step is below
+    /// `step_tolerance`, the iteration cap or the deadline. Each iteration: the free set (joints
+    /// not held at a bound by the gradient), the damped Newton system on it, then a projected
+    /// backtracking line search with Armijo's condition. `Err` on a non-finite value.
+    fn solve_newton(
+        &mut self,
+        u: &mut [f64],
+        deadline: Option<Instant>,
+    ) -> Result<(Status, usize), ()> {
+        let n = u.len();
+        let NewtonScratch {
+            hess,
+            trial_hess,
+            factor,
+        } = &mut *self.newton;
+        let mut grad = [0.0; MAX_DOF];
+        let mut f = self.objective.eval_with_hessian(u, &mut grad[..n], hess);
+        let mut trial = [0.0; MAX_DOF];
+        let mut trial_grad = [0.0; MAX_DOF];
+        for iteration in 0..self.settings.max_iterations {
+            if !f.is_finite() {
+                return Err(());
+            }
+            if deadline.is_some_and(|d| Instant::now() >= d) {
+                return Ok((Status::TimeBudget, iteration));
+            }
+            let mut free = [false; MAX_DOF];
+            for j in 0..n {
+                let held = (u[j] <= self.lower[j] && grad[j] > 0.0)
+                    || (u[j] >= self.upper[j] && grad[j] < 0.0);
+                free[j] = !held;
+            }
+            let Some(step) = newton_direction(hess, &grad[..n], &free[..n], factor) else {
+                return Err(());
+            };
+            let largest = step[..n].iter().fold(0.0_f64, |m, d| m.max(d.abs()));
+            if largest <= self.settings.step_tolerance {
+                return Ok((Status::Converged, iteration));
+            }
+            // Projected backtracking line search.
+            let mut alpha = 1.0;
+            let mut accepted = false;
+            for _ in 0..30 {
+                let mut decrease = 0.0;
+                for j in 0..n {
+                    trial[j] = (u[j] + alpha * step[j]).clamp(self.lower[j], self.upper[j]);
+                    decrease += grad[j] * (trial[j] - u[j]);
+                }
+                let ft =
+                    self.objective
+                        .eval_with_hessian(&trial[..n], &mut trial_grad[..n], trial_hess);
+                if ft.is_finite() && ft <= f + 1e-4 * decrease {
+                    accepted = true;
+                    f = ft;
+                    break;
+                }
+                alpha *= 0.5;
+            }
+            if !accepted {
+                // No decrease along the Newton direction down to 1e-9 of it: at a stationary
+                // point to machine precision (or stuck); either way, stop here.
+                return Ok((Status::Converged, iteration + 1));
+            }
+            let moved = (0..n).fold(0.0_f64, |m, j| m.max((trial[j] - u[j]).abs()));
+            u.copy_from_slice(&trial[..n]);
+            grad = trial_grad;
+            std::mem::swap(hess, trial_hess);
+            if moved <= self.settings.step_tolerance {
+                return Ok((Status::Converged, iteration + 1));
+            }
+        }
+        Ok((Status::IterationCap, self.settings.max_iterations))
+    }
+
+    /// PANOC with restarts (see [`SolverSettings::gradient_tolerance`]) from `u`, in place.
+    fn solve_panoc(&mut self, u: &mut [f64; MAX_DOF], start: Instant) -> (Status, usize) {
+        let n = self.dof();
         // PANOC stops on ‖γ·FPR‖, and γ shrinks with the local Lipschitz estimate: on a stiff
         // wall it can stop while the gradient is still large. Restart from its answer (a fresh
         // estimate there) while the unit-step projected gradient says it is not done.
@@ -306,14 +580,14 @@ impl MotionGenerator {
                 },
                 None => None,
             };
-            let before = u;
+            let before = *u;
             match self.solve_once(&mut u[..n], remaining, budget) {
                 Ok((s, it)) => {
                     status = s;
                     iterations += it;
                 }
                 Err(()) => {
-                    u = before;
+                    *u = before;
                     status = Status::NumericalFailure;
                     break;
                 }
@@ -327,33 +601,7 @@ impl MotionGenerator {
                 break;
             }
         }
-        let status = if u[..n].iter().all(|v| v.is_finite()) {
-            status
-        } else {
-            Status::NumericalFailure
-        };
-        if status == Status::NumericalFailure {
-            u = self.history[0];
-        }
-        // PANOC returns a projected (feasible) point; clamp anyway so no rounding can leak out.
-        for ((x, &l), &h) in u[..n].iter_mut().zip(&self.lower).zip(&self.upper) {
-            *x = x.clamp(l, h);
-        }
-        let loss = self.objective.eval(&u[..n], None);
-
-        self.history = [u, self.history[0], self.history[1]];
-        let (pose_errors, goals_held) = self.pose_report();
-        Ok(Answer {
-            q: u,
-            dof: n,
-            status,
-            iterations,
-            evaluations: self.objective.evaluations() - evaluations_before,
-            loss,
-            solve_time: start.elapsed(),
-            pose_errors,
-            goals_held,
-        })
+        (status, iterations)
     }
 
     /// One PANOC solve from `u`, in place.

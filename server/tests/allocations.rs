@@ -1,8 +1,9 @@
 //! `MotionGenerator::step` allocates nothing of ours.
 //!
 //! A counting global allocator records every allocation made on this thread while counting is
-//! on. optimization_engine 0.12's PANOC allocates exactly one `n`-float workspace per solve, for
-//! its local Lipschitz estimator (`LipschitzEstimator::new` in `lipschitz_estimator.rs`); that
+//! on. With the default projected Newton solver a tick allocates nothing at all. With PANOC,
+//! optimization_engine 0.12 allocates exactly one `n`-float workspace per solve, for its local
+//! Lipschitz estimator (`LipschitzEstimator::new` in `lipschitz_estimator.rs`); that
 //! allocation, of exactly `n · 8` bytes, once per PANOC solve (a tick runs at most
 //! `MAX_RESTARTS` solves), is allowed and nothing else.
 
@@ -14,7 +15,7 @@ use std::cell::{Cell, RefCell};
 use common::{robot, ROBOTS};
 use rangedik::goals::Goals;
 use rangedik::kinematics::KinematicState;
-use rangedik::solver::{MotionGenerator, MAX_RESTARTS};
+use rangedik::solver::{MotionGenerator, SolverMethod, MAX_RESTARTS};
 use rangedik::track::circle_goal;
 
 struct Counting;
@@ -75,9 +76,13 @@ fn allocations_of(f: impl FnOnce()) -> Vec<usize> {
 }
 
 #[test]
-fn step_allocates_only_panocs_lipschitz_workspace() {
-    for name in ROBOTS {
-        let robot = robot(name);
+fn newton_step_allocates_nothing_and_panoc_only_its_lipschitz_workspace() {
+    for (name, method) in ROBOTS
+        .iter()
+        .flat_map(|r| [(r, SolverMethod::Newton), (r, SolverMethod::Panoc)])
+    {
+        let mut robot = robot(name);
+        robot.solver.method = method;
         let n = robot.model.dof();
         let mut kin = KinematicState::new(&robot.model);
         kin.update(&robot.model, &robot.q0);
@@ -93,10 +98,15 @@ fn step_allocates_only_panocs_lipschitz_workspace() {
                 let a = generator.step(g, 1.0 / 30.0).unwrap();
                 assert!(a.iterations < usize::MAX);
             });
-            assert!(
-                (1..=MAX_RESTARTS).contains(&sizes.len()) && sizes.iter().all(|&s| s == n * 8),
-                "{name}: step allocated {sizes:?} (allowed: one {n}-float PANOC workspace per solve)"
-            );
+            match method {
+                SolverMethod::Newton => {
+                    assert!(sizes.is_empty(), "{name}: Newton step allocated {sizes:?}")
+                }
+                SolverMethod::Panoc => assert!(
+                    (1..=MAX_RESTARTS).contains(&sizes.len()) && sizes.iter().all(|&s| s == n * 8),
+                    "{name}: step allocated {sizes:?} (allowed: one {n}-float PANOC workspace per solve)"
+                ),
+            }
             total_ticks += 1;
         }
         // A rejected goal allocates nothing at all.

@@ -1,10 +1,10 @@
 //! A session worker's steady-state tick — receive a goal update, solve, answer, and the periodic
-//! telemetry — allocates nothing of ours. Two allocations of the libraries are allowed, by size:
-//! optimization_engine 0.12's n-float Lipschitz workspace, once per PANOC solve (at most
-//! `MAX_RESTARTS` a tick), and iceoryx2 0.10's two per request: a 24-byte `Arc` in
+//! telemetry — allocates nothing of ours. With the default Newton solver the solve allocates
+//! nothing at all (an n-float allocation, the size of PANOC's Lipschitz workspace, is counted and
+//! must not occur); iceoryx2 0.10 makes two per request, allowed by size: a 24-byte `Arc` in
 //! `Server::receive` (`create_active_request`) and a 48-byte `Rc` in `ActiveRequest::loan_uninit`
-//! (`ChunkMutSharedState::new`, behind `send_copy`). The Sawyer (n = 7, a 56-byte workspace)
-//! keeps the three sizes apart. Anything else fails the test.
+//! (`ChunkMutSharedState::new`, behind `send_copy`). The Sawyer (n = 7, 56 bytes) keeps the
+//! three sizes apart. Anything else fails the test.
 //!
 //! The worker runs in-process (the same `daemon::session::run` the daemon uses) on a thread whose
 //! allocations a counting global allocator records while the test switches counting on, after a
@@ -172,8 +172,9 @@ fn a_session_tick_allocates_nothing_of_ours() {
     );
     let ticks = k - 50;
     assert_eq!(
-        wrong, 0,
-        "the worker made {wrong} allocations that are not PANOC's {n}-float workspace (last: {} bytes)",
+        wrong,
+        0,
+        "the worker made {wrong} allocations that are not iceoryx2's (last: {} bytes)",
         LAST_WRONG.load(Ordering::Relaxed)
     );
     let (arcs, rcs) = (
@@ -191,12 +192,12 @@ fn a_session_tick_allocates_nothing_of_ours() {
         "{arcs} 24-byte allocations in {ticks} ticks: more than iceoryx2's one per request"
     );
     assert!(
-        count >= ticks,
-        "fewer workspace allocations ({count}) than ticks ({ticks}): is the counter on?"
+        arcs >= ticks,
+        "fewer iceoryx2 request allocations ({arcs}) than ticks ({ticks}): is the counter on?"
     );
-    assert!(
-        count <= ticks * rangedik::solver::MAX_RESTARTS,
-        "{count} allocations in {ticks} ticks"
+    assert_eq!(
+        count, 0,
+        "{count} {n}-float allocations in {ticks} ticks: the Newton solve allocated"
     );
     let _ = commands_tx.send(session::Command::Close);
     shutdown.store(true, Ordering::Relaxed);

@@ -8,7 +8,7 @@ use nalgebra::{Point3, UnitQuaternion, Vector3};
 use rangedik::goals::{DofRange, Goals, PoseGoal};
 use rangedik::kinematics::KinematicState;
 use rangedik::model::MAX_DOF;
-use rangedik::objective::{Objective, TaskSettings, Weights};
+use rangedik::objective::{Hessian, Objective, TaskSettings, Weights};
 use rangedik::robot::Robot;
 use rangedik::tasks::look_at::Camera;
 
@@ -281,6 +281,124 @@ fn full_objective_gradient_matches_finite_differences() {
             let goals = goals_near(&robot, &q, &mut rng);
             objective.set_tick(&goals, &history_near(&q, &mut rng), 1.0 / 30.0);
             check(&mut objective, &q, &format!("{name}/full sample {sample}"));
+        }
+    }
+}
+
+/// The Gauss–Newton model `H` at `q` against central differences of the analytic gradient.
+fn fd_hessian(objective: &mut Objective, q: &[f64]) -> Vec<Vec<f64>> {
+    let n = q.len();
+    let h = 1e-6;
+    (0..n)
+        .map(|i| {
+            let (mut qp, mut qm) = (q.to_vec(), q.to_vec());
+            qp[i] += h;
+            qm[i] -= h;
+            let (mut gp, mut gm) = (vec![0.0; n], vec![0.0; n]);
+            objective.eval(&qp, Some(&mut gp));
+            objective.eval(&qm, Some(&mut gm));
+            (0..n).map(|j| (gp[j] - gm[j]) / (2.0 * h)).collect()
+        })
+        .collect()
+}
+
+#[test]
+fn gauss_newton_model_is_exact_where_it_should_be_and_consistent_everywhere() {
+    for name in ROBOTS {
+        let robot = robot(name);
+        let n = robot.model.dof();
+        let mut rng = Rng(77);
+        for sample in 0..5 {
+            let q = rng.configuration(&robot, 0.05);
+            let label = format!("{name} sample {sample}");
+            let mut grad = vec![0.0; n];
+            let mut hess = Hessian::zeros();
+
+            // 1. Everywhere: value and gradient are `eval`'s; H is symmetric and PSD.
+            let mut objective = Objective::new(&robot);
+            let goals = goals_near(&robot, &q, &mut rng);
+            objective.set_tick(&goals, &history_near(&q, &mut rng), 1.0 / 30.0);
+            let f = objective.eval_with_hessian(&q, &mut grad, &mut hess);
+            let mut g_ref = vec![0.0; n];
+            let f_ref = objective.eval(&q, Some(&mut g_ref));
+            assert_nearly_equal(f_ref, f, 1e-12, 1e-12, &label);
+            for j in 0..n {
+                assert_nearly_equal(g_ref[j], grad[j], 1e-12, 1e-12, &label);
+            }
+            let h = hess.view((0, 0), (n, n)).into_owned();
+            assert!(
+                (&h - h.transpose()).amax() <= 1e-9 * (1.0 + h.amax()),
+                "{label}: asymmetric"
+            );
+            let eig = nalgebra::SymmetricEigen::new(h.clone()).eigenvalues;
+            assert!(
+                eig.min() >= -1e-9 * (1.0 + h.amax()),
+                "{label}: not PSD {eig}"
+            );
+
+            // 2. The smoothness tasks are linear in q, so where their losses are convex (small
+            // tick differences: inside the Gaussians' spread, short of the walls) the model is
+            // the exact Hessian.
+            objective.set_settings(TaskSettings {
+                weights: Weights {
+                    velocity: 0.7,
+                    acceleration: 0.5,
+                    jerk: 0.3,
+                    ..NONE
+                },
+                ..TaskSettings::default()
+            });
+            let mut history = [[0.0; MAX_DOF]; 3];
+            for (k, row) in history.iter_mut().enumerate() {
+                for (i, x) in row.iter_mut().enumerate().take(n) {
+                    *x = q[i] + rng.uniform(-1e-3, 1e-3) * (k + 1) as f64;
+                }
+            }
+            objective.set_tick(&goals, &history, 1.0 / 30.0);
+            objective.eval_with_hessian(&q, &mut grad, &mut hess);
+            let numeric = fd_hessian(&mut objective, &q);
+            for i in 0..n {
+                for j in 0..n {
+                    assert_nearly_equal(numeric[i][j], hess[(i, j)], 1e-4, 1e-4, &label);
+                }
+            }
+
+            // 3. Pose tasks at a zero residual (goal = the current pose, exact): the loss slopes
+            // vanish, so the dropped ∇²χ terms do too and the model is the exact Hessian.
+            let mut kin = KinematicState::new(&robot.model);
+            kin.update(&robot.model, &q);
+            let mut exact = Goals::default();
+            for (c, chain) in robot.model.chains.iter().enumerate() {
+                let pose = kin.pose(chain.ee_link);
+                let r = pose.rotation.as_ref();
+                let p = pose.translation.vector;
+                exact.poses[c] = Some(
+                    PoseGoal::new(
+                        c,
+                        [p.x, p.y, p.z],
+                        [r.i, r.j, r.k, r.w],
+                        [DofRange::EXACT; 6],
+                    )
+                    .unwrap(),
+                );
+            }
+            objective.set_settings(TaskSettings {
+                weights: Weights {
+                    position: 50.0,
+                    rotation: 10.0,
+                    ..NONE
+                },
+                ..TaskSettings::default()
+            });
+            objective.set_tick(&exact, &history_near(&q, &mut rng), 1.0 / 30.0);
+            objective.eval_with_hessian(&q, &mut grad, &mut hess);
+            let numeric = fd_hessian(&mut objective, &q);
+            let scale = hess.view((0, 0), (n, n)).amax();
+            for i in 0..n {
+                for j in 0..n {
+                    assert_nearly_equal(numeric[i][j], hess[(i, j)], 1e-4, 1e-5 * scale, &label);
+                }
+            }
         }
     }
 }
