@@ -220,7 +220,10 @@ fn wall_unit(x: f64, n: i32, b: f64) -> Jet {
     let nf = f64::from(n);
     let xbn2 = xb.powi(n - 2);
     let xbn1 = xbn2 * xb;
-    let e = (-xbn1 * xb).exp();
+    let t = xbn1 * xb;
+    // Deep inside the range `exp(−t) = 1 − t` to within t²/2 < 5e-25: skip the exponential
+    // (the common case for the smoothness tasks, evaluated for every joint at every step).
+    let e = if t < 1e-12 { 1.0 - t } else { (-t).exp() };
     let d1 = nf * xbn1 / b;
     (
         1.0 - e,

@@ -444,6 +444,7 @@ impl Objective {
                         curv[i + 3] = w.rotation * d2f;
                     }
                 }
+                let jl_inv = left_jacobian_inverse(&er);
                 if let Some(h) = hess.as_deref_mut() {
                     // Rows of ∂χ/∂q: R_gᵀ J_v and J_l⁻¹(e_r) R_gᵀ J_ω.
                     let rgt = goal
@@ -452,8 +453,7 @@ impl Objective {
                         .transpose()
                         .into_inner();
                     let rows_p = rgt * self.jacobian.fixed_rows::<3>(0);
-                    let rows_r =
-                        (left_jacobian_inverse(&er) * rgt) * self.jacobian.fixed_rows::<3>(3);
+                    let rows_r = (jl_inv * rgt) * self.jacobian.fixed_rows::<3>(3);
                     let mut row = [0.0; MAX_DOF];
                     for (i, &k) in curv.iter().enumerate() {
                         if k > 0.0 {
@@ -467,7 +467,7 @@ impl Objective {
                 }
                 if with_grad {
                     let a = goal.orientation * dp;
-                    let b = goal.orientation * (left_jacobian_inverse(&er).transpose() * dr);
+                    let b = goal.orientation * (jl_inv.transpose() * dr);
                     for &j in &chain.vars {
                         let lin = self.jacobian.fixed_view::<3, 1>(0, j);
                         let ang = self.jacobian.fixed_view::<3, 1>(3, j);

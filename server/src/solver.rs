@@ -58,7 +58,7 @@ impl Default for SolverSettings {
     fn default() -> Self {
         Self {
             method: SolverMethod::Newton,
-            step_tolerance: 1e-7,
+            step_tolerance: 1e-5,
             tolerance: 1e-4,
             max_iterations: 100,
             time_budget_us: 0.0,
