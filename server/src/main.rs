@@ -96,6 +96,9 @@ enum Command {
         /// Only these applications (comma-separated: writing,spraying,wiping,filling).
         #[arg(long, value_delimiter = ',')]
         apps: Vec<String>,
+        /// The solver of the RangedIK and RelaxedIK-mode runs: newton (default) or panoc.
+        #[arg(long)]
+        solver: Option<String>,
     },
 }
 
@@ -238,8 +241,16 @@ fn run_eval(
     poses: Option<usize>,
     quick: bool,
     apps: Vec<String>,
+    solver: Option<String>,
 ) -> Result<()> {
     use rangedik::eval::{self, apps::App, scene::Scene, EvalSettings};
+    use rangedik::solver::SolverMethod;
+    let method = match solver.as_deref() {
+        None => None,
+        Some("newton") => Some(SolverMethod::Newton),
+        Some("panoc") => Some(SolverMethod::Panoc),
+        Some(other) => bail!("--solver must be newton or panoc, not {other:?}"),
+    };
     let mut settings = if quick {
         EvalSettings::quick()
     } else {
@@ -269,7 +280,7 @@ fn run_eval(
             })
             .collect::<Result<_>>()?;
     }
-    let scenes = if scenes.is_empty() {
+    let mut scenes = if scenes.is_empty() {
         Scene::builtin()
     } else {
         scenes
@@ -277,6 +288,11 @@ fn run_eval(
             .map(|p| Scene::load(p))
             .collect::<Result<Vec<_>, _>>()?
     };
+    if let Some(method) = method {
+        for s in &mut scenes {
+            s.robot.solver.method = method;
+        }
+    }
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
     let runs = eval::run_all(&scenes, &settings, |p| {
         let m = &p.run.metrics;
@@ -300,7 +316,8 @@ fn run_eval(
     let command: Vec<String> = std::env::args().collect();
     let header = format!(
         "# rangedik eval\n\nCommand: `{}`\n\n{} robot(s), {} application(s), {} seed(s), {} poses \
-         per run at 30 Hz, {} method(s): {} runs, {} solves. Machine: {}.\n",
+         per run at 30 Hz, {} method(s): {} runs, {} solves. Solver of the RangedIK and \
+         RelaxedIK-mode runs: {}. Machine: {}.\n",
         command.join(" "),
         scenes.len(),
         settings.apps.len(),
@@ -309,6 +326,10 @@ fn run_eval(
         settings.methods.len(),
         runs.len(),
         runs.iter().map(|r| r.metrics.ticks).sum::<usize>(),
+        scenes
+            .first()
+            .map_or("–".to_owned(), |s| format!("{:?}", s.robot.solver.method)
+                .to_lowercase()),
         machine()
     );
     let write = |name: &str, text: String| {
@@ -412,6 +433,7 @@ fn main() -> Result<()> {
             poses,
             quick,
             apps,
-        } => run_eval(out, scene, seeds, poses, quick, apps),
+            solver,
+        } => run_eval(out, scene, seeds, poses, quick, apps, solver),
     }
 }

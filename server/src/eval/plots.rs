@@ -288,9 +288,15 @@ pub fn write_all(runs: &[Run], dir: &Path) -> Result<Vec<String>, EvalError> {
         metric_bars(runs, c, &dir.join(&name))?;
         files.push(name);
     }
-    // One jerk trace per method: the first robot's writing run of the first seed (or whatever
-    // first run has a trace).
-    if let Some(pick) = runs.iter().find(|r| !r.jerk_trace.is_empty()) {
+    // One jerk trace per method: the first robot's spraying run of the first seed, where Eq. 13's
+    // discontinuity shows (or else the first run that has a trace).
+    let traced = |r: &&Run| !r.jerk_trace.is_empty();
+    let pick = runs
+        .iter()
+        .filter(traced)
+        .find(|r| r.app == App::Spraying)
+        .or_else(|| runs.iter().find(traced));
+    if let Some(pick) = pick {
         let traced: Vec<&Run> = runs
             .iter()
             .filter(|r| {
