@@ -11,7 +11,7 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use rangedik::goals::Goals;
 use rangedik::kinematics::{Jacobian, KinematicState};
 use rangedik::model::MAX_DOF;
-use rangedik::objective::Objective;
+use rangedik::objective::{Hessian, Objective};
 use rangedik::robot::Robot;
 use rangedik::solver::MotionGenerator;
 use rangedik::track::circle_goal;
@@ -70,6 +70,13 @@ fn benches(c: &mut Criterion) {
                 // Perturb so the evaluation memo never hits.
                 q[0] += 1e-12;
                 black_box(objective.eval(black_box(&q), Some(&mut grad)))
+            })
+        });
+        let mut hess = Hessian::zeros();
+        c.bench_function(&format!("{name}/objective+gradient+Hessian model"), |b| {
+            b.iter(|| {
+                q[0] += 1e-12;
+                black_box(objective.eval_with_hessian(black_box(&q), &mut grad, &mut hess))
             })
         });
 
