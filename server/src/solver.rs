@@ -58,7 +58,7 @@ impl Default for SolverSettings {
     fn default() -> Self {
         Self {
             method: SolverMethod::Newton,
-            step_tolerance: 1e-5,
+            step_tolerance: 1e-7,
             tolerance: 1e-4,
             max_iterations: 100,
             time_budget_us: 0.0,
@@ -440,6 +440,12 @@ impl MotionGenerator {
         let mut u = self.history[0];
         let (status, iterations) = match self.settings.method {
             SolverMethod::Newton => {
+                // Start from the constant-velocity prediction `2q₁ − q₂` (clamped): on a
+                // smoothly moving goal it is closer to this tick's optimum than `q₁`.
+                for j in 0..n {
+                    let predicted = 2.0 * self.history[0][j] - self.history[1][j];
+                    u[j] = predicted.clamp(self.lower[j], self.upper[j]);
+                }
                 let deadline = self.settings.budget().map(|b| start + b);
                 let before = u;
                 match self.solve_newton(&mut u[..n], deadline) {
