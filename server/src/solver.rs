@@ -442,9 +442,9 @@ impl MotionGenerator {
             SolverMethod::Newton => {
                 // Start from the constant-velocity prediction `2q₁ − q₂` (clamped): on a
                 // smoothly moving goal it is closer to this tick's optimum than `q₁`.
-                for j in 0..n {
-                    let predicted = 2.0 * self.history[0][j] - self.history[1][j];
-                    u[j] = predicted.clamp(self.lower[j], self.upper[j]);
+                let [q1, q2, _] = &self.history;
+                for (j, x) in u[..n].iter_mut().enumerate() {
+                    *x = (2.0 * q1[j] - q2[j]).clamp(self.lower[j], self.upper[j]);
                 }
                 let deadline = self.settings.budget().map(|b| start + b);
                 let before = u;
