@@ -1,6 +1,11 @@
-//! The motion generator: one PANOC solve per control tick (§III-B), joint limits as box bounds,
-//! warm-started from the last solution, with the last three solutions kept for the smoothness
-//! tasks.
+//! The motion generator: one box-constrained solve per control tick (§III-B), joint limits as
+//! box bounds, warm-started from the last solutions, with the last three solutions kept for the
+//! smoothness tasks.
+//!
+//! Two solvers: projected Gauss–Newton ([`SolverMethod::Newton`], the default) on the losses'
+//! curvature model of the Hessian, and PANOC from optimization_engine
+//! ([`SolverMethod::Panoc`]), the paper prototype's solver. README's design notes say why the
+//! default changed (measured: PANOC stops far from the optimum on the Swamp's flat floor).
 //!
 //! It never returns NaN or a configuration outside the joint limits: a solve that fails
 //! numerically keeps the previous solution and says so in its status; rejected goals leave the
@@ -41,15 +46,15 @@ pub struct SolverSettings {
     pub method: SolverMethod,
     /// Newton: converged when the largest joint step of a Newton step is below this (rad or m).
     pub step_tolerance: f64,
-    /// PANOC's tolerance on ‖γ · fixed-point residual‖.
+    /// PANOC only: its tolerance on ‖γ · fixed-point residual‖.
     pub tolerance: f64,
     /// Iteration cap per tick.
     pub max_iterations: usize,
     /// Time budget per tick in µs (0: none). The best iterate found in time is returned.
     pub time_budget_us: f64,
-    /// L-BFGS memory length.
+    /// PANOC only: L-BFGS memory length.
     pub lbfgs_memory: usize,
-    /// PANOC is restarted (up to [`MAX_RESTARTS`] solves a tick) while the unit-step projected
+    /// PANOC only: it is restarted (up to [`MAX_RESTARTS`] solves a tick) while the unit-step projected
     /// gradient `‖q − Π(q − ∇F)‖` is above this.
     pub gradient_tolerance: f64,
 }
@@ -126,7 +131,7 @@ impl SolverSettings {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Status {
-    /// PANOC's tolerance was met.
+    /// The solver's tolerance was met.
     Converged,
     /// The iteration cap was hit; the best iterate is returned.
     IterationCap,
