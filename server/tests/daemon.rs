@@ -570,3 +570,63 @@ fn telemetry_reports_answers_and_statuses() {
         sample.task_losses
     );
 }
+
+/// The CPUs this process may run on, from `/proc/self/status` (`Cpus_allowed_list`, e.g. `0-1`).
+fn allowed_cpus(status: &str) -> Vec<usize> {
+    let list = status
+        .lines()
+        .find_map(|l| l.strip_prefix("Cpus_allowed_list:"))
+        .expect("Linux /proc status has Cpus_allowed_list")
+        .trim();
+    let mut cpus = Vec::new();
+    for part in list.split(',') {
+        match part.split_once('-') {
+            Some((a, b)) => cpus.extend(a.parse::<usize>().unwrap()..=b.parse::<usize>().unwrap()),
+            None => cpus.push(part.parse().unwrap()),
+        }
+    }
+    cpus
+}
+
+#[test]
+fn session_workers_are_pinned_to_the_configured_cpus() {
+    // Pin to the last CPU this test may use; the worker thread's own affinity must be exactly it.
+    let ours = allowed_cpus(&std::fs::read_to_string("/proc/self/status").unwrap());
+    let cpu = *ours.last().unwrap();
+    let dir = std::env::temp_dir().join(format!("rdk-pin-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = dir.join("server.toml");
+    std::fs::write(
+        &config,
+        format!("cpus = [{cpu}]\n[[robot]]\nconfig = \"builtin:ur5\"\n"),
+    )
+    .unwrap();
+    let daemon = Daemon::start(&unique_prefix(), &["--config", config.to_str().unwrap()]);
+    let client = Client::connect(&daemon.prefix).unwrap();
+    let mut session = client.open_session("ur5", None).unwrap();
+    let answer = session.solve(&circle_goal(&session, 1), TIMEOUT).unwrap();
+    assert_valid(&session, &answer);
+
+    let tasks = format!("/proc/{}/task", daemon.child.id());
+    let mut workers = Vec::new();
+    for entry in std::fs::read_dir(&tasks).unwrap() {
+        let dir = entry.unwrap().path();
+        let comm = std::fs::read_to_string(dir.join("comm")).unwrap_or_default();
+        if comm.trim().starts_with("session-") {
+            let status = std::fs::read_to_string(dir.join("status")).unwrap();
+            workers.push((comm.trim().to_owned(), allowed_cpus(&status)));
+        }
+    }
+    assert_eq!(
+        workers.len(),
+        1,
+        "one worker thread per session: {workers:?}"
+    );
+    assert_eq!(workers[0].1, vec![cpu], "{workers:?}");
+    // The control thread is not pinned: it keeps the affinity it inherited from us.
+    let main_status =
+        std::fs::read_to_string(format!("/proc/{}/status", daemon.child.id())).unwrap();
+    assert_eq!(allowed_cpus(&main_status), ours);
+    session.close().unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+}
