@@ -27,6 +27,21 @@ fn plot_error(path: &Path, e: impl std::fmt::Display) -> EvalError {
     }
 }
 
+/// The series legend, upper right.
+fn legend<'a, DB, CT>(chart: &mut ChartContext<'a, DB, CT>, path: &Path) -> Result<(), EvalError>
+where
+    DB: DrawingBackend + 'a,
+    CT: CoordTranslate,
+{
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(|e| plot_error(path, e))
+}
+
 /// Whether a metric is drawn on a log axis (it spans decades across methods).
 fn log_axis(c: &Column) -> bool {
     matches!(
@@ -132,13 +147,7 @@ pub fn metric_bars(runs: &[Run], column: &Column, path: &Path) -> Result<(), Eva
                     }))
                     .map_err(|e| plot_error(path, e))?;
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperRight)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK)
-                .draw()
-                .map_err(|e| plot_error(path, e))?;
+            legend(&mut chart, path)?;
         }};
     }
     if log {
@@ -204,13 +213,7 @@ pub fn jerk_traces(runs: &[&Run], path: &Path) -> Result<(), EvalError> {
             .label(r.method.name())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(|e| plot_error(path, e))?;
+    legend(&mut chart, path)?;
     root.present().map_err(|e| plot_error(path, e))
 }
 
