@@ -535,6 +535,10 @@ impl MotionGenerator {
             let mut alpha = 1.0;
             let mut accepted = false;
             for _ in 0..30 {
+                // The budget is hard: a long backtrack stops here, at the last accepted point.
+                if deadline.is_some_and(|d| Instant::now() >= d) {
+                    return Ok((Status::TimeBudget, iteration));
+                }
                 let mut decrease = 0.0;
                 for j in 0..n {
                     trial[j] = (u[j] + alpha * step[j]).clamp(self.lower[j], self.upper[j]);
