@@ -346,6 +346,17 @@ pub enum Change {
     BudgetMicros(f64),
     /// The solver's iteration cap.
     MaxIterations(u32),
+    /// The optimizer (appended last: earlier variants keep their encoding).
+    Solver(SolverChoice),
+}
+
+/// Which optimizer a session's motion generator runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub enum SolverChoice {
+    /// Projected Gauss–Newton on the losses' curvature model (the default).
+    Newton,
+    /// PANOC (optimization_engine), the paper prototype's solver.
+    Panoc,
 }
 
 /// A control request (bincode on the control service).
@@ -610,6 +621,19 @@ mod tests {
         assert_eq!(
             encode(&ControlRequest::Close { session: 300 }),
             vec![4, 251, 44, 1]
+        );
+        // Appending `Change::Solver` left the earlier variants' encoding as it was.
+        let configure = |c: Change| ControlRequest::Configure {
+            session: 2,
+            changes: vec![c],
+        };
+        assert_eq!(
+            encode(&configure(Change::MaxIterations(7))),
+            vec![2, 2, 1, 6, 7]
+        );
+        assert_eq!(
+            encode(&configure(Change::Solver(SolverChoice::Panoc))),
+            vec![2, 2, 1, 7, 1]
         );
     }
 

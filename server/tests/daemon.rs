@@ -10,7 +10,7 @@ use std::time::{Duration, Instant};
 
 use rangedik_client::protocol::{
     encode, ChainGoal, Change, ControlErrorKind, ControlRequest, ControlResponse, ErrorCode,
-    GoalUpdate, Status, Task, MAX_CONTROL_BYTES,
+    GoalUpdate, SolverChoice, Status, Task, MAX_CONTROL_BYTES,
 };
 use rangedik_client::{Client, Error, Session};
 
@@ -394,6 +394,19 @@ fn reconfiguration_mid_stream_applies_between_ticks() {
         assert!(
             start.elapsed() < Duration::from_secs(30),
             "did not resume tracking: {last:?}"
+        );
+    }
+    // The optimizer can be switched mid-stream too; both hold the pose.
+    for choice in [SolverChoice::Panoc, SolverChoice::Newton] {
+        session.configure(vec![Change::Solver(choice)]).unwrap();
+        for _ in 0..10 {
+            last = session.solve(&hold, TIMEOUT).unwrap();
+            assert_valid(&session, &last);
+        }
+        assert!(
+            last.pose_errors[0][..3].iter().all(|e| e.abs() < 0.003),
+            "{choice:?} lost the pose: {:?}",
+            last.pose_errors[0]
         );
     }
     session.reset(&session.info().robot.q0.clone()).unwrap();

@@ -21,7 +21,7 @@ use std::time::{Duration, Instant};
 use iceoryx2::prelude::*;
 use rangedik_client::protocol::{
     decode, encode, Change, ControlErrorKind, ControlRequest, ControlResponse, RobotInfo,
-    SessionInfo, Task, MAX_CONTROL_BYTES, PROTOCOL_VERSION,
+    SessionInfo, SolverChoice, Task, MAX_CONTROL_BYTES, PROTOCOL_VERSION,
 };
 use tracing::{info, warn};
 
@@ -30,7 +30,7 @@ use self::session::{Command, SessionSpec};
 use crate::losses::LossParams;
 use crate::objective::TaskSettings;
 use crate::robot::{validate_tasks, Robot};
-use crate::solver::SolverSettings;
+use crate::solver::{SolverMethod, SolverSettings};
 
 /// Why the daemon could not run.
 #[derive(Debug, thiserror::Error)]
@@ -339,6 +339,12 @@ impl Daemon {
                 Change::ManipulabilityGoal(g) => tasks.manipulability_goal = g,
                 Change::BudgetMicros(b) => budget_us = b,
                 Change::MaxIterations(n) => solver.max_iterations = n as usize,
+                Change::Solver(choice) => {
+                    solver.method = match choice {
+                        SolverChoice::Newton => SolverMethod::Newton,
+                        SolverChoice::Panoc => SolverMethod::Panoc,
+                    }
+                }
             }
         }
         if let Err((key, value, why)) = validate_tasks(&tasks) {
