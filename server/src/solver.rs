@@ -515,7 +515,7 @@ impl MotionGenerator {
             if !f.is_finite() {
                 return Err(());
             }
-            if deadline.is_some_and(|d| Instant::now() >= d) {
+            if iteration > 0 && deadline.is_some_and(|d| Instant::now() >= d) {
                 return Ok((Status::TimeBudget, iteration));
             }
             let mut free = [false; MAX_DOF];
@@ -534,10 +534,20 @@ impl MotionGenerator {
             // Projected backtracking line search.
             let mut alpha = 1.0;
             let mut accepted = false;
+            // The best trial seen (lower than `f`, short of Armijo's condition), for a deadline.
+            let mut best: Option<(f64, [f64; MAX_DOF])> = None;
             for _ in 0..30 {
-                // The budget is hard: a long backtrack stops here, at the last accepted point.
-                if deadline.is_some_and(|d| Instant::now() >= d) {
-                    return Ok((Status::TimeBudget, iteration));
+                // The budget is hard: a long backtrack stops here, at the best point found —
+                // except that a tick's first line search goes on until some trial improves on
+                // the start (usually the first or second): otherwise a budget shorter than a
+                // few evaluations (a debug build, an overloaded core) would never move the
+                // robot. Overrun: those few evaluations, ~4 µs each in a release build.
+                let must_progress = iteration == 0 && best.is_none();
+                if !must_progress && deadline.is_some_and(|d| Instant::now() >= d) {
+                    if let Some((_, q)) = best {
+                        u.copy_from_slice(&q[..n]);
+                    }
+                    return Ok((Status::TimeBudget, iteration + usize::from(best.is_some())));
                 }
                 let mut decrease = 0.0;
                 for j in 0..n {
@@ -551,6 +561,9 @@ impl MotionGenerator {
                     accepted = true;
                     f = ft;
                     break;
+                }
+                if ft.is_finite() && ft < best.map_or(f, |b| b.0) {
+                    best = Some((ft, trial));
                 }
                 alpha *= 0.5;
             }
