@@ -592,7 +592,7 @@ impl MotionGenerator {
         let mut iterations = 0;
         let mut status = Status::NumericalFailure;
         let mut grad = [0.0; MAX_DOF];
-        for _ in 0..MAX_RESTARTS {
+        for restart in 0..MAX_RESTARTS {
             let remaining = self.settings.max_iterations.saturating_sub(iterations);
             if remaining == 0 {
                 status = Status::IterationCap;
@@ -601,6 +601,10 @@ impl MotionGenerator {
             let budget = match self.settings.budget() {
                 Some(b) => match b.checked_sub(start.elapsed()) {
                     Some(left) if !left.is_zero() => Some(left),
+                    // The first solve always runs (PANOC checks its clock after each
+                    // iteration, so it takes at least one step): a budget spent before it
+                    // would otherwise never move the robot.
+                    _ if iterations == 0 && restart == 0 => Some(Duration::from_nanos(1)),
                     _ => {
                         status = Status::TimeBudget;
                         break;

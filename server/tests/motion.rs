@@ -7,7 +7,7 @@ use nalgebra::{Isometry3, Vector3};
 use rangedik::goals::{DofRange, GoalError, Goals, PoseGoal};
 use rangedik::kinematics::KinematicState;
 use rangedik::robot::Robot;
-use rangedik::solver::{MotionGenerator, Status};
+use rangedik::solver::{MotionGenerator, SolverMethod, Status};
 use rangedik::track::{circle_goal, parse_goals, summarize, track};
 
 fn start_pose(robot: &Robot) -> Isometry3<f64> {
@@ -256,4 +256,34 @@ fn time_budget_returns_the_best_iterate_in_time() {
         budget > 50,
         "only {budget} of 60 ticks reported the time budget"
     );
+}
+
+#[test]
+fn a_budget_shorter_than_one_evaluation_still_makes_progress() {
+    // 1 µs cannot hold even the first evaluation; each tick must still return a point better
+    // than where it started, so that a held goal 2 cm away is reached over ticks.
+    for method in [SolverMethod::Newton, SolverMethod::Panoc] {
+        let mut robot = robot("ur5");
+        robot.solver.time_budget_us = 1.0;
+        robot.solver.method = method;
+        let start = start_pose(&robot);
+        let p = start.translation.vector + Vector3::new(0.0, 0.02, 0.0);
+        let q = start.rotation.as_ref();
+        let tol = [0.0, 0.0, 0.0, 0.0, 0.0, f64::INFINITY];
+        let goal = Goals::pose(
+            PoseGoal::with_tolerances(0, [p.x, p.y, p.z], [q.i, q.j, q.k, q.w], tol).unwrap(),
+        );
+        let mut generator = MotionGenerator::new(&robot);
+        let mut last = None;
+        for _ in 0..300 {
+            let a = generator.step(&goal, 1.0 / 30.0).unwrap();
+            assert_within_limits(&robot, a.joints(), "tiny budget");
+            last = Some(a);
+        }
+        let error = last.unwrap().pose_errors[0];
+        assert!(
+            error[..3].iter().all(|e| e.abs() < 1e-3),
+            "{method:?}: did not reach the goal under a 1 µs budget: {error:?}"
+        );
+    }
 }
