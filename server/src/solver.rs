@@ -198,13 +198,13 @@ fn newton_direction(
     l: &mut [[f64; MAX_DOF]; MAX_DOF],
 ) -> Option<[f64; MAX_DOF]> {
     let n = grad.len();
-    let idx: arrayvec_lite::Indices = free
-        .iter()
-        .enumerate()
-        .filter(|(_, f)| **f)
-        .map(|(j, _)| j)
-        .collect();
-    let k = idx.len();
+    let mut indices = [0usize; MAX_DOF];
+    let mut k = 0;
+    for (j, _) in free.iter().enumerate().filter(|(_, f)| **f) {
+        indices[k] = j;
+        k += 1;
+    }
+    let idx = &indices[..k];
     let mut step = [0.0; MAX_DOF];
     if k == 0 {
         return Some(step);
@@ -216,7 +216,7 @@ fn newton_direction(
         .max(1e-12);
     let mut mu = 1e-10 * scale;
     for _ in 0..12 {
-        if cholesky(hess, &idx, mu, l) {
+        if cholesky(hess, idx, mu, l) {
             // L y = −g_F, then Lᵀ x = y.
             let mut y = [0.0; MAX_DOF];
             for r in 0..k {
@@ -233,7 +233,6 @@ fn newton_direction(
                 }
                 step[idx[r]] = v / l[r][r];
             }
-            debug_assert!(step[..n].iter().all(|v| v.is_finite()) || !scale.is_finite());
             return step[..n].iter().all(|v| v.is_finite()).then_some(step);
         }
         mu *= 100.0;
@@ -267,38 +266,6 @@ fn cholesky(hess: &Hessian, idx: &[usize], mu: f64, l: &mut [[f64; MAX_DOF]; MAX
         }
     }
     true
-}
-
-/// A fixed-capacity list of joint indices (no allocation on the hot path).
-mod arrayvec_lite {
-    use crate::model::MAX_DOF;
-
-    /// Up to [`MAX_DOF`] indices.
-    pub struct Indices {
-        items: [usize; MAX_DOF],
-        len: usize,
-    }
-
-    impl FromIterator<usize> for Indices {
-        fn from_iter<I: IntoIterator<Item = usize>>(iter: I) -> Self {
-            let mut out = Self {
-                items: [0; MAX_DOF],
-                len: 0,
-            };
-            for j in iter.into_iter().take(MAX_DOF) {
-                out.items[out.len] = j;
-                out.len += 1;
-            }
-            out
-        }
-    }
-
-    impl std::ops::Deref for Indices {
-        type Target = [usize];
-        fn deref(&self) -> &[usize] {
-            &self.items[..self.len]
-        }
-    }
 }
 
 /// A stateful RangedIK motion generator for one robot.
