@@ -55,7 +55,8 @@ pub fn quantile(sorted: &[f64], p: f64) -> f64 {
 }
 
 /// Computes the metrics of trajectory `qs` (one configuration per goal row, started at rest at
-/// `q_start`) with per-tick solve times `solve_us`.
+/// `q_start`) with per-tick solve times `solve_us`, and the per-tick joint-jerk norm (rad/s³;
+/// NaN at a non-finite tick).
 pub fn measure(
     model: &RobotModel,
     rows: &[GoalRow],
@@ -63,7 +64,7 @@ pub fn measure(
     qs: &[[f64; MAX_DOF]],
     solve_us: &[f64],
     dt: f64,
-) -> RunMetrics {
+) -> (RunMetrics, Vec<f64>) {
     let n = model.dof();
     let chain = &model.chains[0];
     let (lower, upper) = (model.lower_limits(), model.upper_limits());
@@ -78,10 +79,12 @@ pub fn measure(
     let mut history = [start; 3];
     let (mut pos_sum, mut pos_ticks, mut rot_sum, mut rot_ticks) = (0.0, 0, 0.0, 0);
     let (mut v_sum, mut a_sum, mut j_sum, mut manip_sum) = (0.0, 0.0, 0.0, 0.0);
+    let mut jerk_trace = Vec::with_capacity(qs.len());
     for (q, row) in qs.iter().zip(rows) {
         let q = &q[..n];
         if q.iter().any(|v| !v.is_finite()) {
             m.non_finite += 1;
+            jerk_trace.push(f64::NAN);
             continue;
         }
         if q.iter()
@@ -90,13 +93,16 @@ pub fn measure(
         {
             m.limit_violations += 1;
         }
+        let mut jerk_sq = 0.0;
         for j in 0..n {
             let (v, a, jk) = derivatives(q[j], history[0][j], history[1][j], history[2][j], dt);
             v_sum += v.abs();
             a_sum += a.abs();
             j_sum += jk.abs();
+            jerk_sq += jk * jk;
             m.movement += (q[j] - history[0][j]).abs();
         }
+        jerk_trace.push(jerk_sq.sqrt());
         let mut current = [0.0; MAX_DOF];
         current[..n].copy_from_slice(q);
         history = [current, history[0], history[1]];
@@ -158,7 +164,7 @@ pub fn measure(
     times.sort_by(f64::total_cmp);
     m.solve_us_p50 = quantile(&times, 0.5);
     m.solve_us_p99 = quantile(&times, 0.99);
-    m
+    (m, jerk_trace)
 }
 
 #[cfg(test)]
@@ -200,7 +206,10 @@ mod tests {
             .iter()
             .map(|q| row_at(model, &q[..6], [0.0; 6]))
             .collect();
-        let m = measure(model, &rows, &q0, &qs, &[1.0; 10], dt);
+        let (m, trace) = measure(model, &rows, &q0, &qs, &[1.0; 10], dt);
+        // The one jerk pulse: up at the first tick, down at the second, zero after.
+        assert!((trace[0] - 0.3 / dt / dt).abs() < 1e-6 && (trace[1] - 0.3 / dt / dt).abs() < 1e-6);
+        assert!(trace[2..].iter().all(|j| j.abs() < 1e-6));
         assert!((m.velocity - 0.3 / 6.0).abs() < 1e-9, "{}", m.velocity);
         assert!((m.movement - 0.3 * dt * 10.0).abs() < 1e-12);
         // Σ|a| = 0.3/dt (the one jump), Σ|j| = 0.3/dt² + 0.3/dt² (up, then down).
@@ -229,10 +238,11 @@ mod tests {
         nan[2] = f64::NAN;
         let mut out = a;
         out[1] = 100.0;
-        let m = measure(model, &[row; 2], &q0, &[a, b], &[1.0; 2], 1.0 / 30.0);
+        let (m, _) = measure(model, &[row; 2], &q0, &[a, b], &[1.0; 2], 1.0 / 30.0);
         assert_eq!(m.exceeded, 1, "b exceeds, a does not");
         assert_eq!((m.non_finite, m.limit_violations), (0, 0));
-        let bad = measure(model, &[row; 2], &q0, &[nan, out], &[1.0; 2], 1.0 / 30.0);
+        let (bad, trace) = measure(model, &[row; 2], &q0, &[nan, out], &[1.0; 2], 1.0 / 30.0);
+        assert!(trace[0].is_nan() && trace[1].is_finite());
         assert_eq!((bad.non_finite, bad.limit_violations), (1, 1));
         assert!(
             m.position_error.is_nan() && m.rotation_error.is_nan(),

@@ -163,8 +163,8 @@ pub struct Run {
     pub failures: usize,
 }
 
-/// An exact IK solution of `row`'s pose from the robot's `q0` (then from a few deterministic
-/// perturbations of it): the start configuration shared by all methods.
+/// An exact IK solution of the path's first pose from the robot's `q0` (then from a few
+/// deterministic perturbations of it): the start configuration shared by all methods.
 pub fn start_configuration(scene: &Scene, path: &AppPath) -> Result<Vec<f64>, EvalError> {
     let robot = &scene.robot;
     let (p, q, _) = path.rows[0].chains[0];
@@ -251,7 +251,7 @@ pub fn run_method(scene: &Scene, method: Method, path: &AppPath, q_start: &[f64]
         }
     }
     let dt = 1.0 / RATE_HZ;
-    let metrics = measure(
+    let (metrics, jerk_trace) = measure(
         &robot.model,
         &path.rows,
         q_start,
@@ -259,7 +259,6 @@ pub fn run_method(scene: &Scene, method: Method, path: &AppPath, q_start: &[f64]
         &solve_us,
         dt,
     );
-    let jerk_trace = jerk_trace(q_start, &trajectory, n, dt);
     Run {
         robot: robot.name.clone(),
         app: path.app,
@@ -272,26 +271,6 @@ pub fn run_method(scene: &Scene, method: Method, path: &AppPath, q_start: &[f64]
         trajectory,
         failures,
     }
-}
-
-/// Per-tick joint jerk norms of a trajectory started at rest at `q_start`.
-fn jerk_trace(q_start: &[f64], qs: &[[f64; MAX_DOF]], n: usize, dt: f64) -> Vec<f64> {
-    let mut start = [0.0; MAX_DOF];
-    start[..n].copy_from_slice(q_start);
-    let mut h = [start; 3];
-    qs.iter()
-        .map(|q| {
-            let s: f64 = (0..n)
-                .map(|j| {
-                    let (_, _, jk) =
-                        crate::tasks::smoothness::derivatives(q[j], h[0][j], h[1][j], h[2][j], dt);
-                    jk * jk
-                })
-                .sum();
-            h = [*q, h[0], h[1]];
-            s.sqrt()
-        })
-        .collect()
 }
 
 /// Progress of a long evaluation.
@@ -307,8 +286,8 @@ pub struct Progress<'a> {
     pub elapsed: f64,
 }
 
-/// Runs every scene × application × seed × method. Trajectories are dropped after measuring
-/// (`keep_trajectories` false) except for the first seed, which the plots use.
+/// Runs every scene × application × seed × method. Trajectories and jerk traces are dropped
+/// after measuring, except for the first seed's, which the plots use.
 pub fn run_all(
     scenes: &[Scene],
     settings: &EvalSettings,

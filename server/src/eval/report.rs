@@ -49,6 +49,8 @@ pub struct Column {
     pub value: fn(&Run) -> f64,
     /// Whether lower is better (for the bold marking).
     pub lower_is_better: bool,
+    /// Whether the tables show the total over runs (a count) instead of mean ± std.
+    pub total: bool,
 }
 
 /// The paper's seven metrics and joint movement, in Table II's order.
@@ -58,48 +60,56 @@ pub const COLUMNS: [Column; 8] = [
         key: "position_error",
         value: |r| r.metrics.position_error,
         lower_is_better: true,
+        total: false,
     },
     Column {
         title: "Mean rot. error (rad)",
         key: "rotation_error",
         value: |r| r.metrics.rotation_error,
         lower_is_better: true,
+        total: false,
     },
     Column {
         title: "Mean joint vel. (rad/s)",
         key: "velocity",
         value: |r| r.metrics.velocity,
         lower_is_better: true,
+        total: false,
     },
     Column {
         title: "Mean joint acc. (rad/s²)",
         key: "acceleration",
         value: |r| r.metrics.acceleration,
         lower_is_better: true,
+        total: false,
     },
     Column {
         title: "Mean joint jerk (rad/s³)",
         key: "jerk",
         value: |r| r.metrics.jerk,
         lower_is_better: true,
+        total: false,
     },
     Column {
         title: "Mean manipulability",
         key: "manipulability",
         value: |r| r.metrics.manipulability,
         lower_is_better: false,
+        total: false,
     },
     Column {
         title: "# exceed tolerances",
         key: "exceeded",
         value: |r| r.metrics.exceeded as f64,
         lower_is_better: true,
+        total: true,
     },
     Column {
         title: "Mean joint movement (rad)",
         key: "movement",
         value: |r| r.metrics.movement,
         lower_is_better: true,
+        total: false,
     },
 ];
 
@@ -149,10 +159,9 @@ pub fn table(runs: &[&Run]) -> String {
             .map(|(m, rs)| {
                 let cols = COLUMNS
                     .iter()
-                    .enumerate()
-                    .map(|(k, c)| {
+                    .map(|c| {
                         let values = rs.iter().map(|r| (c.value)(r));
-                        if k == 6 {
+                        if c.total {
                             (values.sum(), f64::NAN)
                         } else {
                             mean_std(values)
