@@ -559,25 +559,16 @@ impl Objective {
                     &s.losses.self_collision,
                 );
                 total += add(|p| &mut p.self_collision, w.self_collision * f);
-                if let Some(h) = hess.as_deref_mut() {
-                    if df != 0.0 {
-                        let mut dd = [0.0; MAX_DOF];
-                        add_distance_gradient(&self.kin, model, ca, cb, &d, 1.0, &mut dd[..n]);
-                        for (g, x) in grad.iter_mut().zip(&dd) {
-                            *g += w.self_collision * df * x;
-                        }
+                if with_grad && df != 0.0 {
+                    // ∇d once: the gradient's term, and the Hessian model's when asked for.
+                    let mut dd = [0.0; MAX_DOF];
+                    add_distance_gradient(&self.kin, model, ca, cb, &d, 1.0, &mut dd[..n]);
+                    for (g, x) in grad.iter_mut().zip(&dd) {
+                        *g += w.self_collision * df * x;
+                    }
+                    if let Some(h) = hess.as_deref_mut() {
                         add_outer(h, &dd, w.self_collision * d2f, n);
                     }
-                } else if with_grad && df != 0.0 {
-                    add_distance_gradient(
-                        &self.kin,
-                        model,
-                        ca,
-                        cb,
-                        &d,
-                        w.self_collision * df,
-                        grad,
-                    );
                 }
             }
         }
