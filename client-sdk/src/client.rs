@@ -55,6 +55,8 @@ type Pending = PendingResponse<ipc::Service, GoalUpdate, (), Answer, ()>;
 pub struct Client {
     node: Node<ipc::Service>,
     control: ControlPort,
+    /// Wakes the daemon's control thread for each request (it blocks between requests).
+    control_wake: Option<Notifier<ipc::Service>>,
     prefix: String,
     timeout: Duration,
 }
@@ -82,9 +84,17 @@ impl Client {
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .create()
             .map_err(ipc)?;
+        // A daemon that predates the wake-up event still answers within its polling period.
+        let control_wake = node
+            .service_builder(&service_name)
+            .event()
+            .open()
+            .ok()
+            .and_then(|events| events.notifier_builder().create().ok());
         Ok(Self {
             node,
             control,
+            control_wake,
             prefix: prefix.to_owned(),
             timeout: Duration::from_secs(5),
         })
@@ -107,6 +117,10 @@ impl Client {
         let pending = request.write_from_slice(bytes).send().map_err(ipc)?;
         if pending.number_of_server_connections() == 0 {
             return Err(Error::NotServing(format!("{}/control", self.prefix)));
+        }
+        if let Some(wake) = &self.control_wake {
+            // Best effort: the daemon also looks for requests periodically.
+            let _ = wake.notify();
         }
         let start = Instant::now();
         loop {

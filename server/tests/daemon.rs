@@ -643,3 +643,33 @@ fn session_workers_are_pinned_to_the_configured_cpus() {
     session.close().unwrap();
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// `voluntary_ctxt_switches` of one thread, from its `/proc/.../status`.
+fn voluntary_switches(status_path: &str) -> u64 {
+    std::fs::read_to_string(status_path)
+        .unwrap()
+        .lines()
+        .find_map(|l| l.strip_prefix("voluntary_ctxt_switches:"))
+        .expect("Linux /proc status has voluntary_ctxt_switches")
+        .trim()
+        .parse()
+        .unwrap()
+}
+
+#[test]
+fn the_control_thread_sleeps_between_requests() {
+    // Polling at 500 Hz used to wake it ~500 times a second, each wake-up landing on a core a
+    // session worker or a client spins on. Blocked on the control event, it wakes only for a
+    // request and for its periodic checks (every 100 ms).
+    let daemon = Daemon::start(&unique_prefix(), &[]);
+    let client = Client::connect(&daemon.prefix).unwrap();
+    let status = format!("/proc/{0}/task/{0}/status", daemon.child.id());
+    let before = voluntary_switches(&status);
+    std::thread::sleep(Duration::from_secs(1));
+    let idle = voluntary_switches(&status) - before;
+    assert!(idle <= 40, "{idle} wake-ups in an idle second");
+    eprintln!("control thread: {idle} wake-ups in an idle second");
+    for _ in 0..20 {
+        assert!(!client.list_robots().unwrap().is_empty());
+    }
+}

@@ -40,6 +40,9 @@ pub enum DaemonError {
     Ipc(String),
 }
 
+/// The longest the control thread sleeps when no client signals a request.
+pub const CONTROL_WAKE_PERIOD: Duration = Duration::from_millis(100);
+
 struct SessionHandle {
     robot: usize,
     commands: Sender<Command>,
@@ -118,6 +121,18 @@ impl Daemon {
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .create()
             .map_err(|e| DaemonError::Ipc(format!("control server: {e}")))?;
+        // Clients signal each control request on this event, so the control thread can block
+        // between requests instead of polling on the cores the session workers spin on.
+        let wake = node
+            .service_builder(&name)
+            .event()
+            .max_notifiers(64)
+            .max_nodes(64)
+            .open_or_create()
+            .map_err(|e| DaemonError::Ipc(format!("control event service: {e}")))?
+            .listener_builder()
+            .create()
+            .map_err(|e| DaemonError::Ipc(format!("control listener: {e}")))?;
         info!(prefix = %self.config.service_prefix, robots = self.config.robots.len(), "rangedik daemon serving");
 
         let mut last_cleanup = Instant::now();
@@ -157,8 +172,12 @@ impl Daemon {
                 self.reap_finished();
             }
             if !served {
-                // Control is not latency-critical: stay off the cores the session workers spin on.
-                std::thread::sleep(Duration::from_millis(2));
+                // Sleep until a client signals a request. The timeout bounds how late shutdown,
+                // the periodic cleanup and a client that does not signal are seen.
+                if let Err(e) = wake.timed_wait(|_| {}, CONTROL_WAKE_PERIOD) {
+                    warn!(error = %e, "control wait failed");
+                    std::thread::sleep(CONTROL_WAKE_PERIOD);
+                }
             }
         }
         info!("shutting down");
