@@ -5,9 +5,13 @@
 //! (UR5, full task set, a goal moving along a 5 cm circle) and in echo mode (answers without
 //! solving) — and one SDK client streams at 1 kHz for the given time. Printed per run: round trip
 //! p50 / p99 / p99.9 / max, and the same for round trip minus the time the daemon spent between
-//! receiving the update and sending the answer (its own clock).
+//! receiving the update and sending the answer (its own clock). Every configuration runs once
+//! unpinned and once pinned (client on CPU 0, worker or ping-pong server on CPU 1); with
+//! `--rounds N` the whole set repeats N times, interleaved, and a summary gives the median and
+//! range over rounds and how often the target held.
 //!
-//! Run: `cargo bench -p rangedik --bench ipc_roundtrip [-- SECONDS]` (default 10 s per run).
+//! Run: `cargo bench -p rangedik --bench ipc_roundtrip [-- SECONDS] [--rounds N]` (default 10 s
+//! per run, 1 round).
 
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
@@ -16,16 +20,36 @@ use iceoryx2::prelude::*;
 use rangedik_client::protocol::{Answer, ChainGoal, GoalUpdate, PROTOCOL_VERSION};
 use rangedik_client::Client;
 
-fn percentiles(v: &mut [f64]) -> String {
-    v.sort_by(f64::total_cmp);
-    let p = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
-    format!(
-        "p50 {:7.1}  p99 {:7.1}  p99.9 {:7.1}  max {:8.1} µs",
-        p(0.5),
-        p(0.99),
-        p(0.999),
-        v[v.len() - 1]
-    )
+/// Percentiles of one run (µs).
+#[derive(Clone, Copy)]
+struct Stats {
+    p50: f64,
+    p99: f64,
+    p999: f64,
+    max: f64,
+}
+
+impl Stats {
+    fn of(v: &mut [f64]) -> Self {
+        v.sort_by(f64::total_cmp);
+        let p = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+        Self {
+            p50: p(0.5),
+            p99: p(0.99),
+            p999: p(0.999),
+            max: v[v.len() - 1],
+        }
+    }
+}
+
+impl std::fmt::Display for Stats {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "p50 {:7.1}  p99 {:7.1}  p99.9 {:7.1}  max {:8.1} µs",
+            self.p50, self.p99, self.p999, self.max
+        )
+    }
 }
 
 /// Waits for the next 1 kHz tick: sleeps most of the gap (freeing the core, as a real control
@@ -51,20 +75,28 @@ impl Drop for Daemon {
     }
 }
 
-/// Pins the calling thread to `cpu` (Linux), as a real-time client would be.
-fn pin_to_cpu(cpu: usize) {
+/// Restricts the calling thread to `cpus` (Linux), as a real-time client would be pinned.
+fn set_affinity(cpus: &[usize]) {
     let mut mask = [0u64; 16];
-    mask[cpu / 64] |= 1 << (cpu % 64);
+    for &cpu in cpus {
+        mask[cpu / 64] |= 1 << (cpu % 64);
+    }
     unsafe extern "C" {
         fn sched_setaffinity(pid: i32, size: usize, mask: *const u64) -> i32;
     }
     // SAFETY: `mask` is a valid cpu_set_t-sized buffer that outlives the call.
     let rc = unsafe { sched_setaffinity(0, std::mem::size_of_val(&mask), mask.as_ptr()) };
-    assert_eq!(rc, 0, "cannot pin to CPU {cpu}");
+    assert_eq!(rc, 0, "cannot pin to CPUs {cpus:?}");
 }
 
-fn daemon_run(wait: &str, echo: bool, seconds: f64, pinned: bool) {
-    let prefix = format!("rdk_bench_{}_{wait}_{echo}_{pinned}", std::process::id());
+/// One daemon run: the client's round trip, and the round trip minus the daemon's own time.
+fn daemon_run(run: &Run, seconds: f64) -> (Stats, Stats, usize) {
+    let Run {
+        wait, echo, pinned, ..
+    } = *run;
+    static RUN: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = RUN.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let prefix = format!("rdk_bench_{}_{n}", std::process::id());
     // Pinned: the session worker on CPU 1 (the daemon's `cpus`), this client on CPU 0.
     let config = std::env::temp_dir().join(format!("{prefix}.toml"));
     std::fs::write(&config, if pinned { "cpus = [1]\n" } else { "" }).unwrap();
@@ -129,29 +161,21 @@ fn daemon_run(wait: &str, echo: bool, seconds: f64, pinned: bool) {
         pace(start, k);
     }
     let _ = std::fs::remove_file(&config);
-    let mode = if echo { "echo " } else { "solve" };
-    let wait = if pinned {
-        format!("{wait} pinned")
-    } else {
-        wait.to_owned()
-    };
-    println!(
-        "{wait:13} {mode} round trip          {}  ({misses} deadline misses)",
-        percentiles(&mut rt)
-    );
-    println!(
-        "{wait:13} {mode} round trip − daemon {}",
-        percentiles(&mut ipc)
-    );
+    (Stats::of(&mut rt), Stats::of(&mut ipc), misses)
 }
 
-fn raw_ping_pong(seconds: f64) {
+/// A raw iceoryx2 request-response ping-pong of the same sizes, the server a thread of this
+/// process busy-polling (on `server_cpu` if given).
+fn raw_ping_pong(seconds: f64, server_cpu: Option<usize>) -> Stats {
     let name = format!("rdk_bench_raw_{}", std::process::id());
     let server_name = name.clone();
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let stop2 = stop.clone();
     let (ready_tx, ready_rx) = std::sync::mpsc::channel();
     let server = std::thread::spawn(move || {
+        if let Some(cpu) = server_cpu {
+            set_affinity(&[cpu]);
+        }
         let node = NodeBuilder::new()
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
@@ -220,34 +244,131 @@ fn raw_ping_pong(seconds: f64) {
     }
     stop.store(true, std::sync::atomic::Ordering::Relaxed);
     server.join().unwrap();
-    println!(
-        "raw iceoryx2 ping-pong ({} B → {} B), busy-poll    {}",
-        std::mem::size_of::<GoalUpdate>(),
-        std::mem::size_of::<Answer>(),
-        percentiles(&mut rt)
-    );
+    Stats::of(&mut rt)
+}
+
+/// One configuration of the benchmark.
+struct Run {
+    label: &'static str,
+    /// `spin`, `hybrid`, `block`, or `raw` for the raw ping-pong.
+    wait: &'static str,
+    echo: bool,
+    /// Client on CPU 0, server (session worker or ping-pong thread) on CPU 1.
+    pinned: bool,
+}
+
+const RUNS: [Run; 14] = {
+    const fn run(label: &'static str, wait: &'static str, echo: bool, pinned: bool) -> Run {
+        Run {
+            label,
+            wait,
+            echo,
+            pinned,
+        }
+    }
+    [
+        run("raw ping-pong", "raw", false, false),
+        run("spin, echo", "spin", true, false),
+        run("spin, solving", "spin", false, false),
+        run("hybrid, echo", "hybrid", true, false),
+        run("hybrid, solving", "hybrid", false, false),
+        run("block, echo", "block", true, false),
+        run("block, solving", "block", false, false),
+        run("raw ping-pong, pinned", "raw", false, true),
+        run("spin pinned, echo", "spin", true, true),
+        run("spin pinned, solving", "spin", false, true),
+        run("hybrid pinned, echo", "hybrid", true, true),
+        run("hybrid pinned, solving", "hybrid", false, true),
+        run("block pinned, echo", "block", true, true),
+        run("block pinned, solving", "block", false, true),
+    ]
+};
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
 }
 
 fn main() {
-    let seconds: f64 = std::env::args()
-        .skip(1)
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let seconds: f64 = args
+        .iter()
         .find(|a| !a.starts_with('-'))
-        .map(|s| s.parse().expect("seconds"))
-        .unwrap_or(10.0);
-    raw_ping_pong(seconds);
-    for wait in ["spin", "hybrid", "block"] {
-        for echo in [true, false] {
-            daemon_run(wait, echo, seconds, false);
-        }
-    }
-    raw_ping_pong(seconds);
-    // The deployment setup: session worker and client pinned to cores of their own.
-    if std::thread::available_parallelism().map_or(1, |n| n.get()) >= 2 {
-        pin_to_cpu(0);
-        for wait in ["spin", "hybrid"] {
-            for echo in [true, false] {
-                daemon_run(wait, echo, seconds, true);
+        .map_or(10.0, |s| s.parse().expect("seconds"));
+    let rounds: usize = args
+        .iter()
+        .position(|a| a == "--rounds")
+        .map_or(1, |i| args[i + 1].parse().expect("--rounds N"));
+    let all_cpus: Vec<usize> =
+        (0..std::thread::available_parallelism().map_or(1, |n| n.get())).collect();
+    let can_pin = all_cpus.len() >= 2;
+    println!(
+        "{} B → {} B at 1 kHz, {seconds} s per run, {rounds} round(s); \
+         \"− daemon\" = round trip − the daemon's receive-to-send time",
+        std::mem::size_of::<GoalUpdate>(),
+        std::mem::size_of::<Answer>()
+    );
+    // results[run][round] = (round trip, round trip − daemon); the raw runs have both equal.
+    let mut results: Vec<Vec<(Stats, Stats)>> = RUNS.iter().map(|_| Vec::new()).collect();
+    for round in 0..rounds {
+        for (i, run) in RUNS.iter().enumerate() {
+            if run.pinned && !can_pin {
+                continue;
+            }
+            set_affinity(if run.pinned { &[0] } else { &all_cpus });
+            if run.wait == "raw" {
+                let s = raw_ping_pong(seconds, run.pinned.then_some(1));
+                println!("[{round}] {:24} round trip          {s}", run.label);
+                results[i].push((s, s));
+            } else {
+                let (rt, ipc, misses) = daemon_run(run, seconds);
+                println!(
+                    "[{round}] {:24} round trip          {rt}  ({misses} deadline misses)",
+                    run.label
+                );
+                println!("[{round}] {:24} round trip − daemon {ipc}", run.label);
+                results[i].push((rt, ipc));
             }
         }
+    }
+    set_affinity(&all_cpus);
+    // Target: round trip − daemon, p99 ≤ 5 µs in spin/hybrid mode, and within 1.5× of the raw
+    // ping-pong of the same round and pinning.
+    println!("\nround trip − daemon (raw: round trip), median over rounds [min–max], µs");
+    println!(
+        "{:24} {:>6} {:>18} {:>8}  target met (p99 ≤ 5 µs and ≤ 1.5× raw)",
+        "", "p50", "p99", "p99.9"
+    );
+    for (i, run) in RUNS.iter().enumerate() {
+        let r = &results[i];
+        if r.is_empty() {
+            continue;
+        }
+        let mut p50: Vec<f64> = r.iter().map(|x| x.1.p50).collect();
+        let mut p99: Vec<f64> = r.iter().map(|x| x.1.p99).collect();
+        let mut p999: Vec<f64> = r.iter().map(|x| x.1.p999).collect();
+        let (lo, hi) = p99.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| {
+            (lo.min(x), hi.max(x))
+        });
+        let target = if run.wait == "spin" || run.wait == "hybrid" {
+            let raw = if run.pinned { 7 } else { 0 };
+            let met = r
+                .iter()
+                .zip(&results[raw])
+                .filter(|(x, raw)| x.1.p99 <= 5.0 && x.1.p99 <= 1.5 * raw.1.p99)
+                .count();
+            format!("{met} of {}", r.len())
+        } else {
+            String::new()
+        };
+        println!(
+            "{:24} {:6.1} {:6.1} [{:4.1}–{:4.1}] {:8.1}  {target}",
+            run.label,
+            median(&mut p50),
+            median(&mut p99),
+            lo,
+            hi,
+            median(&mut p999)
+        );
     }
 }
