@@ -90,7 +90,7 @@ fn set_affinity(cpus: &[usize]) {
 }
 
 /// One daemon run: the client's round trip, and the round trip minus the daemon's own time.
-fn daemon_run(run: &Run, seconds: f64) -> (Stats, Stats, usize) {
+fn daemon_run(run: &Run, seconds: f64) -> (Vec<f64>, Vec<f64>, usize) {
     let Run {
         wait, echo, pinned, ..
     } = *run;
@@ -161,12 +161,12 @@ fn daemon_run(run: &Run, seconds: f64) -> (Stats, Stats, usize) {
         pace(start, k);
     }
     let _ = std::fs::remove_file(&config);
-    (Stats::of(&mut rt), Stats::of(&mut ipc), misses)
+    (rt, ipc, misses)
 }
 
 /// A raw iceoryx2 request-response ping-pong of the same sizes, the server a thread of this
 /// process busy-polling (on `server_cpu` if given).
-fn raw_ping_pong(seconds: f64, server_cpu: Option<usize>) -> Stats {
+fn raw_ping_pong(seconds: f64, server_cpu: Option<usize>) -> Vec<f64> {
     let name = format!("rdk_bench_raw_{}", std::process::id());
     let server_name = name.clone();
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
@@ -244,20 +244,27 @@ fn raw_ping_pong(seconds: f64, server_cpu: Option<usize>) -> Stats {
     }
     stop.store(true, std::sync::atomic::Ordering::Relaxed);
     server.join().unwrap();
-    Stats::of(&mut rt)
+    rt
 }
 
 /// One configuration of the benchmark.
 struct Run {
     label: &'static str,
-    /// `spin`, `hybrid`, `block`, or `raw` for the raw ping-pong.
+    /// `spin`, `hybrid` or `block`.
     wait: &'static str,
     echo: bool,
     /// Client on CPU 0, server (session worker or ping-pong thread) on CPU 1.
     pinned: bool,
 }
 
-const RUNS: [Run; 14] = {
+impl Run {
+    /// Whether the round-trip target applies (and a raw ping-pong runs right before it).
+    fn has_target(&self) -> bool {
+        self.wait != "block"
+    }
+}
+
+const RUNS: [Run; 12] = {
     const fn run(label: &'static str, wait: &'static str, echo: bool, pinned: bool) -> Run {
         Run {
             label,
@@ -267,14 +274,12 @@ const RUNS: [Run; 14] = {
         }
     }
     [
-        run("raw ping-pong", "raw", false, false),
         run("spin, echo", "spin", true, false),
         run("spin, solving", "spin", false, false),
         run("hybrid, echo", "hybrid", true, false),
         run("hybrid, solving", "hybrid", false, false),
         run("block, echo", "block", true, false),
         run("block, solving", "block", false, false),
-        run("raw ping-pong, pinned", "raw", false, true),
         run("spin pinned, echo", "spin", true, true),
         run("spin pinned, solving", "spin", false, true),
         run("hybrid pinned, echo", "hybrid", true, true),
@@ -284,10 +289,25 @@ const RUNS: [Run; 14] = {
     ]
 };
 
-fn median(v: &mut [f64]) -> f64 {
+/// What one configuration measured: per round, and all rounds' samples pooled.
+#[derive(Default)]
+struct Outcome {
+    /// Round trip − the daemon's receive-to-send time, per round.
+    ipc: Vec<Stats>,
+    /// The raw ping-pong run just before each, with the same pinning.
+    raw: Vec<Stats>,
+    pooled_ipc: Vec<f64>,
+    pooled_raw: Vec<f64>,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
 }
+
+/// The target: round trip − daemon p99 ≤ 5 µs, and ≤ 1.5× the raw ping-pong's p99.
+const TARGET_P99_US: f64 = 5.0;
+const TARGET_RATIO: f64 = 1.5;
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
@@ -304,71 +324,82 @@ fn main() {
     let can_pin = all_cpus.len() >= 2;
     println!(
         "{} B → {} B at 1 kHz, {seconds} s per run, {rounds} round(s); \
-         \"− daemon\" = round trip − the daemon's receive-to-send time",
+         \"− daemon\" = round trip − the daemon's receive-to-send time; each spin/hybrid run \
+         follows a raw ping-pong run with the same pinning",
         std::mem::size_of::<GoalUpdate>(),
         std::mem::size_of::<Answer>()
     );
-    // results[run][round] = (round trip, round trip − daemon); the raw runs have both equal.
-    let mut results: Vec<Vec<(Stats, Stats)>> = RUNS.iter().map(|_| Vec::new()).collect();
+    let mut results: Vec<Outcome> = RUNS.iter().map(|_| Outcome::default()).collect();
     for round in 0..rounds {
-        for (i, run) in RUNS.iter().enumerate() {
+        for (run, out) in RUNS.iter().zip(&mut results) {
             if run.pinned && !can_pin {
                 continue;
             }
             set_affinity(if run.pinned { &[0] } else { &all_cpus });
-            if run.wait == "raw" {
-                let s = raw_ping_pong(seconds, run.pinned.then_some(1));
-                println!("[{round}] {:24} round trip          {s}", run.label);
-                results[i].push((s, s));
-            } else {
-                let (rt, ipc, misses) = daemon_run(run, seconds);
-                println!(
-                    "[{round}] {:24} round trip          {rt}  ({misses} deadline misses)",
-                    run.label
-                );
-                println!("[{round}] {:24} round trip − daemon {ipc}", run.label);
-                results[i].push((rt, ipc));
+            if run.has_target() {
+                let mut raw = raw_ping_pong(seconds, run.pinned.then_some(1));
+                let s = Stats::of(&mut raw);
+                let label = if run.pinned {
+                    "raw ping-pong, pinned"
+                } else {
+                    "raw ping-pong"
+                };
+                println!("[{round}] {label:24} round trip          {s}");
+                out.raw.push(s);
+                out.pooled_raw.extend(raw);
             }
+            let (mut rt, mut ipc, misses) = daemon_run(run, seconds);
+            let s = Stats::of(&mut ipc);
+            println!(
+                "[{round}] {:24} round trip          {}  ({misses} deadline misses)",
+                run.label,
+                Stats::of(&mut rt)
+            );
+            println!("[{round}] {:24} round trip − daemon {s}", run.label);
+            out.ipc.push(s);
+            out.pooled_ipc.extend(ipc);
         }
     }
     set_affinity(&all_cpus);
-    // Target: round trip − daemon, p99 ≤ 5 µs in spin/hybrid mode, and within 1.5× of the raw
-    // ping-pong of the same round and pinning.
-    println!("\nround trip − daemon (raw: round trip), median over rounds [min–max], µs");
     println!(
-        "{:24} {:>6} {:>18} {:>8}  target met (p99 ≤ 5 µs and ≤ 1.5× raw)",
-        "", "p50", "p99", "p99.9"
+        "\nround trip − daemon, µs: all rounds' samples pooled; p99 per round: median [min–max]; \
+         raw: the paired runs, pooled"
     );
-    for (i, run) in RUNS.iter().enumerate() {
-        let r = &results[i];
-        if r.is_empty() {
+    println!(
+        "{:24} {:>6} {:>6} {:>8} {:>18} {:>8}  p99 ≤ {TARGET_P99_US} µs  p99 ≤ {TARGET_RATIO}× raw",
+        "", "p50", "p99", "p99.9", "p99 per round", "raw p99"
+    );
+    for (run, out) in RUNS.iter().zip(&mut results) {
+        if out.ipc.is_empty() {
             continue;
         }
-        let mut p50: Vec<f64> = r.iter().map(|x| x.1.p50).collect();
-        let mut p99: Vec<f64> = r.iter().map(|x| x.1.p99).collect();
-        let mut p999: Vec<f64> = r.iter().map(|x| x.1.p999).collect();
+        let pooled = Stats::of(&mut out.pooled_ipc);
+        let p99: Vec<f64> = out.ipc.iter().map(|s| s.p99).collect();
         let (lo, hi) = p99.iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), &x| {
             (lo.min(x), hi.max(x))
         });
-        let target = if run.wait == "spin" || run.wait == "hybrid" {
-            let raw = if run.pinned { 7 } else { 0 };
-            let met = r
-                .iter()
-                .zip(&results[raw])
-                .filter(|(x, raw)| x.1.p99 <= 5.0 && x.1.p99 <= 1.5 * raw.1.p99)
-                .count();
-            format!("{met} of {}", r.len())
-        } else {
-            String::new()
-        };
-        println!(
-            "{:24} {:6.1} {:6.1} [{:4.1}–{:4.1}] {:8.1}  {target}",
+        let mut line = format!(
+            "{:24} {:6.1} {:6.1} {:8.1} {:6.1} [{lo:4.1}–{hi:4.1}]",
             run.label,
-            median(&mut p50),
-            median(&mut p99),
-            lo,
-            hi,
-            median(&mut p999)
+            pooled.p50,
+            pooled.p99,
+            pooled.p999,
+            median(p99.clone()),
         );
+        if run.has_target() {
+            let raw = Stats::of(&mut out.pooled_raw);
+            let absolute = p99.iter().filter(|&&x| x <= TARGET_P99_US).count();
+            let relative = p99
+                .iter()
+                .zip(&out.raw)
+                .filter(|(x, raw)| **x <= TARGET_RATIO * raw.p99)
+                .count();
+            let n = p99.len();
+            line += &format!(
+                " {:8.1}  {absolute:>5} of {n:<5} {relative:>6} of {n}",
+                raw.p99
+            );
+        }
+        println!("{line}");
     }
 }

@@ -259,16 +259,15 @@ impl Session<'_> {
 
     /// The answer to the update in flight, if it has arrived.
     pub fn poll(&mut self) -> Result<Option<Answer>, Error> {
+        if let Some(a) = self.take_answer()? {
+            return Ok(Some(a));
+        }
         let Some((_, pending)) = &self.pending else {
             return Ok(None);
         };
-        if let Some(r) = pending.receive().map_err(ipc)? {
-            let answer = *r.payload();
-            self.pending = None;
-            return Ok(Some(answer));
-        }
         if !pending.is_connected() {
-            let last = pending.receive().map_err(ipc)?.map(|r| *r.payload());
+            // The daemon may have answered just before it went away.
+            let last = self.take_answer()?;
             self.pending = None;
             return match last {
                 Some(a) => Ok(Some(a)),
@@ -278,29 +277,59 @@ impl Session<'_> {
         Ok(None)
     }
 
+    /// The answer in flight if it has arrived, without the connection check of [`Self::poll`].
+    fn take_answer(&mut self) -> Result<Option<Answer>, Error> {
+        let Some((_, pending)) = &self.pending else {
+            return Ok(None);
+        };
+        let Some(response) = pending.receive().map_err(ipc)? else {
+            return Ok(None);
+        };
+        let answer = *response.payload();
+        drop(response);
+        self.pending = None;
+        Ok(Some(answer))
+    }
+
     /// Sends `goal` and waits (busy, then yielding) for its answer, at most `timeout`.
     pub fn solve(&mut self, goal: &GoalUpdate, timeout: Duration) -> Result<Answer, Error> {
         self.send(goal)?;
         self.wait(timeout)
     }
 
-    /// Waits for the answer in flight, at most `timeout`. On timeout the request is dropped.
+    /// Waits for the answer in flight, at most `timeout`: busy-polling for 200 µs, then yielding
+    /// between polls. On timeout the request is dropped.
     pub fn wait(&mut self, timeout: Duration) -> Result<Answer, Error> {
+        // The connection check and the clock are read every `POLLS_PER_CHECK` polls (and every
+        // poll once yielding), so a busy wait notices the answer within one cheap `receive`.
+        const POLLS_PER_CHECK: u32 = 32;
         let start = Instant::now();
+        let mut polls = 0u32;
+        let mut yielding = false;
         loop {
-            if let Some(a) = self.poll()? {
+            let check = yielding || polls.is_multiple_of(POLLS_PER_CHECK);
+            let answer = if check {
+                self.poll()?
+            } else {
+                self.take_answer()?
+            };
+            if let Some(a) = answer {
                 return Ok(a);
             }
-            let waited = start.elapsed();
-            if waited > timeout {
-                self.pending = None;
-                return Err(Error::Timeout(timeout));
+            if check {
+                let waited = start.elapsed();
+                if waited > timeout {
+                    self.pending = None;
+                    return Err(Error::Timeout(timeout));
+                }
+                yielding = waited > Duration::from_micros(200);
             }
-            if waited > Duration::from_micros(200) {
+            if yielding {
                 std::thread::yield_now();
             } else {
                 std::hint::spin_loop();
             }
+            polls = polls.wrapping_add(1);
         }
     }
 

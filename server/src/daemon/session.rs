@@ -173,44 +173,54 @@ pub fn run(
     let mut clientless_since: Option<Instant> = None;
     let mut last_client_check = Instant::now();
 
-    'serve: while !shutdown.load(Ordering::Relaxed) {
-        while let Ok(command) = commands.try_recv() {
-            match command {
-                Command::Configure {
-                    tasks,
-                    solver,
-                    budget_us,
-                } => {
-                    // Validated by the control thread; these cannot fail here.
-                    let _ = generator.set_tasks(*tasks);
-                    let _ = generator.set_settings(solver_for_budget(solver, budget_us));
-                    budget = Duration::from_secs_f64(budget_us * 1e-6);
-                    debug!(session = spec.id, "reconfigured");
-                }
-                Command::Reset(q0) => {
-                    let _ = generator.reset(&q0);
-                    last_timestamp = 0;
-                }
-                Command::Close => break 'serve,
+    // Polls without a request since the last housekeeping (shutdown flag, commands, client
+    // check, hybrid window): done after every answer and every block, else every
+    // `POLLS_PER_CHECK` polls, so a busy-polling worker spends its loop on `receive`.
+    const POLLS_PER_CHECK: u32 = 64;
+    let mut idle_polls = 0u32;
+    'serve: loop {
+        if idle_polls.is_multiple_of(POLLS_PER_CHECK) {
+            if shutdown.load(Ordering::Relaxed) {
+                break 'serve;
             }
-        }
-        if last_client_check.elapsed() >= Duration::from_millis(250) {
-            last_client_check = Instant::now();
-            let clients = ports.service.dynamic_config().number_of_clients();
-            if clients > 0 {
-                had_client = true;
-                clientless_since = None;
-            } else {
-                let since = *clientless_since.get_or_insert_with(Instant::now);
-                // A client that never connected gets longer than one that left.
-                let limit = if had_client {
-                    orphan_after
+            while let Ok(command) = commands.try_recv() {
+                match command {
+                    Command::Configure {
+                        tasks,
+                        solver,
+                        budget_us,
+                    } => {
+                        // Validated by the control thread; these cannot fail here.
+                        let _ = generator.set_tasks(*tasks);
+                        let _ = generator.set_settings(solver_for_budget(solver, budget_us));
+                        budget = Duration::from_secs_f64(budget_us * 1e-6);
+                        debug!(session = spec.id, "reconfigured");
+                    }
+                    Command::Reset(q0) => {
+                        let _ = generator.reset(&q0);
+                        last_timestamp = 0;
+                    }
+                    Command::Close => break 'serve,
+                }
+            }
+            if last_client_check.elapsed() >= Duration::from_millis(250) {
+                last_client_check = Instant::now();
+                let clients = ports.service.dynamic_config().number_of_clients();
+                if clients > 0 {
+                    had_client = true;
+                    clientless_since = None;
                 } else {
-                    orphan_after * 4
-                };
-                if since.elapsed() >= limit {
-                    info!(session = spec.id, "all clients gone: closing the session");
-                    break 'serve;
+                    let since = *clientless_since.get_or_insert_with(Instant::now);
+                    // A client that never connected gets longer than one that left.
+                    let limit = if had_client {
+                        orphan_after
+                    } else {
+                        orphan_after * 4
+                    };
+                    if since.elapsed() >= limit {
+                        info!(session = spec.id, "all clients gone: closing the session");
+                        break 'serve;
+                    }
                 }
             }
         }
@@ -226,18 +236,23 @@ pub fn run(
             let block = match spec.wait {
                 WaitStrategy::Spin => false,
                 WaitStrategy::Hybrid => {
-                    let window = spin.max((period * 2).min(Duration::from_millis(10)));
-                    idle_since.elapsed() >= window
+                    idle_polls.is_multiple_of(POLLS_PER_CHECK) && {
+                        let window = spin.max((period * 2).min(Duration::from_millis(10)));
+                        idle_since.elapsed() >= window
+                    }
                 }
                 WaitStrategy::Block => true,
             };
             if block {
                 let _ = ports.listener.timed_wait(|_| {}, Duration::from_millis(10));
+                idle_polls = 0;
             } else {
                 std::hint::spin_loop();
+                idle_polls = idle_polls.wrapping_add(1);
             }
             continue;
         };
+        idle_polls = 0;
         let received = Instant::now();
         if let Some(last) = last_arrival {
             let gap = received - last;
@@ -248,8 +263,9 @@ pub fn run(
             };
         }
         last_arrival = Some(received);
-        let update = *active.payload();
-        let mut answer = match goals_from_wire(&update, spec.id, generator.dof()) {
+        // Read in place in shared memory (not copied out: 1.3 kB).
+        let update = active.payload();
+        let mut answer = match goals_from_wire(update, spec.id, generator.dof()) {
             Ok(_) if spec.echo => {
                 let mut a = generator.rejected();
                 a.status = crate::solver::Status::Converged;
