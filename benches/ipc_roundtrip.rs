@@ -177,6 +177,7 @@ fn raw_ping_pong(seconds: f64, server_cpu: Option<usize>) -> Vec<f64> {
             set_affinity(&[cpu]);
         }
         let node = NodeBuilder::new()
+            .config(rangedik_client::load_ipc_config())
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
             .unwrap();
@@ -216,6 +217,7 @@ fn raw_ping_pong(seconds: f64, server_cpu: Option<usize>) -> Vec<f64> {
     });
     ready_rx.recv().unwrap();
     let node = NodeBuilder::new()
+        .config(rangedik_client::load_ipc_config())
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
         .unwrap();

@@ -43,6 +43,47 @@ pub enum Error {
     Busy,
 }
 
+/// iceoryx2's process-wide config, loaded once the way iceoryx2 looks it up: the first of
+/// `config/iceoryx2.toml` (relative to the working directory), `~/.config/iceoryx2/iceoryx2.toml`
+/// and `/etc/iceoryx2/iceoryx2.toml`, else its defaults.
+///
+/// When none of those files exists this loads the defaults without iceoryx2's "No config file
+/// was loaded" warning (for rangedik the defaults are the normal case); when one exists iceoryx2
+/// loads it as usual and reports any problem with it. The daemon and its clients must use the same
+/// config (install one as `/etc/iceoryx2/iceoryx2.toml` to change it for both). [`Client::connect`]
+/// calls this; the quiet load lowers iceoryx2's log level to errors for the moment it takes, so
+/// call it early if other threads of the process use iceoryx2 at the same time.
+pub fn load_ipc_config() -> &'static iceoryx2::config::Config {
+    use iceoryx2::config::Config;
+    static QUIET: std::sync::Once = std::sync::Once::new();
+    QUIET.call_once(|| {
+        let mut candidates = vec![
+            std::path::PathBuf::from("config/iceoryx2.toml"),
+            std::path::PathBuf::from("/etc/iceoryx2/iceoryx2.toml"),
+        ];
+        if let Some(home) = std::env::var_os("HOME") {
+            candidates.push(std::path::Path::new(&home).join(".config/iceoryx2/iceoryx2.toml"));
+        }
+        if candidates.iter().any(|p| p.exists()) {
+            return;
+        }
+        let level = iceoryx2_log::get_log_level();
+        if level < LogLevel::Error as u8 {
+            set_log_level(LogLevel::Error);
+        }
+        let _ = Config::global_config();
+        set_log_level(match level {
+            0 => LogLevel::Trace,
+            1 => LogLevel::Debug,
+            2 => LogLevel::Info,
+            3 => LogLevel::Warn,
+            4 => LogLevel::Error,
+            _ => LogLevel::Fatal,
+        });
+    });
+    Config::global_config()
+}
+
 fn ipc(e: impl std::fmt::Display) -> Error {
     Error::Ipc(e.to_string())
 }
@@ -65,6 +106,7 @@ impl Client {
     /// Connects to the daemon serving under `prefix` (its `service_prefix`).
     pub fn connect(prefix: &str) -> Result<Self, Error> {
         let node = NodeBuilder::new()
+            .config(load_ipc_config())
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
             .map_err(ipc)?;

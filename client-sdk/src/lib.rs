@@ -18,4 +18,4 @@
 mod client;
 pub mod protocol;
 
-pub use client::{Client, Error, Session, TelemetryReader};
+pub use client::{load_ipc_config, Client, Error, Session, TelemetryReader};

@@ -32,12 +32,16 @@ struct Daemon {
 
 impl Daemon {
     fn start(prefix: &str, extra: &[&str]) -> Self {
+        Self::start_with_stderr(prefix, extra, Stdio::inherit())
+    }
+
+    fn start_with_stderr(prefix: &str, extra: &[&str], stderr: Stdio) -> Self {
         let child = Command::new(env!("CARGO_BIN_EXE_rangedik"))
             .args(["serve", "--prefix", prefix])
             .args(extra)
             .env("RUST_LOG", "warn")
             .stdout(Stdio::null())
-            .stderr(Stdio::inherit())
+            .stderr(stderr)
             .spawn()
             .expect("daemon starts");
         let daemon = Self {
@@ -672,4 +676,29 @@ fn the_control_thread_sleeps_between_requests() {
     for _ in 0..20 {
         assert!(!client.list_robots().unwrap().is_empty());
     }
+}
+
+#[test]
+fn a_clean_start_and_stop_logs_no_warnings() {
+    // No iceoryx2 config file exists here: the defaults load without iceoryx2's warning, and
+    // the signal that stops the daemon is not reported as a failed wait.
+    let log = std::env::temp_dir().join(format!("rdk-log-{}.txt", std::process::id()));
+    let file = std::fs::File::create(&log).unwrap();
+    let mut daemon = Daemon::start_with_stderr(&unique_prefix(), &[], file.into());
+    {
+        let client = Client::connect(&daemon.prefix).unwrap();
+        let mut session = client.open_session("ur5", None).unwrap();
+        session.solve(&circle_goal(&session, 0), TIMEOUT).unwrap();
+        session.close().unwrap();
+    }
+    daemon.signal("-INT");
+    let status = daemon.wait_exit(Duration::from_secs(10));
+    assert!(status.success(), "daemon exited with {status}");
+    let text = std::fs::read_to_string(&log).unwrap();
+    let _ = std::fs::remove_file(&log);
+    let warnings: Vec<&str> = text
+        .lines()
+        .filter(|l| l.contains("WARN") || l.contains("ERROR"))
+        .collect();
+    assert!(warnings.is_empty(), "{warnings:#?}");
 }

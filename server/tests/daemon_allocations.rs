@@ -116,6 +116,7 @@ fn a_session_tick_allocates_nothing_of_ours() {
 
     // The SDK's session port, opened on the worker's service directly (no control thread here).
     let node = iceoryx2::prelude::NodeBuilder::new()
+        .config(rangedik_client::load_ipc_config())
         .signal_handling_mode(iceoryx2::prelude::SignalHandlingMode::Disabled)
         .create::<iceoryx2::prelude::ipc::Service>()
         .unwrap();

@@ -18,6 +18,7 @@ use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
+use iceoryx2::port::listener::ListenerWaitError;
 use iceoryx2::prelude::*;
 use rangedik_client::protocol::{
     decode, encode, Change, ControlErrorKind, ControlRequest, ControlResponse, RobotInfo,
@@ -100,6 +101,7 @@ impl Daemon {
     /// Serves until shutdown; then closes every session and removes the services.
     pub fn run(mut self) -> Result<(), DaemonError> {
         let node = NodeBuilder::new()
+            .config(rangedik_client::load_ipc_config())
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
             .map_err(|e| DaemonError::Ipc(format!("node: {e}")))?;
@@ -174,9 +176,13 @@ impl Daemon {
             if !served {
                 // Sleep until a client signals a request. The timeout bounds how late shutdown,
                 // the periodic cleanup and a client that does not signal are seen.
-                if let Err(e) = wake.timed_wait(|_| {}, CONTROL_WAKE_PERIOD) {
-                    warn!(error = %e, "control wait failed");
-                    std::thread::sleep(CONTROL_WAKE_PERIOD);
+                match wake.timed_wait(|_| {}, CONTROL_WAKE_PERIOD) {
+                    // SIGINT/SIGTERM interrupt the wait: the loop then sees the shutdown flag.
+                    Ok(_) | Err(ListenerWaitError::InterruptSignal) => {}
+                    Err(e) => {
+                        warn!(error = %e, "control wait failed");
+                        std::thread::sleep(CONTROL_WAKE_PERIOD);
+                    }
                 }
             }
         }

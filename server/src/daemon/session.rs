@@ -360,6 +360,7 @@ struct Ports {
 impl Ports {
     fn create(spec: &SessionSpec) -> Result<Self, String> {
         let node = NodeBuilder::new()
+            .config(rangedik_client::load_ipc_config())
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
             .map_err(|e| format!("node: {e}"))?;
