@@ -9,38 +9,19 @@
 
 mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::{Cell, RefCell};
 
+use common::alloc::Recording;
 use common::{robot, ROBOTS};
 use rangedik::goals::Goals;
 use rangedik::kinematics::KinematicState;
 use rangedik::solver::{MotionGenerator, SolverMethod, MAX_RESTARTS};
 use rangedik::track::circle_goal;
 
-struct Counting;
-
 thread_local! {
     static COUNTING: Cell<bool> = const { Cell::new(false) };
     static SIZES: RefCell<[usize; 64]> = const { RefCell::new([0; 64]) };
     static COUNT: Cell<usize> = const { Cell::new(0) };
-}
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        record(layout.size());
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: `ptr` came from `System.alloc` with this layout.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        record(new_size);
-        // SAFETY: as for `alloc`/`dealloc`.
-        unsafe { System.realloc(ptr, layout, new_size) }
-    }
 }
 
 fn record(size: usize) {
@@ -63,7 +44,7 @@ fn record(size: usize) {
 }
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: Recording = Recording(record);
 
 /// Runs `f` with counting on; returns the sizes of the allocations it made.
 fn allocations_of(f: impl FnOnce()) -> Vec<usize> {

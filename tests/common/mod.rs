@@ -1,6 +1,8 @@
 //! Shared helpers for the solver-core integration tests.
 #![allow(dead_code)]
 
+pub mod alloc;
+
 use std::path::{Path, PathBuf};
 
 use rangedik::robot::Robot;
