@@ -16,10 +16,25 @@ use crate::solver::SolverSettings;
 use crate::tasks::look_at::Camera;
 use crate::tasks::self_collision::Capsule;
 
-/// The UR5 shipped in `config/robots/`, embedded so the binary runs with no files.
-pub const BUILTIN_UR5_TOML: &str = include_str!("../../config/robots/ur5.toml");
-/// The UR5's URDF, embedded.
-pub const BUILTIN_UR5_URDF: &str = include_str!("../../config/robots/ur5.urdf");
+/// The robots shipped in `config/robots/` (name, robot TOML, URDF), embedded so the binary runs
+/// with no files.
+pub const BUILTIN_ROBOTS: [(&str, &str, &str); 3] = [
+    (
+        "ur5",
+        include_str!("../../config/robots/ur5.toml"),
+        include_str!("../../config/robots/ur5.urdf"),
+    ),
+    (
+        "sawyer",
+        include_str!("../../config/robots/sawyer.toml"),
+        include_str!("../../config/robots/sawyer.urdf"),
+    ),
+    (
+        "panda",
+        include_str!("../../config/robots/panda.toml"),
+        include_str!("../../config/robots/panda.urdf"),
+    ),
+];
 
 /// Why a robot config could not be loaded.
 #[derive(Debug, Error)]
@@ -186,12 +201,20 @@ impl Robot {
         })
     }
 
+    /// A shipped robot, embedded in the binary (`ur5`, `sawyer`, `panda`); `None` for another
+    /// name.
+    pub fn builtin(name: &str) -> Option<Self> {
+        let (_, toml, urdf) = BUILTIN_ROBOTS.iter().find(|(n, _, _)| *n == name)?;
+        let robot = Self::from_toml_str(toml, &format!("<builtin {name}.toml>"), |_| {
+            Ok((*urdf).to_owned())
+        })
+        .expect("the embedded robot configs are valid");
+        Some(robot)
+    }
+
     /// The embedded UR5.
     pub fn builtin_ur5() -> Self {
-        Self::from_toml_str(BUILTIN_UR5_TOML, "<builtin ur5.toml>", |_| {
-            Ok(BUILTIN_UR5_URDF.to_owned())
-        })
-        .expect("the embedded UR5 config is valid")
+        Self::builtin("ur5").expect("the UR5 is embedded")
     }
 
     /// Parses a robot config; `read_urdf` turns its `urdf` value into URDF text.

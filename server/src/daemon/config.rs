@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use rangedik_client::protocol::WaitStrategy;
 use serde::Deserialize;
 
-use crate::robot::{invalid_value, parse_toml, read_text, ConfigError, Robot};
+use crate::robot::{invalid_value, parse_toml, read_text, ConfigError, Robot, BUILTIN_ROBOTS};
 
 /// A validated daemon config.
 #[derive(Clone, Debug)]
@@ -58,7 +58,7 @@ struct ServerFile {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RobotEntry {
-    /// A robot TOML, relative to this file, or `builtin:ur5`.
+    /// A robot TOML, relative to this file, or `builtin:NAME` for a shipped robot.
     config: String,
 }
 
@@ -111,8 +111,15 @@ impl ServerConfig {
         }
         let mut robots = Vec::new();
         for entry in &raw.robot {
-            let robot = if entry.config == "builtin:ur5" {
-                Robot::builtin_ur5()
+            let robot = if let Some(name) = entry.config.strip_prefix("builtin:") {
+                Robot::builtin(name).ok_or_else(|| {
+                    let names: Vec<&str> = BUILTIN_ROBOTS.iter().map(|(n, _, _)| *n).collect();
+                    invalid(
+                        "robot.config",
+                        format!("{:?}", entry.config),
+                        &format!("no such built-in robot; built in: {names:?}"),
+                    )
+                })?
             } else {
                 let path: PathBuf = dir.join(&entry.config);
                 Robot::load(&path)?
@@ -186,9 +193,12 @@ impl ServerConfig {
 mod tests {
     use super::*;
 
+    fn dir() -> PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../config")
+    }
+
     fn parse(text: &str) -> Result<ServerConfig, ConfigError> {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../config");
-        ServerConfig::from_toml_str(text, "server.toml", &dir)
+        ServerConfig::from_toml_str(text, "server.toml", &dir())
     }
 
     #[test]
@@ -210,6 +220,22 @@ mod tests {
         .unwrap();
         let names: Vec<&str> = two.robots.iter().map(|r| r.name.as_str()).collect();
         assert_eq!(names, ["sawyer", "ur5"]);
+        // Every shipped robot is built in, identical to its files.
+        let built_in = parse(
+            "[[robot]]\nconfig = \"builtin:sawyer\"\n[[robot]]\nconfig = \"builtin:panda\"\n",
+        )
+        .unwrap();
+        for (robot, file) in built_in
+            .robots
+            .iter()
+            .zip(["robots/sawyer.toml", "robots/panda.toml"])
+        {
+            let from_file = Robot::load(&dir().join(file)).unwrap();
+            assert_eq!(robot.name, from_file.name);
+            assert_eq!(robot.model.dof(), from_file.model.dof());
+            assert_eq!(robot.q0, from_file.q0);
+            assert_eq!(robot.model.lower_limits(), from_file.model.lower_limits());
+        }
     }
 
     #[test]
@@ -221,6 +247,10 @@ mod tests {
             ("max_sessions = 0", "`max_sessions` = 0"),
             ("colour = 1", "unknown field `colour`"),
             ("[[robot]]\nconfig = \"robots/nope.toml\"", "nope.toml"),
+            (
+                "[[robot]]\nconfig = \"builtin:kuka\"",
+                "`robot.config` = \"builtin:kuka\"",
+            ),
             (
                 "[[robot]]\nconfig = \"builtin:ur5\"\n[[robot]]\nconfig = \"builtin:ur5\"",
                 "twice",

@@ -12,8 +12,6 @@ use crate::robot::{invalid_value, parse_toml, read_text, ConfigError, Robot};
 pub const BUILTIN_UR5_SCENE: &str = include_str!("../../../config/eval/ur5.toml");
 /// The Sawyer scene shipped in `config/eval/`, embedded.
 pub const BUILTIN_SAWYER_SCENE: &str = include_str!("../../../config/eval/sawyer.toml");
-const BUILTIN_SAWYER_TOML: &str = include_str!("../../../config/robots/sawyer.toml");
-const BUILTIN_SAWYER_URDF: &str = include_str!("../../../config/robots/sawyer.urdf");
 
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -96,9 +94,7 @@ impl Scene {
         .expect("the embedded UR5 scene is valid");
         let sawyer =
             Self::from_toml_str(BUILTIN_SAWYER_SCENE, "<builtin eval/sawyer.toml>", |_| {
-                Robot::from_toml_str(BUILTIN_SAWYER_TOML, "<builtin sawyer.toml>", |_| {
-                    Ok(BUILTIN_SAWYER_URDF.to_owned())
-                })
+                Ok(Robot::builtin("sawyer").expect("the Sawyer is embedded"))
             })
             .expect("the embedded Sawyer scene is valid");
         vec![ur5, sawyer]
