@@ -13,11 +13,14 @@
 //! Run: `cargo bench -p rangedik --bench ipc_roundtrip [-- SECONDS] [--rounds N]` (default 10 s
 //! per run, 1 round).
 
+#[path = "../client-sdk/examples/common/mod.rs"]
+mod circle;
+
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
-use rangedik_client::protocol::{Answer, ChainGoal, GoalUpdate, PROTOCOL_VERSION};
+use rangedik_client::protocol::{Answer, GoalUpdate, PROTOCOL_VERSION};
 use rangedik_client::Client;
 
 /// Percentiles of one run (µs).
@@ -135,21 +138,7 @@ fn daemon_run(run: &Run, seconds: f64) -> (Vec<f64>, Vec<f64>, usize) {
     let start = Instant::now();
     for k in 0..ticks {
         let theta = 2.0 * std::f64::consts::PI * k as f64 / 4000.0;
-        let mut goal = session.goal();
-        goal.chains[0] = ChainGoal::with_tolerances(
-            [
-                0.4869,
-                0.10915 + 0.05 * (theta.cos() - 1.0),
-                0.431859 + 0.05 * theta.sin(),
-            ],
-            [
-                -std::f64::consts::FRAC_1_SQRT_2,
-                std::f64::consts::FRAC_1_SQRT_2,
-                0.0,
-                0.0,
-            ],
-            [0.0, 0.0, 0.0, 0.0, 0.0, f64::INFINITY],
-        );
+        let goal = circle::ur5_circle_goal(&session, theta);
         let sent = Instant::now();
         let answer = session
             .solve(&goal, Duration::from_millis(100))

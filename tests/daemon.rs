@@ -4,6 +4,11 @@
 //! watchdog in each wait loop bounds every test. Latency is never asserted here (debug builds
 //! miss the 1 ms budget); the benchmark measures it.
 
+#[path = "../client-sdk/examples/common/mod.rs"]
+mod circle;
+
+use circle::{DOWN, UR5_START};
+
 use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{Duration, Instant};
@@ -95,28 +100,10 @@ impl Drop for Daemon {
     }
 }
 
-const UR5_START: [f64; 3] = [0.4869, 0.10915, 0.431859];
-const DOWN: [f64; 4] = [
-    -std::f64::consts::FRAC_1_SQRT_2,
-    std::f64::consts::FRAC_1_SQRT_2,
-    0.0,
-    0.0,
-];
 const TIMEOUT: Duration = Duration::from_secs(2);
 
 fn circle_goal(session: &Session, k: usize) -> GoalUpdate {
-    let theta = 0.02 * k as f64;
-    let mut goal = session.goal();
-    goal.chains[0] = ChainGoal::with_tolerances(
-        [
-            UR5_START[0],
-            UR5_START[1] + 0.05 * (theta.cos() - 1.0),
-            UR5_START[2] + 0.05 * theta.sin(),
-        ],
-        DOWN,
-        [0.0, 0.0, 0.0, 0.0, 0.0, f64::INFINITY],
-    );
-    goal
+    circle::ur5_circle_goal(session, 0.02 * k as f64)
 }
 
 fn assert_valid(session: &Session, answer: &rangedik_client::protocol::Answer) {

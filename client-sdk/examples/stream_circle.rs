@@ -3,9 +3,11 @@
 //!
 //! `cargo run --release -p rangedik-client --example stream_circle -- [PREFIX] [SECONDS]`
 
+mod common;
+
 use std::time::{Duration, Instant};
 
-use rangedik_client::protocol::{ChainGoal, Status};
+use rangedik_client::protocol::Status;
 use rangedik_client::Client;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -25,21 +27,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     for k in 0..ticks {
         let t = k as f64 * 1e-3;
         let theta = 2.0 * std::f64::consts::PI * t / 4.0; // one revolution per 4 s
-        let mut goal = session.goal();
-        goal.chains[0] = ChainGoal::with_tolerances(
-            [
-                0.4869,
-                0.10915 + 0.05 * (theta.cos() - 1.0),
-                0.431859 + 0.05 * theta.sin(),
-            ],
-            [
-                -std::f64::consts::FRAC_1_SQRT_2,
-                std::f64::consts::FRAC_1_SQRT_2,
-                0.0,
-                0.0,
-            ],
-            [0.0, 0.0, 0.0, 0.0, 0.0, f64::INFINITY],
-        );
+        let goal = common::ur5_circle_goal(&session, theta);
         let sent = Instant::now();
         let answer = session.solve(&goal, Duration::from_millis(100))?;
         round_trips.push(sent.elapsed().as_secs_f64() * 1e6);
