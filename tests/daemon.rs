@@ -689,3 +689,24 @@ fn a_clean_start_and_stop_logs_no_warnings() {
         .collect();
     assert!(warnings.is_empty(), "{warnings:#?}");
 }
+
+#[test]
+fn a_second_daemon_on_the_same_prefix_refuses_to_start() {
+    let first = Daemon::start(&unique_prefix(), &[]);
+    let second = Command::new(env!("CARGO_BIN_EXE_rangedik"))
+        .args(["serve", "--prefix", &first.prefix])
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let out = second.wait_with_output().unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "the second daemon ran: {stderr}");
+    assert!(stderr.contains("already serving"), "{stderr}");
+    // The first one is undisturbed.
+    let client = Client::connect(&first.prefix).unwrap();
+    let mut session = client.open_session("ur5", None).unwrap();
+    let answer = session.solve(&circle_goal(&session, 1), TIMEOUT).unwrap();
+    assert_valid(&session, &answer);
+}

@@ -20,6 +20,7 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::port::listener::ListenerWaitError;
 use iceoryx2::prelude::*;
+use iceoryx2::service::port_factory::server::ServerCreateError;
 use rangedik_client::protocol::{
     decode, encode, Change, ControlErrorKind, ControlRequest, ControlResponse, RobotInfo,
     SessionInfo, SolverChoice, Task, MAX_CONTROL_BYTES, PROTOCOL_VERSION,
@@ -39,6 +40,9 @@ pub enum DaemonError {
     /// iceoryx2 refused something at start-up.
     #[error("iceoryx2: {0}")]
     Ipc(String),
+    /// Another daemon serves this prefix.
+    #[error("another rangedik daemon is already serving the prefix {0:?}")]
+    AlreadyServing(String),
 }
 
 /// The longest the control thread sleeps when no client signals a request.
@@ -110,10 +114,20 @@ impl Daemon {
             .as_str()
             .try_into()
             .map_err(|e| DaemonError::Ipc(format!("service name {name}: {e:?}")))?;
+        // A daemon killed with SIGKILL left its ports behind: remove them before claiming the
+        // control service, which has room for one server so a second daemon cannot join in.
+        let cleaned = node.try_cleanup_dead_nodes();
+        if cleaned.cleanups > 0 {
+            info!(
+                cleanups = cleaned.cleanups,
+                "removed the resources of dead processes"
+            );
+        }
         let control = node
             .service_builder(&name)
             .request_response::<[u8], [u8]>()
             .max_clients(32)
+            .max_servers(1)
             .max_nodes(64)
             .open_or_create()
             .map_err(|e| DaemonError::Ipc(format!("control service: {e}")))?;
@@ -122,7 +136,12 @@ impl Daemon {
             .initial_max_slice_len(4096)
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .create()
-            .map_err(|e| DaemonError::Ipc(format!("control server: {e}")))?;
+            .map_err(|e| match e {
+                ServerCreateError::ExceedsMaxSupportedServers => {
+                    DaemonError::AlreadyServing(self.config.service_prefix.clone())
+                }
+                e => DaemonError::Ipc(format!("control server: {e}")),
+            })?;
         // Clients signal each control request on this event, so the control thread can block
         // between requests instead of polling on the cores the session workers spin on.
         let wake = node
@@ -224,18 +243,18 @@ impl Daemon {
             } => self.open(protocol_version, &robot, q0),
             ControlRequest::Configure { session, changes } => self.configure(session, &changes),
             ControlRequest::Reset { session, q0 } => {
-                let Some(s) = self.sessions.get(&session) else {
-                    return error(
-                        ControlErrorKind::UnknownSession,
-                        format!("no session {session}"),
-                    );
+                let s = match live_session(&mut self.sessions, session) {
+                    Ok(s) => s,
+                    Err(e) => return e,
                 };
                 let robot = &self.config.robots[s.robot];
                 if let Err(e) = check_q(robot, &q0) {
                     return error(ControlErrorKind::InvalidValue, format!("q0: {e}"));
                 }
-                let _ = s.commands.send(Command::Reset(q0));
-                ControlResponse::Done
+                match apply(session, s, |applied| Command::Reset { q0, applied }) {
+                    Ok(()) => ControlResponse::Done,
+                    Err(e) => e,
+                }
             }
             ControlRequest::Close { session } => match self.sessions.remove(&session) {
                 Some(s) => {
@@ -322,7 +341,11 @@ impl Daemon {
         match ready_rx.recv_timeout(Duration::from_secs(5)) {
             Ok(Ok(())) => {}
             Ok(Err(e)) => return error(ControlErrorKind::Internal, e),
-            Err(_) => return error(ControlErrorKind::Internal, "session worker did not start"),
+            Err(_) => {
+                // It may still come up: tell it to stop first thing.
+                let _ = commands.send(Command::Close);
+                return error(ControlErrorKind::Internal, "session worker did not start");
+            }
         }
         self.sessions.insert(
             id,
@@ -346,11 +369,9 @@ impl Daemon {
     }
 
     fn configure(&mut self, session: u64, changes: &[Change]) -> ControlResponse {
-        let Some(s) = self.sessions.get_mut(&session) else {
-            return error(
-                ControlErrorKind::UnknownSession,
-                format!("no session {session}"),
-            );
+        let s = match live_session(&mut self.sessions, session) {
+            Ok(s) => s,
+            Err(e) => return e,
         };
         let mut tasks = s.tasks;
         let mut solver = s.solver;
@@ -390,15 +411,66 @@ impl Daemon {
                 format!("budget {budget_us} µs is outside [50, 1e6]"),
             );
         }
-        s.tasks = tasks;
-        s.solver = solver;
-        s.budget_us = budget_us;
-        let _ = s.commands.send(Command::Configure {
+        let command = |applied| Command::Configure {
             tasks: Box::new(tasks),
             solver,
             budget_us,
-        });
+            applied,
+        };
+        if let Err(e) = apply(session, s, command) {
+            return e;
+        }
+        s.tasks = tasks;
+        s.solver = solver;
+        s.budget_us = budget_us;
         ControlResponse::Done
+    }
+}
+
+/// The open session `id`; a session whose worker has ended (all its clients gone) is removed and
+/// reported unknown.
+fn live_session(
+    sessions: &mut HashMap<u64, SessionHandle>,
+    id: u64,
+) -> Result<&mut SessionHandle, ControlResponse> {
+    if sessions.get(&id).is_some_and(|s| s.thread.is_finished()) {
+        sessions.remove(&id);
+        return Err(error(
+            ControlErrorKind::UnknownSession,
+            format!("session {id} has closed"),
+        ));
+    }
+    sessions
+        .get_mut(&id)
+        .ok_or_else(|| error(ControlErrorKind::UnknownSession, format!("no session {id}")))
+}
+
+/// How long the control thread waits for a worker to apply a change (a blocked worker wakes
+/// within 10 ms).
+const APPLY_TIMEOUT: Duration = Duration::from_secs(2);
+
+/// Hands a validated change to the session's worker and waits until it is applied, so `Done`
+/// means the next goal update is solved with it.
+fn apply(
+    id: u64,
+    s: &SessionHandle,
+    command: impl FnOnce(mpsc::SyncSender<()>) -> Command,
+) -> Result<(), ControlResponse> {
+    let (applied, done) = mpsc::sync_channel(1);
+    let closed = || {
+        error(
+            ControlErrorKind::UnknownSession,
+            format!("session {id} has closed"),
+        )
+    };
+    s.commands.send(command(applied)).map_err(|_| closed())?;
+    match done.recv_timeout(APPLY_TIMEOUT) {
+        Ok(()) => Ok(()),
+        Err(mpsc::RecvTimeoutError::Disconnected) => Err(closed()),
+        Err(mpsc::RecvTimeoutError::Timeout) => Err(error(
+            ControlErrorKind::Internal,
+            format!("session {id} did not apply the change within {APPLY_TIMEOUT:?}"),
+        )),
     }
 }
 

@@ -11,14 +11,16 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
 use rangedik_client::protocol::{self as wire, ErrorCode, WaitStrategy, PROTOCOL_VERSION};
-use tracing::{debug, info, warn};
+use tracing::{debug, error, info, warn};
 
 use super::wire::{answer_to_wire, goals_from_wire, rejection};
 use crate::objective::TaskSettings;
 use crate::robot::Robot;
 use crate::solver::{MotionGenerator, SolverSettings};
 
-/// A change for a session, validated by the control thread.
+/// A change for a session, validated by the control thread. The worker applies it between two
+/// ticks and then signals `applied`, so the control thread answers `Done` only once the next
+/// goal update will be solved with it.
 #[derive(Debug)]
 pub enum Command {
     /// New task settings and solver settings and budget, applied together.
@@ -29,9 +31,16 @@ pub enum Command {
         solver: SolverSettings,
         /// Latency budget (µs).
         budget_us: f64,
+        /// Signalled once applied.
+        applied: SyncSender<()>,
     },
     /// Restart at rest at this (checked) configuration.
-    Reset(Vec<f64>),
+    Reset {
+        /// The configuration.
+        q0: Vec<f64>,
+        /// Signalled once applied.
+        applied: SyncSender<()>,
+    },
     /// Stop the session.
     Close,
 }
@@ -153,7 +162,7 @@ pub fn run(
     let _ = ready.send(Ok(()));
     info!(session = spec.id, robot = %spec.robot.name, service = %spec.service, "session open");
 
-    let nominal_dt = spec.robot.tasks.nominal_dt;
+    let mut nominal_dt = spec.robot.tasks.nominal_dt;
     let mut last_timestamp = 0u64;
     let mut histogram = Histogram::new();
     let mut status_counts = [0u64; 5];
@@ -189,16 +198,28 @@ pub fn run(
                         tasks,
                         solver,
                         budget_us,
+                        applied,
                     } => {
-                        // Validated by the control thread; these cannot fail here.
-                        let _ = generator.set_tasks(*tasks);
-                        let _ = generator.set_settings(solver_for_budget(solver, budget_us));
+                        // Validated by the control thread, which holds the same checks; a
+                        // failure here is a bug, logged, and leaves that part unchanged.
+                        nominal_dt = tasks.nominal_dt;
+                        if let Err(e) = generator.set_tasks(*tasks) {
+                            error!(session = spec.id, error = ?e, "task settings not applied");
+                        }
+                        let settings = solver_for_budget(solver, budget_us);
+                        if let Err(e) = generator.set_settings(settings) {
+                            error!(session = spec.id, error = ?e, "solver settings not applied");
+                        }
                         budget = Duration::from_secs_f64(budget_us * 1e-6);
+                        let _ = applied.send(());
                         debug!(session = spec.id, "reconfigured");
                     }
-                    Command::Reset(q0) => {
-                        let _ = generator.reset(&q0);
+                    Command::Reset { q0, applied } => {
+                        if let Err(e) = generator.reset(&q0) {
+                            error!(session = spec.id, error = %e, "reset not applied");
+                        }
                         last_timestamp = 0;
+                        let _ = applied.send(());
                     }
                     Command::Close => break 'serve,
                 }
