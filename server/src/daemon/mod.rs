@@ -245,7 +245,7 @@ impl Daemon {
             ControlRequest::Reset { session, q0 } => {
                 let s = match live_session(&mut self.sessions, session) {
                     Ok(s) => s,
-                    Err(e) => return e,
+                    Err((kind, message)) => return error(kind, message),
                 };
                 let robot = &self.config.robots[s.robot];
                 if let Err(e) = check_q(robot, &q0) {
@@ -253,7 +253,7 @@ impl Daemon {
                 }
                 match apply(session, s, |applied| Command::Reset { q0, applied }) {
                     Ok(()) => ControlResponse::Done,
-                    Err(e) => e,
+                    Err((kind, message)) => error(kind, message),
                 }
             }
             ControlRequest::Close { session } => match self.sessions.remove(&session) {
@@ -371,7 +371,7 @@ impl Daemon {
     fn configure(&mut self, session: u64, changes: &[Change]) -> ControlResponse {
         let s = match live_session(&mut self.sessions, session) {
             Ok(s) => s,
-            Err(e) => return e,
+            Err((kind, message)) => return error(kind, message),
         };
         let mut tasks = s.tasks;
         let mut solver = s.solver;
@@ -417,8 +417,8 @@ impl Daemon {
             budget_us,
             applied,
         };
-        if let Err(e) = apply(session, s, command) {
-            return e;
+        if let Err((kind, message)) = apply(session, s, command) {
+            return error(kind, message);
         }
         s.tasks = tasks;
         s.solver = solver;
@@ -432,18 +432,21 @@ impl Daemon {
 fn live_session(
     sessions: &mut HashMap<u64, SessionHandle>,
     id: u64,
-) -> Result<&mut SessionHandle, ControlResponse> {
+) -> Result<&mut SessionHandle, Refusal> {
     if sessions.get(&id).is_some_and(|s| s.thread.is_finished()) {
         sessions.remove(&id);
-        return Err(error(
+        return Err((
             ControlErrorKind::UnknownSession,
             format!("session {id} has closed"),
         ));
     }
     sessions
         .get_mut(&id)
-        .ok_or_else(|| error(ControlErrorKind::UnknownSession, format!("no session {id}")))
+        .ok_or_else(|| (ControlErrorKind::UnknownSession, format!("no session {id}")))
 }
+
+/// A refused control request: its kind and message.
+type Refusal = (ControlErrorKind, String);
 
 /// How long the control thread waits for a worker to apply a change (a blocked worker wakes
 /// within 10 ms).
@@ -455,10 +458,10 @@ fn apply(
     id: u64,
     s: &SessionHandle,
     command: impl FnOnce(mpsc::SyncSender<()>) -> Command,
-) -> Result<(), ControlResponse> {
+) -> Result<(), Refusal> {
     let (applied, done) = mpsc::sync_channel(1);
     let closed = || {
-        error(
+        (
             ControlErrorKind::UnknownSession,
             format!("session {id} has closed"),
         )
@@ -467,7 +470,7 @@ fn apply(
     match done.recv_timeout(APPLY_TIMEOUT) {
         Ok(()) => Ok(()),
         Err(mpsc::RecvTimeoutError::Disconnected) => Err(closed()),
-        Err(mpsc::RecvTimeoutError::Timeout) => Err(error(
+        Err(mpsc::RecvTimeoutError::Timeout) => Err((
             ControlErrorKind::Internal,
             format!("session {id} did not apply the change within {APPLY_TIMEOUT:?}"),
         )),
