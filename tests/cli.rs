@@ -1,4 +1,4 @@
-//! The `rangedik` binary's `fk` and `track` subcommands.
+//! The `rangedik` binary's `fk` and `track` subcommands, and `serve`'s start-up errors.
 
 mod common;
 
@@ -200,4 +200,36 @@ fn track_writes_the_documented_csv() {
     assert_eq!(statuses[1], "rejected");
     assert!(String::from_utf8_lossy(&out.stderr).contains("non-finite"));
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn serve_refuses_bad_arguments_and_configs_with_clear_errors() {
+    let dir = std::env::temp_dir().join(format!("rdk-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("server.toml");
+    std::fs::write(&bad, "budget_us = 10\n").unwrap();
+    for (args, needle) in [
+        (
+            vec!["serve", "--prefix", "has space"],
+            "--prefix \"has space\"",
+        ),
+        (vec!["serve", "--wait", "sometimes"], "--wait"),
+        (
+            vec!["serve", "--config", bad.to_str().unwrap()],
+            "server.toml: `budget_us` = 10",
+        ),
+        (
+            vec!["serve", "--config", "/nonexistent/server.toml"],
+            "/nonexistent/server.toml",
+        ),
+    ] {
+        let out = rangedik(&args);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} ran");
+        assert!(
+            stderr.contains(needle),
+            "{args:?}: `{stderr}` lacks `{needle}`"
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
 }

@@ -376,6 +376,9 @@ fn serve(
         None => rangedik::daemon::config::ServerConfig::embedded_default(),
     };
     if let Some(prefix) = prefix {
+        if let Err(why) = rangedik::daemon::config::check_prefix(&prefix) {
+            bail!("--prefix {prefix:?}: {why}");
+        }
         config.service_prefix = prefix;
     }
     if let Some(wait) = wait {

@@ -99,14 +99,11 @@ impl ServerConfig {
     pub fn from_toml_str(text: &str, file: &str, dir: &Path) -> Result<Self, ConfigError> {
         let raw: ServerFile = parse_toml(text, file)?;
         let invalid = |key: &str, value: String, why: &str| invalid_value(file, key, value, why);
-        if raw.service_prefix.is_empty()
-            || raw.service_prefix.len() > 160
-            || !raw.service_prefix.bytes().all(|b| b.is_ascii_graphic())
-        {
+        if let Err(why) = check_prefix(&raw.service_prefix) {
             return Err(invalid(
                 "service_prefix",
                 format!("{:?}", raw.service_prefix),
-                "must be 1 to 160 printable ASCII characters without spaces",
+                why,
             ));
         }
         let mut robots = Vec::new();
@@ -169,11 +166,28 @@ impl ServerConfig {
                 "must be in 1..=256",
             ));
         }
-        let cores = std::thread::available_parallelism()
-            .map(|n| n.get())
-            .unwrap_or(1);
-        if let Some(bad) = raw.cpus.iter().find(|&&c| c >= cores.max(1024)) {
-            return Err(invalid("cpus", bad.to_string(), "is not a CPU index"));
+        let allowed = super::allowed_cpus();
+        for &cpu in &raw.cpus {
+            match &allowed {
+                Some(allowed) if !allowed.contains(&cpu) => {
+                    return Err(invalid(
+                        "cpus",
+                        cpu.to_string(),
+                        &format!("is not a CPU this process may run on ({allowed:?})"),
+                    ));
+                }
+                None if cpu >= 1024 => {
+                    return Err(invalid("cpus", cpu.to_string(), "is not a CPU index"));
+                }
+                _ => {}
+            }
+        }
+        if let Err(e) = tracing_subscriber::EnvFilter::try_new(&raw.log_level) {
+            return Err(invalid(
+                "log_level",
+                format!("{:?}", raw.log_level),
+                &format!("is not a tracing filter ({e})"),
+            ));
         }
         Ok(Self {
             service_prefix: raw.service_prefix,
@@ -187,6 +201,14 @@ impl ServerConfig {
             echo: raw.echo,
         })
     }
+}
+
+/// Checks a service prefix: 1 to 160 printable ASCII characters, no spaces.
+pub fn check_prefix(prefix: &str) -> Result<(), &'static str> {
+    if prefix.is_empty() || prefix.len() > 160 || !prefix.bytes().all(|b| b.is_ascii_graphic()) {
+        return Err("must be 1 to 160 printable ASCII characters without spaces");
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -245,6 +267,8 @@ mod tests {
             ("wait = \"sometimes\"", "`wait` = \"sometimes\""),
             ("service_prefix = \"has space\"", "`service_prefix`"),
             ("max_sessions = 0", "`max_sessions` = 0"),
+            ("cpus = [1000]", "`cpus` = 1000"),
+            ("log_level = \"info,[\"", "`log_level` = \"info,[\""),
             ("colour = 1", "unknown field `colour`"),
             ("[[robot]]\nconfig = \"robots/nope.toml\"", "nope.toml"),
             (

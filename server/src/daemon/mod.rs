@@ -527,6 +527,28 @@ fn check_q(robot: &Robot, q: &[f64]) -> Result<(), String> {
     Ok(())
 }
 
+/// The CPUs this process may run on (Linux, `sched_getaffinity`); `None` where unknown.
+pub fn allowed_cpus() -> Option<Vec<usize>> {
+    #[cfg(target_os = "linux")]
+    {
+        let mut mask = [0u64; 16];
+        unsafe extern "C" {
+            fn sched_getaffinity(pid: i32, size: usize, mask: *mut u64) -> i32;
+        }
+        // SAFETY: `mask` is a writable cpu_set_t-sized buffer that outlives the call.
+        let rc = unsafe { sched_getaffinity(0, std::mem::size_of_val(&mask), mask.as_mut_ptr()) };
+        if rc != 0 {
+            return None;
+        }
+        let cpus = (0..mask.len() * 64)
+            .filter(|&c| mask[c / 64] & (1 << (c % 64)) != 0)
+            .collect();
+        Some(cpus)
+    }
+    #[cfg(not(target_os = "linux"))]
+    None
+}
+
 /// Pins the calling thread to `cpu` (Linux); logs and carries on if it cannot.
 fn pin_to_cpu(cpu: usize) {
     #[cfg(target_os = "linux")]
