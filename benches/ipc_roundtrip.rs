@@ -1,5 +1,6 @@
 //! Client → daemon → client round trip over iceoryx2, at 1 kHz, next to a raw iceoryx2
-//! request-response ping-pong of the same message sizes in the same run.
+//! request-response ping-pong of the same message sizes in the same run (its server a process of
+//! its own, like the daemon).
 //!
 //! For each wait strategy (spin, hybrid, block) the real daemon binary is started twice — solving
 //! (UR5, full task set, a goal moving along a 5 cm circle) and in echo mode (answers without
@@ -69,10 +70,27 @@ fn pace(start: Instant, k: usize) {
     }
 }
 
+/// A child process (the daemon, or the raw ping-pong server), stopped on drop: SIGTERM (the
+/// daemon removes its services), SIGKILL if it has not exited within 5 s.
 struct Daemon(Child);
 
 impl Drop for Daemon {
     fn drop(&mut self) {
+        unsafe extern "C" {
+            fn kill(pid: i32, sig: i32) -> i32;
+        }
+        const SIGTERM: i32 = 15;
+        // SAFETY: signals our own child, which has not been reaped yet (`try_wait` below).
+        if let Ok(None) = self.0.try_wait() {
+            unsafe { kill(self.0.id() as i32, SIGTERM) };
+        }
+        let start = Instant::now();
+        while start.elapsed() < Duration::from_secs(5) {
+            if let Ok(Some(_)) = self.0.try_wait() {
+                return;
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
         let _ = self.0.kill();
         let _ = self.0.wait();
     }
@@ -153,68 +171,91 @@ fn daemon_run(run: &Run, seconds: f64) -> (Vec<f64>, Vec<f64>, usize) {
     (rt, ipc, misses)
 }
 
-/// A raw iceoryx2 request-response ping-pong of the same sizes, the server a thread of this
-/// process busy-polling (on `server_cpu` if given).
-fn raw_ping_pong(seconds: f64, server_cpu: Option<usize>) -> Vec<f64> {
-    let name = format!("rdk_bench_raw_{}", std::process::id());
-    let server_name = name.clone();
+/// The raw ping-pong's server: a process of its own (this binary, `--raw-server NAME [CPU]`),
+/// like the daemon, busy-polling until its stdin closes.
+fn raw_server(name: &str, cpu: Option<usize>) {
+    if let Some(cpu) = cpu {
+        set_affinity(&[cpu]);
+    }
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
-    let stop2 = stop.clone();
-    let (ready_tx, ready_rx) = std::sync::mpsc::channel();
-    let server = std::thread::spawn(move || {
-        if let Some(cpu) = server_cpu {
-            set_affinity(&[cpu]);
-        }
-        let node = NodeBuilder::new()
-            .config(rangedik_client::load_ipc_config())
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
-            .unwrap();
-        let service = node
-            .service_builder(&server_name.as_str().try_into().unwrap())
-            .request_response::<GoalUpdate, Answer>()
-            .open_or_create()
-            .unwrap();
-        let server = service.server_builder().create().unwrap();
-        ready_tx.send(()).unwrap();
-        let answer = Answer {
-            protocol_version: PROTOCOL_VERSION,
-            status: 0,
-            session: 0,
-            sequence: 0,
-            q: [0.0; 16],
-            dof: 6,
-            iterations: 0,
-            solve_time_ns: 0,
-            loss: 0.0,
-            pose_errors: [[0.0; 6]; 4],
-            goals_held: [0; 4],
-            error: 0,
-            error_detail: 0,
-            deadline_missed: 0,
-            reserved: [0; 3],
-        };
-        while !stop2.load(std::sync::atomic::Ordering::Relaxed) {
-            if let Some(active) = server.receive().unwrap() {
-                let mut a = answer;
-                a.sequence = active.payload().sequence;
-                active.send_copy(a).unwrap();
-            } else {
-                std::hint::spin_loop();
-            }
-        }
+    let stop_on_eof = stop.clone();
+    std::thread::spawn(move || {
+        let _ = std::io::Read::read_to_end(&mut std::io::stdin(), &mut Vec::new());
+        stop_on_eof.store(true, std::sync::atomic::Ordering::Relaxed);
     });
-    ready_rx.recv().unwrap();
     let node = NodeBuilder::new()
         .config(rangedik_client::load_ipc_config())
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
         .unwrap();
     let service = node
-        .service_builder(&name.as_str().try_into().unwrap())
+        .service_builder(&name.try_into().unwrap())
         .request_response::<GoalUpdate, Answer>()
-        .open()
+        .open_or_create()
         .unwrap();
+    let server = service.server_builder().create().unwrap();
+    let answer = Answer {
+        protocol_version: PROTOCOL_VERSION,
+        status: 0,
+        session: 0,
+        sequence: 0,
+        q: [0.0; 16],
+        dof: 6,
+        iterations: 0,
+        solve_time_ns: 0,
+        loss: 0.0,
+        pose_errors: [[0.0; 6]; 4],
+        goals_held: [0; 4],
+        error: 0,
+        error_detail: 0,
+        deadline_missed: 0,
+        reserved: [0; 3],
+    };
+    while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+        if let Some(active) = server.receive().unwrap() {
+            let mut a = answer;
+            a.sequence = active.payload().sequence;
+            active.send_copy(a).unwrap();
+        } else {
+            std::hint::spin_loop();
+        }
+    }
+}
+
+/// A raw iceoryx2 request-response ping-pong of the same sizes against [`raw_server`] (on
+/// `server_cpu` if given).
+fn raw_ping_pong(seconds: f64, server_cpu: Option<usize>) -> Vec<f64> {
+    static RUN: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
+    let n = RUN.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+    let name = format!("rdk_bench_raw_{}_{n}", std::process::id());
+    let mut cmd = Command::new(std::env::current_exe().unwrap());
+    cmd.args(["--raw-server", &name]).stdin(Stdio::piped());
+    if let Some(cpu) = server_cpu {
+        cmd.arg(cpu.to_string());
+    }
+    let mut server = Daemon(cmd.spawn().expect("raw server starts"));
+    let node = NodeBuilder::new()
+        .config(rangedik_client::load_ipc_config())
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .unwrap();
+    let start = Instant::now();
+    let service = loop {
+        let opened = node
+            .service_builder(&name.as_str().try_into().unwrap())
+            .request_response::<GoalUpdate, Answer>()
+            .open();
+        match opened {
+            Ok(s) if s.dynamic_config().number_of_servers() > 0 => break s,
+            _ => {
+                assert!(
+                    start.elapsed() < Duration::from_secs(20),
+                    "raw server did not come up"
+                );
+                std::thread::sleep(Duration::from_millis(10));
+            }
+        }
+    };
     let client = service.client_builder().create().unwrap();
     let ticks = (seconds * 1000.0) as usize;
     let mut rt = Vec::with_capacity(ticks);
@@ -233,8 +274,10 @@ fn raw_ping_pong(seconds: f64, server_cpu: Option<usize>) -> Vec<f64> {
         rt.push(sent.elapsed().as_secs_f64() * 1e6);
         pace(start, k);
     }
-    stop.store(true, std::sync::atomic::Ordering::Relaxed);
-    server.join().unwrap();
+    drop(client);
+    drop(service);
+    drop(server.0.stdin.take()); // EOF: the server stops and removes its ports
+    let _ = server.0.wait();
     rt
 }
 
@@ -301,15 +344,24 @@ const TARGET_P99_US: f64 = 5.0;
 const TARGET_RATIO: f64 = 1.5;
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let seconds: f64 = args
-        .iter()
-        .find(|a| !a.starts_with('-'))
-        .map_or(10.0, |s| s.parse().expect("seconds"));
-    let rounds: usize = args
-        .iter()
-        .position(|a| a == "--rounds")
-        .map_or(1, |i| args[i + 1].parse().expect("--rounds N"));
+    // `[SECONDS] [--rounds N]`; cargo bench also passes `--bench`.
+    let (mut seconds, mut rounds) = (10.0f64, 1usize);
+    let mut args = std::env::args().skip(1);
+    if std::env::args().nth(1).as_deref() == Some("--raw-server") {
+        let name = std::env::args().nth(2).expect("--raw-server NAME [CPU]");
+        let cpu = std::env::args().nth(3).map(|c| c.parse().expect("CPU"));
+        return raw_server(&name, cpu);
+    }
+    while let Some(arg) = args.next() {
+        if arg == "--rounds" {
+            rounds = args
+                .next()
+                .and_then(|n| n.parse().ok())
+                .expect("--rounds N");
+        } else if !arg.starts_with('-') {
+            seconds = arg.parse().expect("SECONDS");
+        }
+    }
     let all_cpus: Vec<usize> =
         (0..std::thread::available_parallelism().map_or(1, |n| n.get())).collect();
     let can_pin = all_cpus.len() >= 2;

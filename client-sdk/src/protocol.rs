@@ -373,7 +373,9 @@ pub enum ControlRequest {
         /// Start configuration.
         q0: Option<Vec<f64>>,
     },
-    /// Change tasks, weights, loss parameters or limits of a session.
+    /// Change a session's task weights (0 switches a task off), loss parameters, time step,
+    /// look-at cone, manipulability goal, budget, iteration cap or solver. Ranges and goals
+    /// change with every `GoalUpdate`.
     Configure {
         /// Session.
         session: u64,

@@ -166,14 +166,14 @@ impl ServerConfig {
                 "must be in 1..=256",
             ));
         }
-        let allowed = super::allowed_cpus();
+        let online = super::online_cpus();
         for &cpu in &raw.cpus {
-            match &allowed {
-                Some(allowed) if !allowed.contains(&cpu) => {
+            match &online {
+                Some(online) if !online.contains(&cpu) => {
                     return Err(invalid(
                         "cpus",
                         cpu.to_string(),
-                        &format!("is not a CPU this process may run on ({allowed:?})"),
+                        &format!("is not an online CPU (online: {online:?})"),
                     ));
                 }
                 None if cpu >= 1024 => {

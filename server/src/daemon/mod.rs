@@ -527,26 +527,18 @@ fn check_q(robot: &Robot, q: &[f64]) -> Result<(), String> {
     Ok(())
 }
 
-/// The CPUs this process may run on (Linux, `sched_getaffinity`); `None` where unknown.
-pub fn allowed_cpus() -> Option<Vec<usize>> {
-    #[cfg(target_os = "linux")]
-    {
-        let mut mask = [0u64; 16];
-        unsafe extern "C" {
-            fn sched_getaffinity(pid: i32, size: usize, mask: *mut u64) -> i32;
+/// The online CPUs (Linux: `/sys/devices/system/cpu/online`, e.g. `0-3,6`); `None` where
+/// unknown. A worker may be pinned to any of them, also outside the daemon's own affinity.
+pub fn online_cpus() -> Option<Vec<usize>> {
+    let list = std::fs::read_to_string("/sys/devices/system/cpu/online").ok()?;
+    let mut cpus = Vec::new();
+    for part in list.trim().split(',') {
+        match part.split_once('-') {
+            Some((a, b)) => cpus.extend(a.parse::<usize>().ok()?..=b.parse::<usize>().ok()?),
+            None => cpus.push(part.parse().ok()?),
         }
-        // SAFETY: `mask` is a writable cpu_set_t-sized buffer that outlives the call.
-        let rc = unsafe { sched_getaffinity(0, std::mem::size_of_val(&mask), mask.as_mut_ptr()) };
-        if rc != 0 {
-            return None;
-        }
-        let cpus = (0..mask.len() * 64)
-            .filter(|&c| mask[c / 64] & (1 << (c % 64)) != 0)
-            .collect();
-        Some(cpus)
     }
-    #[cfg(not(target_os = "linux"))]
-    None
+    Some(cpus)
 }
 
 /// Pins the calling thread to `cpu` (Linux); logs and carries on if it cannot.
