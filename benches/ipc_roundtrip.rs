@@ -210,6 +210,7 @@ fn raw_server(name: &str, cpu: Option<usize>) {
         error_detail: 0,
         deadline_missed: 0,
         reserved: [0; 3],
+        look_at_angle: f64::NAN,
     };
     while !stop.load(std::sync::atomic::Ordering::Relaxed) {
         if let Some(active) = server.receive().unwrap() {

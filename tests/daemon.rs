@@ -15,7 +15,7 @@ use std::time::{Duration, Instant};
 
 use rangedik_client::protocol::{
     encode, ChainGoal, Change, ControlErrorKind, ControlRequest, ControlResponse, ErrorCode,
-    GoalUpdate, SolverChoice, Status, Task, MAX_CONTROL_BYTES,
+    GoalUpdate, SolverChoice, Status, Task, MAX_CONTROL_BYTES, PROTOCOL_VERSION,
 };
 use rangedik_client::{Client, Error, Session};
 
@@ -268,7 +268,7 @@ fn bad_inputs_get_clear_errors_and_others_keep_being_served() {
         ControlErrorKind::Malformed,
     );
     let open = |robot: &str, q0: Option<Vec<f64>>| ControlRequest::OpenSession {
-        protocol_version: 1,
+        protocol_version: PROTOCOL_VERSION,
         robot: robot.into(),
         q0,
     };
@@ -286,7 +286,7 @@ fn bad_inputs_get_clear_errors_and_others_keep_being_served() {
     );
     expect_error(
         &encode(&ControlRequest::OpenSession {
-            protocol_version: 42,
+            protocol_version: PROTOCOL_VERSION - 1, // an older client
             robot: "ur5".into(),
             q0: None,
         }),
@@ -346,6 +346,9 @@ fn reconfiguration_mid_stream_applies_between_ticks() {
             Change::Weight(Task::Rotation, 0.0),
             Change::Weight(Task::Manipulability, 0.0),
             Change::MaxIterations(50),
+            // Room to converge in a loaded debug build: a solve cut short at its start, the
+            // constant-velocity prediction, would keep the robot moving.
+            Change::BudgetMicros(50_000.0),
         ])
         .unwrap();
     // With only the smoothness tasks left the robot stops following and comes to rest.
@@ -551,21 +554,39 @@ fn telemetry_reports_answers_and_statuses() {
     let daemon = Daemon::start(&unique_prefix(), &[]);
     let client = Client::connect(&daemon.prefix).unwrap();
     let mut session = client.open_session("ur5", None).unwrap();
+    // The smallest budget, so some solves are cut short (status `budget`) and some answers may
+    // leave late (flagged); every seventh update is rejected (NaN).
+    session.configure(vec![Change::BudgetMicros(50.0)]).unwrap();
     let telemetry = session.telemetry().unwrap();
     let start = Instant::now();
-    let mut k = 0;
+    // What the client saw, answer by answer: its status and whether it was flagged late.
+    let mut seen: Vec<(u32, bool)> = Vec::new();
     let sample = loop {
-        session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
-        k += 1;
+        let mut goal = circle_goal(&session, seen.len() * 5);
+        if seen.len() % 7 == 6 {
+            goal.chains[0].position[0] = f64::NAN;
+        }
+        let answer = session.solve(&goal, TIMEOUT).unwrap();
+        assert_valid(&session, &answer);
+        seen.push((answer.status, answer.deadline_missed == 1));
+        // Answers are sequential, so a sample reporting n answers covers exactly the first n.
         if let Some(t) = telemetry.latest().unwrap() {
-            if t.answers >= 5 {
+            if t.answers >= 20 {
                 break t;
             }
         }
-        assert!(start.elapsed() < Duration::from_secs(20), "no telemetry");
+        assert!(start.elapsed() < Duration::from_secs(30), "no telemetry");
     };
+    let first = &seen[..sample.answers as usize];
     assert_eq!(sample.session, session.info().session);
-    assert_eq!(sample.status_counts.iter().sum::<u64>(), sample.answers);
+    let mut counts = [0u64; 5];
+    for (status, _) in first {
+        counts[*status as usize] += 1;
+    }
+    assert_eq!(sample.status_counts, counts, "status counts");
+    assert!(counts[Status::Rejected as usize] >= 2, "{counts:?}");
+    let misses = first.iter().filter(|(_, late)| *late).count() as u64;
+    assert_eq!(sample.deadline_misses, misses, "deadline misses");
     assert!(sample.latency_p50_ns > 0 && sample.latency_p50_ns <= sample.latency_p99_ns);
     assert!(sample.latency_p99_ns <= sample.latency_max_ns.max(1) + 100_000);
     assert!(
@@ -709,4 +730,33 @@ fn a_second_daemon_on_the_same_prefix_refuses_to_start() {
     let mut session = client.open_session("ur5", None).unwrap();
     let answer = session.solve(&circle_goal(&session, 1), TIMEOUT).unwrap();
     assert_valid(&session, &answer);
+}
+
+#[test]
+fn streaming_with_send_and_poll() {
+    let daemon = Daemon::start(&unique_prefix(), &[]);
+    let client = Client::connect(&daemon.prefix).unwrap();
+    let mut session = client.open_session("ur5", None).unwrap();
+    assert!(session.poll().unwrap().is_none(), "nothing in flight");
+    for k in 0..50 {
+        let sequence = session.send(&circle_goal(&session, k)).unwrap();
+        // One update in flight at a time.
+        assert!(matches!(
+            session.send(&circle_goal(&session, k)),
+            Err(Error::Busy)
+        ));
+        let start = Instant::now();
+        let answer = loop {
+            if let Some(a) = session.poll().unwrap() {
+                break a;
+            }
+            assert!(start.elapsed() < TIMEOUT, "no answer to update {sequence}");
+            std::thread::yield_now();
+        };
+        assert_eq!(answer.sequence, sequence);
+        assert_valid(&session, &answer);
+        assert_ne!(answer.status(), Some(Status::Rejected));
+        assert!(answer.look_at_angle.is_nan(), "no look-at target was set");
+        assert!(session.poll().unwrap().is_none(), "one answer per update");
+    }
 }

@@ -36,6 +36,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         ],
         [0.0, 0.0, 0.0, 0.0, 0.0, f64::INFINITY],
     );
+    let mut reached = false;
     for _ in 0..500 {
         let answer = session.solve(&goal, Duration::from_millis(100))?;
         println!(
@@ -48,10 +49,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             answer.deadline_missed == 1
         );
         if answer.pose_errors[0][..3].iter().all(|e| e.abs() < 1e-3) {
+            reached = true;
             break;
         }
         std::thread::sleep(Duration::from_millis(4));
     }
     session.close()?;
+    if !reached {
+        return Err("the tool did not reach the goal within 1 mm in 500 updates".into());
+    }
     Ok(())
 }

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// The protocol version; every hot-path message carries it.
-pub const PROTOCOL_VERSION: u32 = 1;
+pub const PROTOCOL_VERSION: u32 = 2;
 /// Joint slots in a message.
 pub const MAX_DOF: usize = 16;
 /// End-effector slots in a message.
@@ -241,6 +241,9 @@ pub struct Answer {
     pub deadline_missed: u8,
     /// Zero.
     pub reserved: [u8; 3],
+    /// The look-at angle at `q` (rad) between the camera's view axis and the direction to the
+    /// target; NaN when the update set no look-at target (or was rejected).
+    pub look_at_angle: f64,
 }
 
 impl Answer {
@@ -533,11 +536,18 @@ mod tests {
         assert_eq!(offset_of!(GoalUpdate, chains), 40);
         assert_eq!(offset_of!(GoalUpdate, look_at), 872);
         assert_eq!(offset_of!(GoalUpdate, joint_lower), 896);
-        assert_eq!(size_of::<Answer>(), 24 + 128 + 16 + 8 + 192 + 4 + 8 + 4);
+        assert_eq!(size_of::<Answer>(), 24 + 128 + 16 + 8 + 192 + 4 + 8 + 4 + 8);
         assert_eq!(offset_of!(Answer, q), 24);
         assert_eq!(offset_of!(Answer, dof), 152);
         assert_eq!(offset_of!(Answer, pose_errors), 176);
         assert_eq!(offset_of!(Answer, error), 372);
+        assert_eq!(offset_of!(Answer, look_at_angle), 384);
+        assert_eq!(size_of::<Telemetry>(), 8 + 8 + 8 + 8 + 40 + 24 + 72);
+        assert_eq!(offset_of!(Telemetry, session), 8);
+        assert_eq!(offset_of!(Telemetry, status_counts), 32);
+        assert_eq!(offset_of!(Telemetry, latency_p50_ns), 72);
+        assert_eq!(offset_of!(Telemetry, task_losses), 96);
+        assert_eq!(align_of::<Telemetry>(), 8);
         assert_eq!(align_of::<GoalUpdate>(), 8);
         assert_eq!(align_of::<Answer>(), 8);
     }
@@ -566,11 +576,11 @@ mod tests {
             [0.0, 0.0, 0.0, 0.1, 0.1, f64::INFINITY],
         );
         let bytes = bytes_of(&update);
-        // Header: version 1, flags 0, session 7, sequence 42, timestamp 1e6 ns, dof 6, mask 0.
+        // Header: version 2, flags 0, session 7, sequence 42, timestamp 1e6 ns, dof 6, mask 0.
         assert_eq!(
             &bytes[..40],
             &[
-                1, 0, 0, 0, 0, 0, 0, 0, 7, 0, 0, 0, 0, 0, 0, 0, 42, 0, 0, 0, 0, 0, 0, 0, 0x40,
+                2, 0, 0, 0, 0, 0, 0, 0, 7, 0, 0, 0, 0, 0, 0, 0, 42, 0, 0, 0, 0, 0, 0, 0, 0x40,
                 0x42, 0x0f, 0, 0, 0, 0, 0, 6, 0, 0, 0, 0, 0, 0, 0
             ]
         );
@@ -580,7 +590,7 @@ mod tests {
         // The whole message, pinned by hash: a change here is a protocol version bump.
         assert_eq!(
             fnv1a(&bytes),
-            0xc97a_f5b0_08d4_d19a,
+            0xfb89_8c4f_e965_bbe9,
             "GoalUpdate layout changed: bump PROTOCOL_VERSION"
         );
 
@@ -600,14 +610,16 @@ mod tests {
             error_detail: 0,
             deadline_missed: 0,
             reserved: [0; 3],
+            look_at_angle: 0.125,
         };
         answer.q[..6].copy_from_slice(&[0.0, -1.5, 1.5, -1.5, -1.5, 0.0]);
         let bytes = bytes_of(&answer);
-        assert_eq!(&bytes[..8], &[1, 0, 0, 0, 2, 0, 0, 0]);
+        assert_eq!(&bytes[..8], &[2, 0, 0, 0, 2, 0, 0, 0]);
         assert_eq!(&bytes[152..160], &[6, 0, 0, 0, 3, 0, 0, 0]);
+        assert_eq!(&bytes[384..392], &0.125f64.to_le_bytes());
         assert_eq!(
             fnv1a(&bytes),
-            0x003e_6a68_b179_a38e,
+            0x158e_99ac_71ad_1200,
             "Answer layout changed: bump PROTOCOL_VERSION"
         );
     }

@@ -623,6 +623,17 @@ impl Objective {
         }
     }
 
+    /// The look-at angle at the configuration of the last evaluation, if a camera and a target
+    /// are set.
+    pub fn current_look_at_angle(&self) -> Option<f64> {
+        match (&self.camera, &self.goals.look_at) {
+            (Some(camera), Some(target)) => {
+                Some(look_at_angle(&self.kin, &self.model, camera, target, None))
+            }
+            _ => None,
+        }
+    }
+
     /// The camera, if any.
     pub fn camera(&self) -> Option<&Camera> {
         self.camera.as_ref()

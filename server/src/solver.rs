@@ -178,6 +178,8 @@ pub struct Answer {
     /// Per chain: bit `i` set when DoF `i`'s goal holds (within 1e-9 for ranges; 1 mm / 10 mrad
     /// for exact goals).
     pub goals_held: [u8; MAX_CHAINS],
+    /// The look-at angle at `q` (rad), when a camera and a target are set.
+    pub look_at_angle: Option<f64>,
 }
 
 impl Answer {
@@ -446,6 +448,7 @@ impl MotionGenerator {
 
         self.history = [u, self.history[0], self.history[1]];
         let (pose_errors, goals_held) = self.pose_report();
+        let look_at_angle = self.objective.current_look_at_angle();
         Ok(Answer {
             q: u,
             dof: n,
@@ -456,6 +459,7 @@ impl MotionGenerator {
             solve_time: start.elapsed(),
             pose_errors,
             goals_held,
+            look_at_angle,
         })
     }
 
@@ -661,6 +665,7 @@ impl MotionGenerator {
             solve_time: Duration::ZERO,
             pose_errors: [[f64::NAN; 6]; MAX_CHAINS],
             goals_held: [0; MAX_CHAINS],
+            look_at_angle: None,
         }
     }
 

@@ -134,5 +134,6 @@ pub fn answer_to_wire(
         error_detail,
         deadline_missed: 0,
         reserved: [0; 3],
+        look_at_angle: a.look_at_angle.unwrap_or(f64::NAN),
     }
 }
