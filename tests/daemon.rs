@@ -244,9 +244,15 @@ fn bad_inputs_get_clear_errors_and_others_keep_being_served() {
     let mut g = circle_goal(&session, 2);
     g.sequence = 1000;
     g.timestamp_ns = 1;
+    let previous = session.solve(&circle_goal(&session, 2), TIMEOUT).unwrap();
     session.send_raw(&g).unwrap();
     let answer = session.wait(TIMEOUT).unwrap();
     assert_eq!(answer.error(), Some(ErrorCode::BadTimeStep));
+    assert_eq!(
+        answer.joints(),
+        previous.joints(),
+        "a rejected update moved the robot"
+    );
 
     // Control messages: malformed, oversize, trailing bytes, unknown robot, bad q0, unknown session.
     let expect_error = |bytes: &[u8], kind: ControlErrorKind| {
@@ -367,12 +373,35 @@ fn reconfiguration_mid_stream_applies_between_ticks() {
         moved < 0.05,
         "robot kept tracking after its pose weights were set to 0 (moved {moved} rad)"
     );
-    // And back.
     assert!(
         last.pose_errors[0][..3].iter().any(|e| e.abs() > 0.005),
         "still tracking: {:?}",
         last.pose_errors[0]
     );
+    // A refused request changes nothing, not even its valid part: the pose weights stay 0.
+    let err = session
+        .configure(vec![
+            Change::Weight(Task::Position, 50.0),
+            Change::Weight(Task::Rotation, 10.0),
+            Change::Weight(Task::Jerk, f64::NAN),
+        ])
+        .unwrap_err();
+    assert!(matches!(err, Error::Refused { .. }), "{err}");
+    let before = last;
+    for k in 80..100 {
+        last = session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
+    }
+    let moved: f64 = before
+        .joints()
+        .iter()
+        .zip(last.joints())
+        .map(|(a, b)| (a - b).abs())
+        .sum();
+    assert!(
+        moved < 0.05,
+        "a refused change took effect (moved {moved} rad)"
+    );
+    // And back.
     session
         .configure(vec![
             Change::Weight(Task::Position, 50.0),

@@ -8,7 +8,8 @@
 //!
 //! The worker runs in-process (the same `daemon::session::run` the daemon uses) on a thread whose
 //! allocations a counting global allocator records while the test switches counting on, after a
-//! warm-up; a real SDK client streams to it over iceoryx2.
+//! warm-up; a client port streams to it over iceoryx2, busy-polling (spin mode) and signalling
+//! each update on the session's event (block mode: the worker waits on the event every tick).
 
 mod common;
 
@@ -58,6 +59,17 @@ static GLOBAL: Recording = Recording(record);
 
 #[test]
 fn a_session_tick_allocates_nothing_of_ours() {
+    // Busy-polling, and blocking on the session's event between updates (hybrid mode is the two
+    // alternating).
+    for wait in [WaitStrategy::Spin, WaitStrategy::Block] {
+        for counter in [&COUNT, &WRONG_SIZE, &IPC_ARCS, &IPC_RCS, &LAST_WRONG] {
+            counter.store(0, Ordering::Relaxed);
+        }
+        session_ticks_allocate_nothing_of_ours(wait);
+    }
+}
+
+fn session_ticks_allocate_nothing_of_ours(wait: WaitStrategy) {
     let robot = Robot::load(
         &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/robots/sawyer.toml"),
     )
@@ -71,7 +83,7 @@ fn a_session_tick_allocates_nothing_of_ours() {
     let r = pose.rotation.as_ref();
     let q0 = [r.i, r.j, r.k, r.w];
     EXPECTED.store(n * 8, Ordering::Relaxed);
-    let prefix = format!("rdk_alloc_{}", std::process::id());
+    let prefix = format!("rdk_alloc_{}_{wait:?}", std::process::id());
     let service = format!("{prefix}/session/1");
     let spec = SessionSpec {
         id: 1,
@@ -80,7 +92,7 @@ fn a_session_tick_allocates_nothing_of_ours() {
         q0: robot.q0.clone(),
         robot,
         budget_us: 100_000.0,
-        wait: WaitStrategy::Spin,
+        wait,
         spin_us: 0.0,
         echo: false,
     };
@@ -112,6 +124,16 @@ fn a_session_tick_allocates_nothing_of_ours() {
         .client_builder()
         .create()
         .unwrap();
+    // As the SDK does in hybrid and block mode: signal each update on the session's event.
+    let wake = (wait != WaitStrategy::Spin).then(|| {
+        node.service_builder(&name)
+            .event()
+            .open()
+            .unwrap()
+            .notifier_builder()
+            .create()
+            .unwrap()
+    });
     let mut solves = 0u64;
     let mut tick = |k: usize| {
         let theta = 0.01 * k as f64;
@@ -128,6 +150,9 @@ fn a_session_tick_allocates_nothing_of_ours() {
             [0.0, 0.02, 0.0, 0.2, 0.2, f64::INFINITY],
         );
         let pending = port.send_copy(goal).unwrap();
+        if let Some(wake) = &wake {
+            wake.notify().unwrap();
+        }
         loop {
             if let Some(answer) = pending.receive().unwrap() {
                 assert_eq!(answer.sequence, k as u64);
@@ -158,7 +183,7 @@ fn a_session_tick_allocates_nothing_of_ours() {
     assert_eq!(
         wrong,
         0,
-        "the worker made {wrong} allocations that are not iceoryx2's (last: {} bytes)",
+        "{wait:?}: the worker made {wrong} allocations that are not iceoryx2's (last: {} bytes)",
         LAST_WRONG.load(Ordering::Relaxed)
     );
     let (arcs, rcs) = (
