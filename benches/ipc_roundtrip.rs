@@ -214,8 +214,11 @@ fn raw_server(name: &str, cpu: Option<usize>) {
     };
     while !stop.load(std::sync::atomic::Ordering::Relaxed) {
         if let Some(active) = server.receive().unwrap() {
+            // Read the whole request, as a server that uses it must (its cache lines cross
+            // cores), and answer with a full copy.
+            let request = std::hint::black_box(*active.payload());
             let mut a = answer;
-            a.sequence = active.payload().sequence;
+            a.sequence = request.sequence;
             active.send_copy(a).unwrap();
         } else {
             std::hint::spin_loop();
@@ -267,7 +270,8 @@ fn raw_ping_pong(seconds: f64, server_cpu: Option<usize>) -> Vec<f64> {
         let sent = Instant::now();
         let pending = client.send_copy(update).unwrap();
         loop {
-            if pending.receive().unwrap().is_some() {
+            if let Some(response) = pending.receive().unwrap() {
+                std::hint::black_box(*response.payload());
                 break;
             }
             std::hint::spin_loop();
@@ -345,8 +349,9 @@ const TARGET_P99_US: f64 = 5.0;
 const TARGET_RATIO: f64 = 1.5;
 
 fn main() {
-    // `[SECONDS] [--rounds N]`; cargo bench also passes `--bench`.
-    let (mut seconds, mut rounds) = (10.0f64, 1usize);
+    // `[SECONDS] [--rounds N] [--only TEXT]` (runs whose label contains TEXT); cargo bench
+    // also passes `--bench`.
+    let (mut seconds, mut rounds, mut only) = (10.0f64, 1usize, None::<String>);
     let mut args = std::env::args().skip(1);
     if std::env::args().nth(1).as_deref() == Some("--raw-server") {
         let name = std::env::args().nth(2).expect("--raw-server NAME [CPU]");
@@ -359,6 +364,8 @@ fn main() {
                 .next()
                 .and_then(|n| n.parse().ok())
                 .expect("--rounds N");
+        } else if arg == "--only" {
+            only = Some(args.next().expect("--only TEXT"));
         } else if !arg.starts_with('-') {
             seconds = arg.parse().expect("SECONDS");
         }
@@ -376,7 +383,7 @@ fn main() {
     let mut results: Vec<Outcome> = RUNS.iter().map(|_| Outcome::default()).collect();
     for round in 0..rounds {
         for (run, out) in RUNS.iter().zip(&mut results) {
-            if run.pinned && !can_pin {
+            if (run.pinned && !can_pin) || only.as_ref().is_some_and(|t| !run.label.contains(t)) {
                 continue;
             }
             set_affinity(if run.pinned { &[0] } else { &all_cpus });
