@@ -11,7 +11,7 @@
 //! `--rounds N` the whole set repeats N times, interleaved, and a summary gives the median and
 //! range over rounds and how often the target held.
 //!
-//! Run: `cargo bench -p rangedik --bench ipc_roundtrip [-- SECONDS] [--rounds N]` (default 10 s
+//! Run: `cargo bench -p rangedik --bench ipc_roundtrip [-- SECONDS] [--rounds N] [--only TEXT]` (default 10 s
 //! per run, 1 round).
 
 #[path = "../client-sdk/examples/common/mod.rs"]
