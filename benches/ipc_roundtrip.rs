@@ -11,8 +11,8 @@
 //! `--rounds N` the whole set repeats N times, interleaved, and a summary gives the median and
 //! range over rounds and how often the target held.
 //!
-//! Run: `cargo bench -p rangedik --bench ipc_roundtrip [-- SECONDS] [--rounds N] [--only TEXT]` (default 10 s
-//! per run, 1 round).
+//! Run: `cargo bench -p rangedik --bench ipc_roundtrip [-- SECONDS] [--rounds N] [--only TEXT]`
+//! (default 10 s per run, 1 round; `--only` keeps the runs whose label contains TEXT).
 
 #[path = "../client-sdk/examples/common/mod.rs"]
 mod circle;
