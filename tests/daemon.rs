@@ -14,8 +14,8 @@ use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{Duration, Instant};
 
 use rangedik_client::protocol::{
-    encode, ChainGoal, Change, ControlErrorKind, ControlRequest, ControlResponse, ErrorCode,
-    GoalUpdate, SolverChoice, Status, Task, MAX_CONTROL_BYTES, PROTOCOL_VERSION,
+    encode, Answer, ChainGoal, Change, ControlErrorKind, ControlRequest, ControlResponse,
+    ErrorCode, GoalUpdate, SolverChoice, Status, Task, MAX_CONTROL_BYTES, PROTOCOL_VERSION,
 };
 use rangedik_client::{Client, Error, Session};
 
@@ -106,7 +106,7 @@ fn circle_goal(session: &Session, k: usize) -> GoalUpdate {
     circle::ur5_circle_goal(session, 0.02 * k as f64)
 }
 
-fn assert_valid(session: &Session, answer: &rangedik_client::protocol::Answer) {
+fn assert_valid(session: &Session, answer: &Answer) {
     let robot = &session.info().robot;
     assert_eq!(answer.dof as usize, robot.joints.len());
     for (i, q) in answer.joints().iter().enumerate() {
@@ -338,6 +338,15 @@ fn bad_inputs_get_clear_errors_and_others_keep_being_served() {
     good.join().unwrap();
 }
 
+/// The summed absolute joint difference between two answers (rad).
+fn joint_distance(a: &Answer, b: &Answer) -> f64 {
+    a.joints()
+        .iter()
+        .zip(b.joints())
+        .map(|(x, y)| (x - y).abs())
+        .sum()
+}
+
 #[test]
 fn reconfiguration_mid_stream_applies_between_ticks() {
     let daemon = Daemon::start(&unique_prefix(), &[]);
@@ -363,12 +372,7 @@ fn reconfiguration_mid_stream_applies_between_ticks() {
     for k in 61..80 {
         last = session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
     }
-    let moved: f64 = first
-        .joints()
-        .iter()
-        .zip(last.joints())
-        .map(|(a, b)| (a - b).abs())
-        .sum();
+    let moved = joint_distance(&first, &last);
     assert!(
         moved < 0.05,
         "robot kept tracking after its pose weights were set to 0 (moved {moved} rad)"
@@ -391,12 +395,7 @@ fn reconfiguration_mid_stream_applies_between_ticks() {
     for k in 80..100 {
         last = session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
     }
-    let moved: f64 = before
-        .joints()
-        .iter()
-        .zip(last.joints())
-        .map(|(a, b)| (a - b).abs())
-        .sum();
+    let moved = joint_distance(&before, &last);
     assert!(
         moved < 0.05,
         "a refused change took effect (moved {moved} rad)"
