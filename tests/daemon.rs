@@ -788,3 +788,39 @@ fn streaming_with_send_and_poll() {
         assert!(session.poll().unwrap().is_none(), "one answer per update");
     }
 }
+
+#[test]
+fn shutdown_answers_or_drops_what_is_in_flight() {
+    let prefix = unique_prefix();
+    let mut daemon = Daemon::start(&prefix, &[]);
+    let (started_tx, started_rx) = std::sync::mpsc::channel();
+    let streamer = std::thread::spawn(move || {
+        let client = Client::connect(&prefix).unwrap();
+        let mut session = client.open_session("ur5", None).unwrap();
+        let mut answered = 0usize;
+        for k in 0.. {
+            let result = session.solve(&circle_goal(&session, k), TIMEOUT);
+            match result {
+                Ok(answer) => {
+                    // Whatever is answered during shutdown is a real answer.
+                    assert_valid(&session, &answer);
+                    answered += 1;
+                    if answered == 20 {
+                        started_tx.send(()).unwrap();
+                    }
+                }
+                // The daemon went away: the SDK says so instead of hanging.
+                Err(Error::NotServing(_) | Error::Timeout(_) | Error::Ipc(_)) => break,
+                Err(e) => panic!("unexpected error while the daemon stops: {e}"),
+            }
+        }
+        std::mem::forget(session); // its daemon is gone: nothing to close
+        answered
+    });
+    started_rx.recv_timeout(Duration::from_secs(20)).unwrap();
+    daemon.signal("-TERM");
+    let status = daemon.wait_exit(Duration::from_secs(10));
+    assert!(status.success(), "daemon exited with {status}");
+    let answered = streamer.join().unwrap();
+    assert!(answered >= 20);
+}
