@@ -274,6 +274,10 @@ fn raw_ping_pong(seconds: f64, server_cpu: Option<usize>) -> Vec<f64> {
                 std::hint::black_box(*response.payload());
                 break;
             }
+            assert!(
+                sent.elapsed() < Duration::from_secs(1),
+                "the raw server stopped answering"
+            );
             std::hint::spin_loop();
         }
         rt.push(sent.elapsed().as_secs_f64() * 1e6);

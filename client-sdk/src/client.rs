@@ -49,7 +49,8 @@ pub enum Error {
 ///
 /// When none of those files exists this loads the defaults without iceoryx2's "No config file
 /// was loaded" warning (for rangedik the defaults are the normal case); when one exists iceoryx2
-/// loads it as usual and reports any problem with it. The daemon and its clients must use the same
+/// loads it as usual and reports any problem with it. (The user file is looked for under
+/// `$HOME`; iceoryx2 itself uses the home directory of the passwd entry.) The daemon and its clients must use the same
 /// config (install one as `/etc/iceoryx2/iceoryx2.toml` to change it for both). [`Client::connect`]
 /// calls this; the quiet load lowers iceoryx2's log level to errors for the moment it takes, so
 /// call it early if other threads of the process use iceoryx2 at the same time.
@@ -64,7 +65,12 @@ pub fn load_ipc_config() -> &'static iceoryx2::config::Config {
         if let Some(home) = std::env::var_os("HOME") {
             candidates.push(std::path::Path::new(&home).join(".config/iceoryx2/iceoryx2.toml"));
         }
-        if candidates.iter().any(|p| p.exists()) {
+        // Anything but "not found" (a file, or one we may not read) is left to iceoryx2 to
+        // load or report.
+        let absent = |p: &std::path::PathBuf| {
+            matches!(std::fs::metadata(p), Err(e) if e.kind() == std::io::ErrorKind::NotFound)
+        };
+        if !candidates.iter().all(absent) {
             return;
         }
         let level = iceoryx2_log::get_log_level();
@@ -84,6 +90,12 @@ pub fn load_ipc_config() -> &'static iceoryx2::config::Config {
     Config::global_config()
 }
 
+/// A notifier on the event service `name`, if it exists.
+fn open_notifier(node: &Node<ipc::Service>, name: &ServiceName) -> Option<Notifier<ipc::Service>> {
+    let events = node.service_builder(name).event().open().ok()?;
+    events.notifier_builder().create().ok()
+}
+
 fn ipc(e: impl std::fmt::Display) -> Error {
     Error::Ipc(e.to_string())
 }
@@ -96,8 +108,10 @@ type Pending = PendingResponse<ipc::Service, GoalUpdate, (), Answer, ()>;
 pub struct Client {
     node: Node<ipc::Service>,
     control: ControlPort,
-    /// Wakes the daemon's control thread for each request (it blocks between requests).
-    control_wake: Option<Notifier<ipc::Service>>,
+    /// Wakes the daemon's control thread for each request (it blocks between requests);
+    /// opened again on the next request while missing.
+    control_wake: std::cell::RefCell<Option<Notifier<ipc::Service>>>,
+    control_name: ServiceName,
     prefix: String,
     timeout: Duration,
 }
@@ -126,17 +140,12 @@ impl Client {
             .allocation_strategy(AllocationStrategy::PowerOfTwo)
             .create()
             .map_err(ipc)?;
-        // A daemon that predates the wake-up event still answers within its polling period.
-        let control_wake = node
-            .service_builder(&service_name)
-            .event()
-            .open()
-            .ok()
-            .and_then(|events| events.notifier_builder().create().ok());
+        let control_wake = std::cell::RefCell::new(open_notifier(&node, &service_name));
         Ok(Self {
             node,
             control,
             control_wake,
+            control_name: service_name,
             prefix: prefix.to_owned(),
             timeout: Duration::from_secs(5),
         })
@@ -160,10 +169,15 @@ impl Client {
         if pending.number_of_server_connections() == 0 {
             return Err(Error::NotServing(format!("{}/control", self.prefix)));
         }
-        if let Some(wake) = &self.control_wake {
-            // Best effort: the daemon also looks for requests periodically.
+        // Best effort: without the wake-up the daemon still sees the request within 100 ms.
+        let mut wake = self.control_wake.borrow_mut();
+        if wake.is_none() {
+            *wake = open_notifier(&self.node, &self.control_name);
+        }
+        if let Some(wake) = wake.as_ref() {
             let _ = wake.notify();
         }
+        drop(wake);
         let start = Instant::now();
         loop {
             if let Some(r) = pending.receive().map_err(ipc)? {

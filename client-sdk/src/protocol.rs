@@ -209,7 +209,7 @@ impl ErrorCode {
 /// The answer to a [`GoalUpdate`].
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rangedik::Answer.v1")]
+#[type_name("rangedik::Answer.v2")]
 pub struct Answer {
     /// [`PROTOCOL_VERSION`].
     pub protocol_version: u32,

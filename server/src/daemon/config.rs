@@ -267,7 +267,7 @@ mod tests {
             ("wait = \"sometimes\"", "`wait` = \"sometimes\""),
             ("service_prefix = \"has space\"", "`service_prefix`"),
             ("max_sessions = 0", "`max_sessions` = 0"),
-            ("cpus = [1000]", "`cpus` = 1000"),
+            ("cpus = [5000]", "`cpus` = 5000"),
             ("log_level = \"info,[\"", "`log_level` = \"info,[\""),
             ("colour = 1", "unknown field `colour`"),
             ("[[robot]]\nconfig = \"robots/nope.toml\"", "nope.toml"),

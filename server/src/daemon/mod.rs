@@ -116,13 +116,16 @@ impl Daemon {
             .map_err(|e| DaemonError::Ipc(format!("service name {name}: {e:?}")))?;
         // A daemon killed with SIGKILL left its ports behind: remove them before claiming the
         // control service, which has room for one server so a second daemon cannot join in.
-        let cleaned = node.try_cleanup_dead_nodes();
-        if cleaned.cleanups > 0 {
-            info!(
-                cleanups = cleaned.cleanups,
-                "removed the resources of dead processes"
-            );
-        }
+        let cleanup = |timeout| {
+            let cleaned = node.blocking_cleanup_dead_nodes(timeout);
+            if cleaned.cleanups > 0 {
+                info!(
+                    cleanups = cleaned.cleanups,
+                    "removed the resources of dead processes"
+                );
+            }
+        };
+        cleanup(Duration::from_millis(500));
         let control = node
             .service_builder(&name)
             .request_response::<[u8], [u8]>()
@@ -131,17 +134,30 @@ impl Daemon {
             .max_nodes(64)
             .open_or_create()
             .map_err(|e| DaemonError::Ipc(format!("control service: {e}")))?;
-        let server = control
-            .server_builder()
-            .initial_max_slice_len(4096)
-            .allocation_strategy(AllocationStrategy::PowerOfTwo)
-            .create()
-            .map_err(|e| match e {
-                ServerCreateError::ExceedsMaxSupportedServers => {
-                    DaemonError::AlreadyServing(self.config.service_prefix.clone())
-                }
-                e => DaemonError::Ipc(format!("control server: {e}")),
-            })?;
+        let create_server = || {
+            control
+                .server_builder()
+                .initial_max_slice_len(4096)
+                .allocation_strategy(AllocationStrategy::PowerOfTwo)
+                .create()
+        };
+        let server = match create_server() {
+            // A dead daemon's slot another process was still cleaning: wait for it once more.
+            Err(ServerCreateError::ExceedsMaxSupportedServers) => {
+                cleanup(Duration::from_secs(2));
+                create_server()
+            }
+            other => other,
+        };
+        let already = || DaemonError::AlreadyServing(self.config.service_prefix.clone());
+        let server = server.map_err(|e| match e {
+            ServerCreateError::ExceedsMaxSupportedServers => already(),
+            e => DaemonError::Ipc(format!("control server: {e}")),
+        })?;
+        // A control service created by an older daemon may have room for more servers.
+        if control.dynamic_config().number_of_servers() > 1 {
+            return Err(already());
+        }
         // Clients signal each control request on this event, so the control thread can block
         // between requests instead of polling on the cores the session workers spin on.
         let wake = node
@@ -417,13 +433,17 @@ impl Daemon {
             budget_us,
             applied,
         };
-        if let Err((kind, message)) = apply(session, s, command) {
-            return error(kind, message);
+        let applied = apply(session, s, command);
+        if !matches!(&applied, Err((ControlErrorKind::UnknownSession, _))) {
+            // Handed over: the worker applies it, now or (after a timeout) when it resumes.
+            s.tasks = tasks;
+            s.solver = solver;
+            s.budget_us = budget_us;
         }
-        s.tasks = tasks;
-        s.solver = solver;
-        s.budget_us = budget_us;
-        ControlResponse::Done
+        match applied {
+            Ok(()) => ControlResponse::Done,
+            Err((kind, message)) => error(kind, message),
+        }
     }
 }
 
@@ -472,7 +492,10 @@ fn apply(
         Err(mpsc::RecvTimeoutError::Disconnected) => Err(closed()),
         Err(mpsc::RecvTimeoutError::Timeout) => Err((
             ControlErrorKind::Internal,
-            format!("session {id} did not apply the change within {APPLY_TIMEOUT:?}"),
+            format!(
+                "session {id} did not apply the change within {APPLY_TIMEOUT:?}; \
+                 it stays queued and is applied when the worker resumes"
+            ),
         )),
     }
 }

@@ -250,6 +250,7 @@ pub fn run(
             Err(e) => {
                 warn!(session = spec.id, error = %e, "receive failed");
                 std::thread::sleep(Duration::from_millis(1));
+                idle_polls = 0; // keep seeing shutdown and commands
                 continue;
             }
         };
@@ -284,31 +285,31 @@ pub fn run(
             };
         }
         last_arrival = Some(received);
-        // Read in place in shared memory (not copied out: 1.3 kB).
+        // Read in place in shared memory (not copied out: 1.3 kB); the scalars used more than
+        // once are read once, so a client rewriting its sent sample cannot make them disagree.
         let update = active.payload();
+        let (sequence, timestamp) = (update.sequence, update.timestamp_ns);
         let mut answer = match goals_from_wire(update, spec.id, generator.dof()) {
             Ok(_) if spec.echo => {
                 let mut a = generator.rejected();
                 a.status = crate::solver::Status::Converged;
-                answer_to_wire(spec.id, update.sequence, &a, None)
+                answer_to_wire(spec.id, sequence, &a, None)
             }
-            Err(r) => answer_to_wire(spec.id, update.sequence, &generator.rejected(), Some(r)),
+            Err(r) => answer_to_wire(spec.id, sequence, &generator.rejected(), Some(r)),
             Ok(goals) => {
-                let dt = if update.timestamp_ns == 0 || last_timestamp == 0 {
+                let dt = if timestamp == 0 || last_timestamp == 0 {
                     Ok(nominal_dt)
-                } else if update.timestamp_ns > last_timestamp {
-                    Ok((update.timestamp_ns - last_timestamp) as f64 * 1e-9)
+                } else if timestamp > last_timestamp {
+                    Ok((timestamp - last_timestamp) as f64 * 1e-9)
                 } else {
                     Err((ErrorCode::BadTimeStep, 0))
                 };
                 match dt.and_then(|dt| generator.step(&goals, dt).map_err(|e| rejection(&e))) {
                     Ok(a) => {
-                        last_timestamp = update.timestamp_ns;
-                        answer_to_wire(spec.id, update.sequence, &a, None)
+                        last_timestamp = timestamp;
+                        answer_to_wire(spec.id, sequence, &a, None)
                     }
-                    Err(r) => {
-                        answer_to_wire(spec.id, update.sequence, &generator.rejected(), Some(r))
-                    }
+                    Err(r) => answer_to_wire(spec.id, sequence, &generator.rejected(), Some(r)),
                 }
             }
         };
