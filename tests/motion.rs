@@ -287,3 +287,58 @@ fn a_budget_shorter_than_one_evaluation_still_makes_progress() {
         );
     }
 }
+
+#[test]
+fn a_starved_solver_slows_down_rather_than_drifting() {
+    const BUDGET_US: f64 = 700.0;
+    // The camera demo on a starved solver (in a debug build 700 µs holds one or two
+    // evaluations): the target stays in view and no joint leaves its limits. Written after a
+    // debug daemon lost the target (the camera 1.6 rad off, joints at ±2π) in 5 of 12 runs of
+    // the `camera_look_at` example, and 0 of 16 once a cut-short answer may no longer be worse
+    // than staying put. In process this test did not reproduce that failure; the example, run
+    // by CI against a debug daemon, is what catches it.
+    for method in [SolverMethod::Newton, SolverMethod::Panoc] {
+        let mut robot = robot("ur5");
+        robot.solver.time_budget_us = BUDGET_US;
+        robot.solver.method = method;
+        robot.tasks.look_at_cone = 0.2;
+        let start = start_pose(&robot);
+        let p = start.translation.vector;
+        let q = start.rotation.as_ref();
+        let inf = f64::INFINITY;
+        let pose = PoseGoal::with_tolerances(
+            0,
+            [p.x, p.y, p.z],
+            [q.i, q.j, q.k, q.w],
+            [0.1, 0.1, 0.1, inf, inf, inf],
+        )
+        .unwrap();
+        let mut generator = MotionGenerator::new(&robot);
+        let mut rng = Rng(7);
+        let mut worst = 0.0f64;
+        for k in 0..300 {
+            let t = k as f64 / 100.0;
+            let mut goals = Goals::pose(pose);
+            goals.look_at = Some(nalgebra::Point3::new(
+                0.55 + 0.05 * (1.3 * t).sin(),
+                0.1 + 0.2 * (0.8 * t).sin(),
+                0.05,
+            ));
+            let a = generator
+                .step(&goals, 0.010 + 0.002 * rng.next_f64())
+                .unwrap();
+            assert_within_limits(&robot, a.joints(), "starved");
+            if k % 10 == 0 {
+                // As the daemon's telemetry does every 100 ms.
+                let _ = generator.task_losses();
+            }
+            if k >= 100 {
+                worst = worst.max(a.look_at_angle.unwrap());
+            }
+        }
+        assert!(
+            worst < 0.2,
+            "{method:?}: the target left the 0.2 rad cone (worst {worst} rad)"
+        );
+    }
+}

@@ -444,7 +444,22 @@ impl MotionGenerator {
         for ((x, &l), &h) in u[..n].iter_mut().zip(&self.lower).zip(&self.upper) {
             *x = x.clamp(l, h);
         }
-        let loss = self.objective.eval(&u[..n], None);
+        let mut loss = self.objective.eval(&u[..n], None);
+        if status == Status::TimeBudget {
+            // Cut short, the answer is the best trial found from the start point; if that is
+            // worse than staying where the robot is, stay. Without this a starved solver (one or
+            // two evaluations a tick) returns little more than the constant-velocity prediction,
+            // and the robot keeps its speed until it meets its joint limits.
+            let q1 = self.history[0];
+            let stay = self.objective.eval(&q1[..n], None);
+            if stay < loss {
+                u = q1;
+                loss = stay;
+            } else {
+                // Leave the kinematics at `u` for the report below.
+                loss = self.objective.eval(&u[..n], None);
+            }
+        }
 
         self.history = [u, self.history[0], self.history[1]];
         let (pose_errors, goals_held) = self.pose_report();
