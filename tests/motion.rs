@@ -290,26 +290,28 @@ fn a_budget_shorter_than_one_evaluation_still_makes_progress() {
 
 #[test]
 fn a_starved_solver_slows_down_rather_than_drifting() {
-    const BUDGET_US: f64 = 700.0;
-    // The camera demo on a starved solver (in a debug build 700 µs holds one or two
-    // evaluations): the target stays in view and no joint leaves its limits. Written after a
-    // debug daemon lost the target (the camera 1.6 rad off, joints at ±2π) in 5 of 12 runs of
-    // the `camera_look_at` example, and 0 of 16 once a cut-short answer may no longer be worse
-    // than staying put. In process this test did not reproduce that failure; the example, run
-    // by CI against a debug daemon, is what catches it.
+    // The camera demo (`camera_look_at`: the same goal, target and time steps) on a starved
+    // solver: a 1 µs budget cuts every tick after its first improving trial. The target must
+    // stay in view and no joint leave its limits. Before a cut-short answer was bounded by
+    // staying put, little more than the constant-velocity prediction came back each tick and
+    // the robot kept its speed to its joint limits: this test saw the camera 1.48 rad off its
+    // target (a debug daemon, in 5 of 12 runs of the example, up to 2.7 rad).
+    const BUDGET_US: f64 = 1.0;
     for method in [SolverMethod::Newton, SolverMethod::Panoc] {
         let mut robot = robot("ur5");
         robot.solver.time_budget_us = BUDGET_US;
         robot.solver.method = method;
         robot.tasks.look_at_cone = 0.2;
-        let start = start_pose(&robot);
-        let p = start.translation.vector;
-        let q = start.rotation.as_ref();
         let inf = f64::INFINITY;
         let pose = PoseGoal::with_tolerances(
             0,
-            [p.x, p.y, p.z],
-            [q.i, q.j, q.k, q.w],
+            [0.4869, 0.10915, 0.431859],
+            [
+                -std::f64::consts::FRAC_1_SQRT_2,
+                std::f64::consts::FRAC_1_SQRT_2,
+                0.0,
+                0.0,
+            ],
             [0.1, 0.1, 0.1, inf, inf, inf],
         )
         .unwrap();
@@ -324,9 +326,13 @@ fn a_starved_solver_slows_down_rather_than_drifting() {
                 0.1 + 0.2 * (0.8 * t).sin(),
                 0.05,
             ));
-            let a = generator
-                .step(&goals, 0.010 + 0.002 * rng.next_f64())
-                .unwrap();
+            // The daemon's first update uses the nominal step, then the client's own clock.
+            let dt = if k == 0 {
+                1.0 / 30.0
+            } else {
+                0.010 + 0.002 * rng.next_f64()
+            };
+            let a = generator.step(&goals, dt).unwrap();
             assert_within_limits(&robot, a.joints(), "starved");
             if k % 10 == 0 {
                 // As the daemon's telemetry does every 100 ms.
