@@ -448,8 +448,11 @@ impl MotionGenerator {
         if status == Status::TimeBudget {
             // Cut short, the answer is the best trial found from the start point; if that is
             // worse than staying where the robot is, stay. Without this a starved solver (one or
-            // two evaluations a tick) returns little more than the constant-velocity prediction,
-            // and the robot keeps its speed until it meets its joint limits.
+            // two evaluations a tick) whose prediction crosses a steep Swamp wall (a position
+            // box, n = 20) returns one improving trial from beyond it — still far worse than
+            // staying put — and the velocity that step adds carries the next prediction further
+            // out: the robot runs to its joint limits (`a_starved_solver_slows_down_rather_than_
+            // drifting` in tests/motion.rs).
             let q1 = self.history[0];
             let stay = self.objective.eval(&q1[..n], None);
             if stay < loss {
