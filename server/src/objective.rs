@@ -615,12 +615,7 @@ impl Objective {
     pub fn look_at_angle(&mut self, q: &[f64]) -> Option<f64> {
         self.kin.update(&self.model, q);
         self.memo = Memo::Empty;
-        match (&self.camera, &self.goals.look_at) {
-            (Some(camera), Some(target)) => {
-                Some(look_at_angle(&self.kin, &self.model, camera, target, None))
-            }
-            _ => None,
-        }
+        self.current_look_at_angle()
     }
 
     /// The look-at angle at the configuration of the last evaluation, if a camera and a target

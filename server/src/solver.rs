@@ -444,24 +444,20 @@ impl MotionGenerator {
         for ((x, &l), &h) in u[..n].iter_mut().zip(&self.lower).zip(&self.upper) {
             *x = x.clamp(l, h);
         }
+        // Cut short, the answer is the best trial found from the start point; if that is worse
+        // than staying where the robot is, stay. Without this a starved solver (one or two
+        // evaluations a tick) whose prediction crosses a steep Swamp wall (a position box,
+        // n = 20) returns one improving trial from beyond it — still far worse than staying put
+        // — and the velocity that step adds carries the next prediction further out: the robot
+        // runs to its joint limits (`a_starved_solver_slows_down_rather_than_drifting` in
+        // tests/motion.rs). `q₁` is evaluated first so that the kinematics end at the answer.
+        let q1 = self.history[0];
+        let stay = (status == Status::TimeBudget).then(|| self.objective.eval(&q1[..n], None));
         let mut loss = self.objective.eval(&u[..n], None);
-        if status == Status::TimeBudget {
-            // Cut short, the answer is the best trial found from the start point; if that is
-            // worse than staying where the robot is, stay. Without this a starved solver (one or
-            // two evaluations a tick) whose prediction crosses a steep Swamp wall (a position
-            // box, n = 20) returns one improving trial from beyond it — still far worse than
-            // staying put — and the velocity that step adds carries the next prediction further
-            // out: the robot runs to its joint limits (`a_starved_solver_slows_down_rather_than_
-            // drifting` in tests/motion.rs).
-            let q1 = self.history[0];
-            let stay = self.objective.eval(&q1[..n], None);
-            if stay < loss {
-                u = q1;
-                loss = stay;
-            } else {
-                // Leave the kinematics at `u` for the report below.
-                loss = self.objective.eval(&u[..n], None);
-            }
+        if let Some(stay) = stay.filter(|&stay| stay < loss) {
+            u = q1;
+            loss = self.objective.eval(&u[..n], None);
+            debug_assert_eq!(loss, stay);
         }
 
         self.history = [u, self.history[0], self.history[1]];
