@@ -636,16 +636,8 @@ fn allowed_cpus(status: &str) -> Vec<usize> {
     let list = status
         .lines()
         .find_map(|l| l.strip_prefix("Cpus_allowed_list:"))
-        .expect("Linux /proc status has Cpus_allowed_list")
-        .trim();
-    let mut cpus = Vec::new();
-    for part in list.split(',') {
-        match part.split_once('-') {
-            Some((a, b)) => cpus.extend(a.parse::<usize>().unwrap()..=b.parse::<usize>().unwrap()),
-            None => cpus.push(part.parse().unwrap()),
-        }
-    }
-    cpus
+        .expect("Linux /proc status has Cpus_allowed_list");
+    rangedik::daemon::parse_cpu_list(list).expect("a CPU list")
 }
 
 #[test]

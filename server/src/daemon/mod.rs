@@ -553,7 +553,12 @@ fn check_q(robot: &Robot, q: &[f64]) -> Result<(), String> {
 /// The online CPUs (Linux: `/sys/devices/system/cpu/online`, e.g. `0-3,6`); `None` where
 /// unknown. A worker may be pinned to any of them, also outside the daemon's own affinity.
 pub fn online_cpus() -> Option<Vec<usize>> {
-    let list = std::fs::read_to_string("/sys/devices/system/cpu/online").ok()?;
+    parse_cpu_list(&std::fs::read_to_string("/sys/devices/system/cpu/online").ok()?)
+}
+
+/// A Linux CPU list (`0-3,6`, as in `/sys/devices/system/cpu/online` and
+/// `Cpus_allowed_list`); `None` if it does not parse.
+pub fn parse_cpu_list(list: &str) -> Option<Vec<usize>> {
     let mut cpus = Vec::new();
     for part in list.trim().split(',') {
         match part.split_once('-') {
