@@ -50,10 +50,10 @@ pub enum Error {
 /// When none of those files exists this loads the defaults without iceoryx2's "No config file
 /// was loaded" warning (for rangedik the defaults are the normal case); when one exists iceoryx2
 /// loads it as usual and reports any problem with it. (The user file is looked for under
-/// `$HOME`; iceoryx2 itself uses the home directory of the passwd entry.) The daemon and its clients must use the same
-/// config (install one as `/etc/iceoryx2/iceoryx2.toml` to change it for both). [`Client::connect`]
-/// calls this; the quiet load lowers iceoryx2's log level to errors for the moment it takes, so
-/// call it early if other threads of the process use iceoryx2 at the same time.
+/// `$HOME`; iceoryx2 itself uses the home directory of the passwd entry.) The daemon and its
+/// clients must use the same config. [`Client::connect`] calls this; the quiet load lowers
+/// iceoryx2's log level to errors for the moment it takes, so call it early if other threads of
+/// the process use iceoryx2 at the same time.
 pub fn load_ipc_config() -> &'static iceoryx2::config::Config {
     use iceoryx2::config::Config;
     static QUIET: std::sync::Once = std::sync::Once::new();
