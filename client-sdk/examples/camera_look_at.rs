@@ -8,6 +8,8 @@
 //!
 //! `cargo run -p rangedik-client --example camera_look_at -- [PREFIX]`
 
+mod common;
+
 use std::time::Duration;
 
 use rangedik_client::protocol::{ChainGoal, Change, FLAG_LOOK_AT};
@@ -28,13 +30,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut goal = session.goal();
     // The tool may wander ±10 cm around its start and turn any way: the camera task decides.
     goal.chains[0] = ChainGoal::with_tolerances(
-        [0.4869, 0.10915, 0.431859],
-        [
-            -std::f64::consts::FRAC_1_SQRT_2,
-            std::f64::consts::FRAC_1_SQRT_2,
-            0.0,
-            0.0,
-        ],
+        common::UR5_START,
+        common::DOWN,
         [0.1, 0.1, 0.1, f64::INFINITY, f64::INFINITY, f64::INFINITY],
     );
     goal.flags = FLAG_LOOK_AT;

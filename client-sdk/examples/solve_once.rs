@@ -3,6 +3,8 @@
 //!
 //! `cargo run -p rangedik-client --example solve_once -- [PREFIX]` (default prefix `rangedik`).
 
+mod common;
+
 use std::time::Duration;
 
 use rangedik_client::protocol::ChainGoal;
@@ -25,15 +27,14 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         session.info().wait
     );
     let mut goal = session.goal();
-    // The UR5's start pose (tool0 pointing down at (0.4869, 0.10915, 0.4319)), 2 cm further out.
+    // The UR5's start pose (tool0 pointing down), 2 cm further out along x.
     goal.chains[0] = ChainGoal::with_tolerances(
-        [0.5069, 0.10915, 0.431859],
         [
-            -std::f64::consts::FRAC_1_SQRT_2,
-            std::f64::consts::FRAC_1_SQRT_2,
-            0.0,
-            0.0,
+            common::UR5_START[0] + 0.02,
+            common::UR5_START[1],
+            common::UR5_START[2],
         ],
+        common::DOWN,
         [0.0, 0.0, 0.0, 0.0, 0.0, f64::INFINITY],
     );
     let mut reached = false;

@@ -1,4 +1,6 @@
-//! The UR5 circle the examples, the IPC benchmark and the daemon tests stream (shared by path).
+//! The UR5 start pose and the circle the examples, the IPC benchmark and the daemon tests
+//! stream (shared by path; not every user takes every item).
+#![allow(dead_code)]
 
 use rangedik_client::protocol::{ChainGoal, GoalUpdate};
 use rangedik_client::Session;
