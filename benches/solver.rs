@@ -2,22 +2,23 @@
 //! while tracking a goal that moves 0.6 mm per tick, for the UR5 and the Sawyer with the full
 //! task set (pose, velocity/acceleration/jerk, every capsule pair, manipulability).
 //!
-//! Run: `cargo bench -p rangedik --bench solver`. Figures: `benches/README.md`.
+//! Run: `cargo bench -p rangedik-core --bench solver`. Figures: `benches/README.md`.
 
 use std::hint::black_box;
 use std::path::Path;
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use rangedik::goals::Goals;
-use rangedik::kinematics::{Jacobian, KinematicState};
-use rangedik::model::MAX_DOF;
-use rangedik::objective::{Hessian, Objective};
-use rangedik::robot::Robot;
-use rangedik::solver::MotionGenerator;
-use rangedik::track::circle_goal;
+use rangedik_core::goals::circle_goal;
+use rangedik_core::goals::Goals;
+use rangedik_core::kinematics::{Jacobian, KinematicState};
+use rangedik_core::model::MAX_DOF;
+use rangedik_core::objective::{Hessian, Objective};
+use rangedik_core::robot::Robot;
+use rangedik_core::solver::MotionGenerator;
 
 fn robot(name: &str) -> Robot {
-    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../config/robots/{name}.toml"));
+    let path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../config/robots/{name}.toml"));
     Robot::load(&path).expect("shipped robot loads")
 }
 

@@ -7,15 +7,15 @@
 //!
 //! Each robot runs with the projected Newton solver (the default) and with PANOC.
 //!
-//! Run: `cargo bench -p rangedik --bench step_percentiles [-- ROBOT...]`.
+//! Run: `cargo bench -p rangedik-core --bench step_percentiles [-- ROBOT...]`.
 
 use std::path::Path;
 use std::time::Instant;
 
-use rangedik::kinematics::KinematicState;
-use rangedik::robot::Robot;
-use rangedik::solver::{MotionGenerator, SolverMethod};
-use rangedik::track::circle_goal;
+use rangedik_core::goals::circle_goal;
+use rangedik_core::kinematics::KinematicState;
+use rangedik_core::robot::Robot;
+use rangedik_core::solver::{MotionGenerator, SolverMethod};
 
 const TICKS: usize = 20_000;
 const WARM_UP: usize = 200;
@@ -31,7 +31,7 @@ fn main() {
             continue;
         }
         let path =
-            Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../config/robots/{name}.toml"));
+            Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../config/robots/{name}.toml"));
         let shipped = Robot::load(&path).expect("shipped robot");
         for method in [SolverMethod::Newton, SolverMethod::Panoc] {
             let mut robot = shipped.clone();

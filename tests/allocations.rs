@@ -13,10 +13,10 @@ use std::cell::{Cell, RefCell};
 
 use common::alloc::Recording;
 use common::{robot, ROBOTS};
-use rangedik::goals::Goals;
-use rangedik::kinematics::KinematicState;
-use rangedik::solver::{MotionGenerator, SolverMethod, MAX_RESTARTS};
-use rangedik::track::circle_goal;
+use rangedik_core::goals::circle_goal;
+use rangedik_core::goals::Goals;
+use rangedik_core::kinematics::KinematicState;
+use rangedik_core::solver::{MotionGenerator, SolverMethod, MAX_RESTARTS};
 
 thread_local! {
     static COUNTING: Cell<bool> = const { Cell::new(false) };

@@ -3,7 +3,7 @@
 mod common;
 
 use common::{root, ROBOTS};
-use rangedik::robot::{ConfigError, Robot};
+use rangedik_core::robot::{ConfigError, Robot};
 
 fn load_str(text: &str) -> Result<Robot, ConfigError> {
     let urdf = std::fs::read_to_string(root().join("config/robots/ur5.urdf")).unwrap();

@@ -19,9 +19,9 @@ use std::sync::{mpsc, Arc};
 use std::time::Duration;
 
 use common::alloc::Recording;
-use rangedik::daemon::session::{self, SessionSpec};
-use rangedik::robot::Robot;
 use rangedik_client::protocol::{ChainGoal, WaitStrategy};
+use rangedik_core::robot::Robot;
+use rangedik_daemon::session::{self, SessionSpec};
 
 static ON: AtomicBool = AtomicBool::new(false);
 static COUNT: AtomicUsize = AtomicUsize::new(0);
@@ -71,12 +71,12 @@ fn a_session_tick_allocates_nothing_of_ours() {
 
 fn session_ticks_allocate_nothing_of_ours(wait: WaitStrategy) {
     let robot = Robot::load(
-        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../config/robots/sawyer.toml"),
+        &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/robots/sawyer.toml"),
     )
     .unwrap();
     let n = robot.model.dof();
     // The start pose of the hand, as the goal stream's centre.
-    let mut kin = rangedik::kinematics::KinematicState::new(&robot.model);
+    let mut kin = rangedik_core::kinematics::KinematicState::new(&robot.model);
     kin.update(&robot.model, &robot.q0);
     let pose = *kin.pose(robot.model.chains[0].ee_link);
     let p0 = [pose.translation.x, pose.translation.y, pose.translation.z];

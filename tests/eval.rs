@@ -8,9 +8,9 @@ use std::collections::HashMap;
 use std::process::Command;
 
 use common::root;
-use rangedik::eval::apps::{generate, App};
-use rangedik::eval::scene::Scene;
-use rangedik::eval::{run_method, start_configuration, Method};
+use rangedik_eval::apps::{generate, App};
+use rangedik_eval::scene::Scene;
+use rangedik_eval::{run_method, start_configuration, Method};
 
 #[test]
 fn quick_eval_writes_its_tables_and_plots_and_the_claims_hold() {

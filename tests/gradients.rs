@@ -5,12 +5,12 @@ mod common;
 
 use common::{assert_nearly_equal, robot, Rng, ROBOTS};
 use nalgebra::{Point3, UnitQuaternion, Vector3};
-use rangedik::goals::{DofRange, Goals, PoseGoal};
-use rangedik::kinematics::KinematicState;
-use rangedik::model::MAX_DOF;
-use rangedik::objective::{Hessian, Objective, TaskSettings, Weights};
-use rangedik::robot::Robot;
-use rangedik::tasks::look_at::Camera;
+use rangedik_core::goals::{DofRange, Goals, PoseGoal};
+use rangedik_core::kinematics::KinematicState;
+use rangedik_core::model::MAX_DOF;
+use rangedik_core::objective::{Hessian, Objective, TaskSettings, Weights};
+use rangedik_core::robot::Robot;
+use rangedik_core::tasks::look_at::Camera;
 
 const NONE: Weights = Weights {
     position: 0.0,

@@ -5,9 +5,9 @@ mod common;
 
 use common::{assert_nearly_equal, root};
 use nalgebra::UnitQuaternion;
-use rangedik::kinematics::{Jacobian, KinematicState};
-use rangedik::model::RobotModel;
-use rangedik::tasks::manipulability::manipulability;
+use rangedik_core::kinematics::{Jacobian, KinematicState};
+use rangedik_core::model::RobotModel;
+use rangedik_core::tasks::manipulability::manipulability;
 use serde::Deserialize;
 
 #[derive(Deserialize)]

@@ -4,11 +4,12 @@ mod common;
 
 use common::{robot, root, Rng, ROBOTS};
 use nalgebra::{Isometry3, Vector3};
-use rangedik::goals::{DofRange, GoalError, Goals, PoseGoal};
-use rangedik::kinematics::KinematicState;
-use rangedik::robot::Robot;
-use rangedik::solver::{MotionGenerator, SolverMethod, Status};
-use rangedik::track::{circle_goal, parse_goals, summarize, track};
+use rangedik_core::goals::circle_goal;
+use rangedik_core::goals::{DofRange, GoalError, Goals, PoseGoal};
+use rangedik_core::kinematics::KinematicState;
+use rangedik_core::robot::Robot;
+use rangedik_core::solver::{MotionGenerator, SolverMethod, Status};
+use rangedik_eval::track::{parse_goals, summarize, track};
 
 fn start_pose(robot: &Robot) -> Isometry3<f64> {
     let mut kin = KinematicState::new(&robot.model);

@@ -5,11 +5,11 @@ pub mod alloc;
 
 use std::path::{Path, PathBuf};
 
-use rangedik::robot::Robot;
+use rangedik_core::robot::Robot;
 
 /// The workspace root.
 pub fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
 }
 
 /// A shipped robot config.

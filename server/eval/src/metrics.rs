@@ -3,12 +3,12 @@
 
 use serde::Serialize;
 
-use crate::kinematics::{Jacobian, KinematicState};
-use crate::model::{RobotModel, MAX_DOF};
-use crate::tasks::manipulability::manipulability;
-use crate::tasks::pose::{position_error, rotation_error};
-use crate::tasks::smoothness::derivatives;
 use crate::track::GoalRow;
+use rangedik_core::kinematics::{Jacobian, KinematicState};
+use rangedik_core::model::{RobotModel, MAX_DOF};
+use rangedik_core::tasks::manipulability::manipulability;
+use rangedik_core::tasks::pose::{position_error, rotation_error};
+use rangedik_core::tasks::smoothness::derivatives;
 
 /// How far outside a tolerance a DoF must be to count as exceeding it (numerical slack).
 pub const EXCEED_SLACK: f64 = 1e-9;
@@ -170,7 +170,7 @@ pub fn measure(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::robot::Robot;
+    use rangedik_core::robot::Robot;
 
     fn row_at(model: &RobotModel, q: &[f64], tol: [f64; 6]) -> GoalRow {
         let mut kin = KinematicState::new(model);
@@ -178,7 +178,8 @@ mod tests {
         let pose = kin.pose(model.chains[0].ee_link);
         let r = pose.rotation.as_ref();
         let p = pose.translation.vector;
-        let mut chains = [([0.0; 3], [0.0, 0.0, 0.0, 1.0], [0.0; 6]); crate::goals::MAX_CHAINS];
+        let mut chains =
+            [([0.0; 3], [0.0, 0.0, 0.0, 1.0], [0.0; 6]); rangedik_core::goals::MAX_CHAINS];
         chains[0] = ([p.x, p.y, p.z], [r.i, r.j, r.k, r.w], tol);
         GoalRow {
             t: 0.0,

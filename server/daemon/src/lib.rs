@@ -29,10 +29,10 @@ use tracing::{info, warn};
 
 use self::config::ServerConfig;
 use self::session::{Command, SessionSpec};
-use crate::losses::LossParams;
-use crate::objective::TaskSettings;
-use crate::robot::{validate_tasks, Robot};
-use crate::solver::{SolverMethod, SolverSettings};
+use rangedik_core::losses::LossParams;
+use rangedik_core::objective::TaskSettings;
+use rangedik_core::robot::{validate_tasks, Robot};
+use rangedik_core::solver::{SolverMethod, SolverSettings};
 
 /// Why the daemon could not run.
 #[derive(Debug, thiserror::Error)]
@@ -395,7 +395,9 @@ impl Daemon {
         for change in changes {
             match *change {
                 Change::Weight(task, w) => *weight_of(&mut tasks, task) = w,
-                Change::Loss(task, p) => *loss_of(&mut tasks, task) = p.into(),
+                Change::Loss(task, p) => {
+                    *loss_of(&mut tasks, task) = wire::loss_params_from_wire(p)
+                }
                 Change::NominalDt(t) => tasks.nominal_dt = t,
                 Change::LookAtCone(c) => tasks.look_at_cone = c,
                 Change::ManipulabilityGoal(g) => tasks.manipulability_goal = g,

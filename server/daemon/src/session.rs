@@ -14,9 +14,9 @@ use rangedik_client::protocol::{self as wire, ErrorCode, WaitStrategy, PROTOCOL_
 use tracing::{debug, error, info, warn};
 
 use super::wire::{answer_to_wire, goals_from_wire, rejection};
-use crate::objective::TaskSettings;
-use crate::robot::Robot;
-use crate::solver::{MotionGenerator, SolverSettings};
+use rangedik_core::objective::TaskSettings;
+use rangedik_core::robot::Robot;
+use rangedik_core::solver::{MotionGenerator, SolverSettings};
 
 /// A change for a session, validated by the control thread. The worker applies it between two
 /// ticks and then signals `applied`, so the control thread answers `Done` only once the next
@@ -292,7 +292,7 @@ pub fn run(
         let mut answer = match goals_from_wire(update, spec.id, generator.dof()) {
             Ok(_) if spec.echo => {
                 let mut a = generator.rejected();
-                a.status = crate::solver::Status::Converged;
+                a.status = rangedik_core::solver::Status::Converged;
                 answer_to_wire(spec.id, sequence, &a, None)
             }
             Err(r) => answer_to_wire(spec.id, sequence, &generator.rejected(), Some(r)),

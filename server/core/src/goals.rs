@@ -254,6 +254,26 @@ impl Goals {
     }
 }
 
+/// The goal at tick `k` of a circle of radius `radius` in the base frame's y–z plane that starts
+/// at `start` (centre `start − (0, radius, 0)`), advancing `step` radians per tick, with the
+/// start orientation and symmetric tolerances `tol`. The benches', examples' and tests' goal
+/// stream.
+pub fn circle_goal(
+    start: &nalgebra::Isometry3<f64>,
+    radius: f64,
+    step: f64,
+    tol: [f64; 6],
+    k: usize,
+) -> Goals {
+    let theta = step * k as f64;
+    let p = start.translation.vector
+        + nalgebra::Vector3::new(0.0, radius * (theta.cos() - 1.0), radius * theta.sin());
+    let q = start.rotation.as_ref();
+    let pose = PoseGoal::with_tolerances(0, [p.x, p.y, p.z], [q.i, q.j, q.k, q.w], tol)
+        .expect("a circle goal from a valid pose is valid");
+    Goals::pose(pose)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -8,7 +8,7 @@ use plotters::prelude::*;
 use super::apps::{App, RATE_HZ};
 use super::report::{mean_std, Column, COLUMNS};
 use super::{EvalError, Method, Run};
-use crate::losses::{gaussian, groove, polynomial, swamp, swamp_groove, wall, LossParams};
+use rangedik_core::losses::{gaussian, groove, polynomial, swamp, swamp_groove, wall, LossParams};
 
 const COLOURS: [RGBColor; 3] = [
     RGBColor(0x1f, 0x77, 0xb4),

@@ -11,10 +11,10 @@ use std::time::{Duration, Instant};
 
 use nalgebra::{Matrix6, SMatrix, Vector6};
 
-use crate::goals::PoseGoal;
-use crate::kinematics::{Jacobian, KinematicState};
-use crate::model::{RobotModel, MAX_DOF};
-use crate::tasks::pose::{left_jacobian_inverse, position_error, rotation_error};
+use rangedik_core::goals::PoseGoal;
+use rangedik_core::kinematics::{Jacobian, KinematicState};
+use rangedik_core::model::{RobotModel, MAX_DOF};
+use rangedik_core::tasks::pose::{left_jacobian_inverse, position_error, rotation_error};
 
 /// Limits of one solve.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -175,7 +175,7 @@ impl DlsIk {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::robot::Robot;
+    use rangedik_core::robot::Robot;
 
     #[test]
     fn eq13_is_zero_inside_and_raw_outside() {

@@ -6,7 +6,7 @@
 //! iceoryx2.
 //!
 //! ```no_run
-//! use rangedik::{goals::{Goals, PoseGoal}, robot::Robot, solver::MotionGenerator};
+//! use rangedik_core::{goals::{Goals, PoseGoal}, robot::Robot, solver::MotionGenerator};
 //! let robot = Robot::builtin_ur5();
 //! let mut generator = MotionGenerator::new(&robot);
 //! let goal = PoseGoal::with_tolerances(0, [0.45, 0.1, 0.45], [0.0, 0.7071068, 0.0, 0.7071068],
@@ -15,8 +15,6 @@
 //! println!("{:?} {:?}", answer.joints(), answer.status);
 //! ```
 
-pub mod daemon;
-pub mod eval;
 pub mod goals;
 pub mod kinematics;
 pub mod losses;
@@ -25,4 +23,3 @@ pub mod objective;
 pub mod robot;
 pub mod solver;
 pub mod tasks;
-pub mod track;

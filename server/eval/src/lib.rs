@@ -16,15 +16,16 @@ pub mod metrics;
 pub mod plots;
 pub mod report;
 pub mod scene;
+pub mod track;
 
 use std::time::Instant;
 
 use thiserror::Error;
 
-use crate::goals::PoseGoal;
-use crate::model::MAX_DOF;
-use crate::solver::MotionGenerator;
-use crate::track::{self, GoalRow};
+use crate::track::GoalRow;
+use rangedik_core::goals::PoseGoal;
+use rangedik_core::model::MAX_DOF;
+use rangedik_core::solver::MotionGenerator;
 
 use apps::{generate, App, AppPath, Rng, RATE_HZ};
 use baseline::{DlsIk, DlsSettings};
@@ -224,7 +225,7 @@ pub fn run_method(scene: &Scene, method: Method, path: &AppPath, q_start: &[f64]
                 .expect("the start configuration is within the limits");
             for r in track::track(&mut generator, &rows) {
                 if r.rejection.is_some()
-                    || r.answer.status == crate::solver::Status::NumericalFailure
+                    || r.answer.status == rangedik_core::solver::Status::NumericalFailure
                 {
                     failures += 1;
                 }

@@ -3,10 +3,10 @@
 use nalgebra::Point3;
 use rangedik_client::protocol::{self as wire, ErrorCode, FLAG_LOOK_AT, PROTOCOL_VERSION};
 
-use crate::goals::{DofRange, GoalError, Goals, PoseGoal, MAX_CHAINS};
-use crate::losses::LossParams;
-use crate::model::MAX_DOF;
-use crate::solver::{Answer, Status};
+use rangedik_core::goals::{DofRange, GoalError, Goals, PoseGoal, MAX_CHAINS};
+use rangedik_core::losses::LossParams;
+use rangedik_core::model::MAX_DOF;
+use rangedik_core::solver::{Answer, Status};
 
 // The wire's fixed slots are the solver's.
 const _: () = assert!(wire::MAX_DOF == MAX_DOF && wire::MAX_CHAINS == MAX_CHAINS);
@@ -87,16 +87,15 @@ pub fn goals_from_wire(
     Ok(goals)
 }
 
-impl From<wire::LossParams> for LossParams {
-    fn from(p: wire::LossParams) -> Self {
-        Self {
-            c: p.c,
-            a1: p.a1,
-            a2: p.a2,
-            m: p.m,
-            n: p.n,
-            one_sided_width: p.one_sided_width,
-        }
+/// The solver's loss parameters from their wire form.
+pub fn loss_params_from_wire(p: wire::LossParams) -> LossParams {
+    LossParams {
+        c: p.c,
+        a1: p.a1,
+        a2: p.a2,
+        m: p.m,
+        n: p.n,
+        one_sided_width: p.one_sided_width,
     }
 }
 

@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 use rangedik_client::protocol::WaitStrategy;
 use serde::Deserialize;
 
-use crate::robot::{invalid_value, parse_toml, read_text, ConfigError, Robot, BUILTIN_ROBOTS};
+use rangedik_core::robot::{
+    invalid_value, parse_toml, read_text, ConfigError, Robot, BUILTIN_ROBOTS,
+};
 
 /// A validated daemon config.
 #[derive(Clone, Debug)]
@@ -216,7 +218,7 @@ mod tests {
     use super::*;
 
     fn dir() -> PathBuf {
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../config")
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config")
     }
 
     fn parse(text: &str) -> Result<ServerConfig, ConfigError> {
@@ -232,7 +234,7 @@ mod tests {
         assert_eq!(c.budget_us, 1000.0);
         assert_eq!(c.wait, WaitStrategy::Hybrid);
         let shipped = ServerConfig::load(
-            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../deploy/server.toml"),
+            &Path::new(env!("CARGO_MANIFEST_DIR")).join("../../deploy/server.toml"),
         )
         .unwrap();
         assert_eq!(shipped.service_prefix, "rangedik");

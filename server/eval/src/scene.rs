@@ -6,7 +6,7 @@ use std::path::Path;
 use nalgebra::Vector3;
 use serde::Deserialize;
 
-use crate::robot::{invalid_value, parse_toml, read_text, ConfigError, Robot};
+use rangedik_core::robot::{invalid_value, parse_toml, read_text, ConfigError, Robot};
 
 /// The UR5 scene shipped in `config/eval/`, embedded.
 pub const BUILTIN_UR5_SCENE: &str = include_str!("../../../config/eval/ur5.toml");

@@ -8,8 +8,8 @@ use std::fmt::Write as _;
 
 use thiserror::Error;
 
-use crate::goals::{GoalError, Goals, PoseGoal, MAX_CHAINS};
-use crate::solver::{Answer, MotionGenerator, Status};
+use rangedik_core::goals::{GoalError, Goals, PoseGoal, MAX_CHAINS};
+use rangedik_core::solver::{Answer, MotionGenerator, Status};
 
 /// Columns per chain in a goal row.
 pub const COLUMNS_PER_CHAIN: usize = 13;
@@ -266,24 +266,4 @@ pub fn summarize(rows: &[TrackedRow], goals: &[GoalRow]) -> TrackSummary {
     s.solve_us_p99 = pct(0.99);
     s.solve_us_max = times.last().copied().unwrap_or(0.0);
     s
-}
-
-/// The goal at tick `k` of a circle of radius `radius` in the base frame's y–z plane that starts
-/// at `start` (centre `start − (0, radius, 0)`), advancing `step` radians per tick, with the
-/// start orientation and symmetric tolerances `tol`. The benches', examples' and tests' goal
-/// stream.
-pub fn circle_goal(
-    start: &nalgebra::Isometry3<f64>,
-    radius: f64,
-    step: f64,
-    tol: [f64; 6],
-    k: usize,
-) -> Goals {
-    let theta = step * k as f64;
-    let p = start.translation.vector
-        + nalgebra::Vector3::new(0.0, radius * (theta.cos() - 1.0), radius * theta.sin());
-    let q = start.rotation.as_ref();
-    let pose = PoseGoal::with_tolerances(0, [p.x, p.y, p.z], [q.i, q.j, q.k, q.w], tol)
-        .expect("a circle goal from a valid pose is valid");
-    Goals::pose(pose)
 }

@@ -21,18 +21,18 @@ use crate::tasks::self_collision::Capsule;
 pub const BUILTIN_ROBOTS: [(&str, &str, &str); 3] = [
     (
         "ur5",
-        include_str!("../../config/robots/ur5.toml"),
-        include_str!("../../config/robots/ur5.urdf"),
+        include_str!("../../../config/robots/ur5.toml"),
+        include_str!("../../../config/robots/ur5.urdf"),
     ),
     (
         "sawyer",
-        include_str!("../../config/robots/sawyer.toml"),
-        include_str!("../../config/robots/sawyer.urdf"),
+        include_str!("../../../config/robots/sawyer.toml"),
+        include_str!("../../../config/robots/sawyer.urdf"),
     ),
     (
         "panda",
-        include_str!("../../config/robots/panda.toml"),
-        include_str!("../../config/robots/panda.urdf"),
+        include_str!("../../../config/robots/panda.toml"),
+        include_str!("../../../config/robots/panda.urdf"),
     ),
 ];
 
@@ -138,7 +138,7 @@ struct CameraFile {
 }
 
 /// Reads a text file, the error naming it.
-pub(crate) fn read_text(path: &Path) -> Result<String, ConfigError> {
+pub fn read_text(path: &Path) -> Result<String, ConfigError> {
     std::fs::read_to_string(path).map_err(|source| ConfigError::Io {
         file: path.display().to_string(),
         source,
@@ -146,7 +146,7 @@ pub(crate) fn read_text(path: &Path) -> Result<String, ConfigError> {
 }
 
 /// Parses TOML into `T`, the error naming `file`.
-pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(
+pub fn parse_toml<T: serde::de::DeserializeOwned>(
     text: &str,
     file: &str,
 ) -> Result<T, ConfigError> {
@@ -157,7 +157,7 @@ pub(crate) fn parse_toml<T: serde::de::DeserializeOwned>(
 }
 
 /// An invalid value in `file`.
-pub(crate) fn invalid_value(file: &str, key: &str, value: String, why: &str) -> ConfigError {
+pub fn invalid_value(file: &str, key: &str, value: String, why: &str) -> ConfigError {
     ConfigError::Invalid {
         file: file.to_owned(),
         key: key.to_owned(),

@@ -2,12 +2,12 @@
 //! iterations, objective evaluations and solve time. Override settings from the environment:
 //! `TOL`, `GT` (gradient tolerance), `MEM`, and weights `WM`, `WJ`, `WA`, `WV`, `WC`.
 //!
-//! `cargo run --release -p rangedik --example tune -- sawyer` (from the workspace root).
+//! `cargo run --release -p rangedik-core --example tune -- sawyer` (from the workspace root).
 
-use rangedik::kinematics::KinematicState;
-use rangedik::robot::Robot;
-use rangedik::solver::MotionGenerator;
-use rangedik::track::circle_goal;
+use rangedik_core::goals::circle_goal;
+use rangedik_core::kinematics::KinematicState;
+use rangedik_core::robot::Robot;
+use rangedik_core::solver::MotionGenerator;
 fn main() {
     let env = |k: &str| {
         std::env::var(k)

@@ -5,11 +5,11 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use nalgebra::DMatrix;
-use rangedik::kinematics::{Jacobian, KinematicState};
-use rangedik::model::RobotModel;
-use rangedik::robot::Robot;
-use rangedik::solver::MotionGenerator;
-use rangedik::track;
+use rangedik_core::kinematics::{Jacobian, KinematicState};
+use rangedik_core::model::RobotModel;
+use rangedik_core::robot::Robot;
+use rangedik_core::solver::MotionGenerator;
+use rangedik_eval::track;
 
 #[derive(Parser)]
 #[command(
@@ -243,8 +243,8 @@ fn run_eval(
     apps: Vec<String>,
     solver: Option<String>,
 ) -> Result<()> {
-    use rangedik::eval::{self, apps::App, scene::Scene, EvalSettings};
-    use rangedik::solver::SolverMethod;
+    use rangedik_core::solver::SolverMethod;
+    use rangedik_eval::{apps::App, scene::Scene, EvalSettings};
     let method = match solver.as_deref() {
         None => None,
         Some("newton") => Some(SolverMethod::Newton),
@@ -294,7 +294,7 @@ fn run_eval(
         }
     }
     std::fs::create_dir_all(&out).with_context(|| format!("cannot create {}", out.display()))?;
-    let runs = eval::run_all(&scenes, &settings, |p| {
+    let runs = rangedik_eval::run_all(&scenes, &settings, |p| {
         let m = &p.run.metrics;
         let eta = p.elapsed / p.done as f64 * (p.total - p.done) as f64;
         eprintln!(
@@ -336,9 +336,12 @@ fn run_eval(
         let path = out.join(name);
         std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))
     };
-    write("results.md", eval::report::markdown(&runs, &header))?;
-    write("runs.csv", eval::report::csv(&runs))?;
-    let plots = eval::plots::write_all(&runs, &out)?;
+    write(
+        "results.md",
+        rangedik_eval::report::markdown(&runs, &header),
+    )?;
+    write("runs.csv", rangedik_eval::report::csv(&runs))?;
+    let plots = rangedik_eval::plots::write_all(&runs, &out)?;
     eprintln!(
         "wrote {}: results.md, runs.csv, {}",
         out.display(),
@@ -372,11 +375,11 @@ fn serve(
     use std::sync::Arc;
 
     let mut config = match config {
-        Some(path) => rangedik::daemon::config::ServerConfig::load(&path)?,
-        None => rangedik::daemon::config::ServerConfig::embedded_default(),
+        Some(path) => rangedik_daemon::config::ServerConfig::load(&path)?,
+        None => rangedik_daemon::config::ServerConfig::embedded_default(),
     };
     if let Some(prefix) = prefix {
-        if let Err(why) = rangedik::daemon::config::check_prefix(&prefix) {
+        if let Err(why) = rangedik_daemon::config::check_prefix(&prefix) {
             bail!("--prefix {prefix:?}: {why}");
         }
         config.service_prefix = prefix;
@@ -405,7 +408,7 @@ fn serve(
     let flag = shutdown.clone();
     ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
         .context("cannot install the SIGINT/SIGTERM handler")?;
-    rangedik::daemon::Daemon::new(config, shutdown).run()?;
+    rangedik_daemon::Daemon::new(config, shutdown).run()?;
     Ok(())
 }
 
