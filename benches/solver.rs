@@ -12,9 +12,8 @@ use rangedik_core::goals::circle_goal;
 use rangedik_core::goals::Goals;
 use rangedik_core::kinematics::{Jacobian, KinematicState};
 use rangedik_core::model::MAX_DOF;
-use rangedik_core::objective::{Hessian, Objective};
 use rangedik_core::robot::Robot;
-use rangedik_core::solver::MotionGenerator;
+use rangedik_core::tasks::Hessian;
 
 fn robot(name: &str) -> Robot {
     let path =
@@ -58,7 +57,7 @@ fn benches(c: &mut Criterion) {
         });
 
         let start = *kin.pose(ee);
-        let mut objective = Objective::new(&robot);
+        let mut objective = robot.objective();
         let mut history = [[0.0; MAX_DOF]; 3];
         for h in &mut history {
             h[..q0.len()].copy_from_slice(&q0);
@@ -81,7 +80,7 @@ fn benches(c: &mut Criterion) {
             })
         });
 
-        let mut generator = MotionGenerator::new(&robot);
+        let mut generator = robot.motion_generator();
         let mut k = 0usize;
         // Settle onto the moving goal first, as in steady-state tracking.
         for _ in 0..60 {

@@ -15,7 +15,7 @@ use std::time::Instant;
 use rangedik_core::goals::circle_goal;
 use rangedik_core::kinematics::KinematicState;
 use rangedik_core::robot::Robot;
-use rangedik_core::solver::{MotionGenerator, SolverMethod};
+use rangedik_core::settings::SolverMethod;
 
 const TICKS: usize = 20_000;
 const WARM_UP: usize = 200;
@@ -47,7 +47,7 @@ fn run(name: &str, robot: &Robot) {
         kin.update(&robot.model, &robot.q0);
         let start = *kin.pose(robot.model.chains[0].ee_link);
         let goal = |k: usize| circle_goal(&start, 0.1, 0.006, [0.02, 0.02, 0.05, 0.2, 0.2, 0.2], k);
-        let mut generator = MotionGenerator::new(robot);
+        let mut generator = robot.motion_generator();
         for k in 0..WARM_UP {
             generator.step(&goal(k), 1.0 / 30.0).expect("step");
         }
@@ -75,7 +75,7 @@ fn run(name: &str, robot: &Robot) {
             iterations as f64 / TICKS as f64,
             evaluations as f64 / TICKS as f64,
             robot.model.dof(),
-            robot.collision_pairs.len(),
+            robot.self_collision.pairs.len(),
         );
     }
 }

@@ -16,7 +16,7 @@ use common::{robot, ROBOTS};
 use rangedik_core::goals::circle_goal;
 use rangedik_core::goals::Goals;
 use rangedik_core::kinematics::KinematicState;
-use rangedik_core::solver::{MotionGenerator, SolverMethod, MAX_RESTARTS};
+use rangedik_core::settings::{SolverMethod, MAX_RESTARTS};
 
 thread_local! {
     static COUNTING: Cell<bool> = const { Cell::new(false) };
@@ -72,7 +72,7 @@ fn newton_step_allocates_nothing_and_panoc_only_its_lipschitz_workspace() {
         let goals: Vec<Goals> = (0..100)
             .map(|k| circle_goal(&start, 0.1, 0.006, tol, k))
             .collect();
-        let mut generator = MotionGenerator::new(&robot);
+        let mut generator = robot.motion_generator();
         let mut total_ticks = 0;
         for g in &goals {
             let sizes = allocations_of(|| {

@@ -23,11 +23,11 @@ fn shipped_robots_load_with_capsules_and_pairs() {
         let robot = common::robot(name);
         assert_eq!(robot.name, name);
         assert!(
-            robot.capsules.len() >= 7,
+            robot.self_collision.capsules.len() >= 7,
             "{name}: {} capsules",
-            robot.capsules.len()
+            robot.self_collision.capsules.len()
         );
-        assert!(!robot.collision_pairs.is_empty());
+        assert!(!robot.self_collision.pairs.is_empty());
         // Adjacent links are never checked.
         for (a, b) in robot.collision_pair_names() {
             assert_ne!(a, b);
@@ -36,8 +36,8 @@ fn shipped_robots_load_with_capsules_and_pairs() {
     let builtin = Robot::builtin_ur5();
     assert_eq!(builtin.model.dof(), 6);
     assert_eq!(
-        builtin.collision_pairs,
-        common::robot("ur5").collision_pairs
+        builtin.self_collision.pairs,
+        common::robot("ur5").self_collision.pairs
     );
 }
 

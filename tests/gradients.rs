@@ -8,37 +8,19 @@ use nalgebra::{Point3, UnitQuaternion, Vector3};
 use rangedik_core::goals::{DofRange, Goals, PoseGoal};
 use rangedik_core::kinematics::KinematicState;
 use rangedik_core::model::MAX_DOF;
-use rangedik_core::objective::{Hessian, Objective, TaskSettings, Weights};
+use rangedik_core::objective::Objective;
 use rangedik_core::robot::Robot;
+use rangedik_core::settings::{PerTask, TaskKind, TaskSettings};
 use rangedik_core::tasks::look_at::Camera;
+use rangedik_core::tasks::Hessian;
 
-const NONE: Weights = Weights {
-    position: 0.0,
-    rotation: 0.0,
-    velocity: 0.0,
-    acceleration: 0.0,
-    jerk: 0.0,
-    manipulability: 0.0,
-    self_collision: 0.0,
-    look_at: 0.0,
-    joint: 0.0,
-};
+/// Weights with only `tasks` on, each at `w`.
+fn weights(tasks: &[(TaskKind, f64)]) -> PerTask<f64> {
+    PerTask::from_fn(|k| tasks.iter().find(|(t, _)| *t == k).map_or(0.0, |(_, w)| *w))
+}
 
-fn only(task: &str) -> Weights {
-    let mut w = NONE;
-    match task {
-        "position" => w.position = 1.0,
-        "rotation" => w.rotation = 1.0,
-        "velocity" => w.velocity = 1.0,
-        "acceleration" => w.acceleration = 1.0,
-        "jerk" => w.jerk = 1.0,
-        "manipulability" => w.manipulability = 1.0,
-        "self_collision" => w.self_collision = 1.0,
-        "look_at" => w.look_at = 1.0,
-        "joint" => w.joint = 1.0,
-        _ => unreachable!(),
-    }
-    w
+fn only(task: TaskKind) -> PerTask<f64> {
+    weights(&[(task, 1.0)])
 }
 
 /// Checks ∇F against central differences at `q`; returns the largest gradient component seen.
@@ -141,20 +123,12 @@ fn history_near(q: &[f64], rng: &mut Rng) -> [[f64; MAX_DOF]; 3] {
 
 #[test]
 fn every_task_gradient_matches_finite_differences_on_every_robot() {
-    let tasks = [
-        "position",
-        "rotation",
-        "velocity",
-        "acceleration",
-        "jerk",
-        "manipulability",
-        "self_collision",
-        "joint",
-    ];
+    // Every kind of the table; look-at needs a camera and a target and has its own test below.
+    let tasks = TaskKind::ALL.into_iter().filter(|k| *k != TaskKind::LookAt);
     for name in ROBOTS {
         let robot = robot(name);
         let mut rng = Rng(0x5EED ^ name.len() as u64);
-        for task in tasks {
+        for task in tasks.clone() {
             let mut nonzero = 0;
             for sample in 0..12 {
                 let q = rng.configuration(&robot, 0.05);
@@ -163,7 +137,7 @@ fn every_task_gradient_matches_finite_differences_on_every_robot() {
                     weights: only(task),
                     ..robot.tasks
                 };
-                let mut objective = Objective::new(&r);
+                let mut objective = r.objective();
                 let goals = goals_near(&robot, &q, &mut rng);
                 // Real-rate and off-rate time steps.
                 let dt = if sample % 2 == 0 {
@@ -175,7 +149,7 @@ fn every_task_gradient_matches_finite_differences_on_every_robot() {
                 if check(
                     &mut objective,
                     &q,
-                    &format!("{name}/{task} sample {sample}"),
+                    &format!("{name}/{task:?} sample {sample}"),
                 ) > 1e-9
                 {
                     nonzero += 1;
@@ -184,7 +158,7 @@ fn every_task_gradient_matches_finite_differences_on_every_robot() {
             // A test that only ever saw zero gradients would prove nothing.
             assert!(
                 nonzero >= 3,
-                "{name}/{task}: gradient was zero at {} of 12 samples",
+                "{name}/{task:?}: gradient was zero at {} of 12 samples",
                 12 - nonzero
             );
         }
@@ -198,17 +172,20 @@ fn self_collision_gradient_is_checked_where_pairs_are_close() {
         let robot = robot(name);
         let mut r = robot.clone();
         r.tasks = TaskSettings {
-            weights: only("self_collision"),
+            weights: only(TaskKind::SelfCollision),
             ..robot.tasks
         };
-        let mut objective = Objective::new(&r);
+        let mut objective = r.objective();
         let mut rng = Rng(77);
         let mut close = 0;
         let mut distances = Vec::new();
         for _ in 0..4000 {
             let q = rng.configuration(&robot, 0.01);
             objective.pair_distances(&q, &mut distances);
-            if distances.iter().any(|d| *d < robot.min_distance + 0.04) {
+            if distances
+                .iter()
+                .any(|d| *d < robot.self_collision.min_distance + 0.04)
+            {
                 let history = [[0.0; MAX_DOF]; 3];
                 objective.set_tick(&Goals::default(), &history, 1.0 / 30.0);
                 if check(&mut objective, &q, &format!("{name}/self_collision close")) > 1e-9 {
@@ -238,11 +215,11 @@ fn look_at_gradient_matches_finite_differences() {
         });
         let mut r = robot.clone();
         r.tasks = TaskSettings {
-            weights: only("look_at"),
+            weights: only(TaskKind::LookAt),
             look_at_cone: 0.3,
             ..robot.tasks
         };
-        let mut objective = Objective::new(&r);
+        let mut objective = r.objective();
         let mut rng = Rng(99);
         let mut kin = KinematicState::new(&robot.model);
         let mut nonzero = 0;
@@ -274,7 +251,7 @@ fn look_at_gradient_matches_finite_differences() {
 fn full_objective_gradient_matches_finite_differences() {
     for name in ROBOTS {
         let robot = robot(name);
-        let mut objective = Objective::new(&robot);
+        let mut objective = robot.objective();
         let mut rng = Rng(4242);
         for sample in 0..10 {
             let q = rng.configuration(&robot, 0.05);
@@ -315,7 +292,7 @@ fn gauss_newton_model_is_exact_where_it_should_be_and_consistent_everywhere() {
             let mut hess = Hessian::zeros();
 
             // 1. Everywhere: value and gradient are `eval`'s; H is symmetric and PSD.
-            let mut objective = Objective::new(&robot);
+            let mut objective = robot.objective();
             let goals = goals_near(&robot, &q, &mut rng);
             objective.set_tick(&goals, &history_near(&q, &mut rng), 1.0 / 30.0);
             let f = objective.eval_with_hessian(&q, &mut grad, &mut hess);
@@ -340,12 +317,11 @@ fn gauss_newton_model_is_exact_where_it_should_be_and_consistent_everywhere() {
             // tick differences: inside the Gaussians' spread, short of the walls) the model is
             // the exact Hessian.
             objective.set_settings(TaskSettings {
-                weights: Weights {
-                    velocity: 0.7,
-                    acceleration: 0.5,
-                    jerk: 0.3,
-                    ..NONE
-                },
+                weights: weights(&[
+                    (TaskKind::Velocity, 0.7),
+                    (TaskKind::Acceleration, 0.5),
+                    (TaskKind::Jerk, 0.3),
+                ]),
                 ..TaskSettings::default()
             });
             let mut history = [[0.0; MAX_DOF]; 3];
@@ -383,11 +359,7 @@ fn gauss_newton_model_is_exact_where_it_should_be_and_consistent_everywhere() {
                 );
             }
             objective.set_settings(TaskSettings {
-                weights: Weights {
-                    position: 50.0,
-                    rotation: 10.0,
-                    ..NONE
-                },
+                weights: weights(&[(TaskKind::Position, 50.0), (TaskKind::Rotation, 10.0)]),
                 ..TaskSettings::default()
             });
             objective.set_tick(&exact, &history_near(&q, &mut rng), 1.0 / 30.0);

@@ -8,7 +8,8 @@ use rangedik_core::goals::circle_goal;
 use rangedik_core::goals::{DofRange, GoalError, Goals, PoseGoal};
 use rangedik_core::kinematics::KinematicState;
 use rangedik_core::robot::Robot;
-use rangedik_core::solver::{MotionGenerator, SolverMethod, Status};
+use rangedik_core::settings::SolverMethod;
+use rangedik_core::solver::Status;
 use rangedik_eval::track::{parse_goals, summarize, track};
 
 fn start_pose(robot: &Robot) -> Isometry3<f64> {
@@ -46,7 +47,7 @@ fn circle_with_mixed_tolerances_has_no_exceedances() {
                 .unwrap();
         let rows = parse_goals(&text, 1).unwrap();
         assert_eq!(rows.len(), 300);
-        let mut generator = MotionGenerator::new(&robot);
+        let mut generator = robot.motion_generator();
         let tracked = track(&mut generator, &rows);
         let s = summarize(&tracked, &rows);
         println!("{name} mixed tolerances: {s:?}");
@@ -66,7 +67,7 @@ fn circle_with_strict_dofs_tracks_them_closely() {
     for name in ["ur5", "sawyer"] {
         let robot = robot(name);
         let goals = circle(&start_pose(&robot), tol, 300);
-        let mut generator = MotionGenerator::new(&robot);
+        let mut generator = robot.motion_generator();
         let (mut pos, mut rot, mut pos_max, mut rot_max, mut exceed) =
             (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0);
         for g in &goals {
@@ -108,7 +109,7 @@ fn circle_with_strict_dofs_tracks_them_closely() {
 fn joint_limits_hold_for_unreachable_and_random_goals() {
     for name in ROBOTS {
         let robot = robot(name);
-        let mut generator = MotionGenerator::new(&robot);
+        let mut generator = robot.motion_generator();
         let mut rng = Rng(31337);
         for k in 0..150 {
             // Far outside the workspace every third tick; random orientations.
@@ -138,8 +139,8 @@ fn bad_input_is_rejected_and_changes_nothing() {
     let robot = robot("ur5");
     let start = start_pose(&robot);
     let goals = circle(&start, [0.02, 0.02, 0.05, 0.2, 0.2, 0.2], 20);
-    let mut reference = MotionGenerator::new(&robot);
-    let mut tested = MotionGenerator::new(&robot);
+    let mut reference = robot.motion_generator();
+    let mut tested = robot.motion_generator();
     let q = start.rotation.as_ref();
     let p = start.translation.vector;
     let bad: Vec<(Result<Goals, GoalError>, f64)> = vec![
@@ -224,7 +225,7 @@ fn bad_input_is_rejected_and_changes_nothing() {
 fn reset_restarts_from_rest_and_step_is_deterministic() {
     let robot = robot("sawyer");
     let goals = circle(&start_pose(&robot), [0.02, 0.02, 0.05, 0.2, 0.2, 0.2], 30);
-    let mut generator = MotionGenerator::new(&robot);
+    let mut generator = robot.motion_generator();
     let first: Vec<Vec<f64>> = goals
         .iter()
         .map(|g| generator.step(g, 1.0 / 30.0).unwrap().joints().to_vec())
@@ -244,7 +245,7 @@ fn time_budget_returns_the_best_iterate_in_time() {
     robot.solver.time_budget_us = 1.0; // far too short to converge
     robot.solver.tolerance = 1e-12;
     let goals = circle(&start_pose(&robot), [0.0; 6], 60);
-    let mut generator = MotionGenerator::new(&robot);
+    let mut generator = robot.motion_generator();
     let mut budget = 0;
     for g in &goals {
         let a = generator.step(g, 1.0 / 30.0).unwrap();
@@ -274,7 +275,7 @@ fn a_budget_shorter_than_one_evaluation_still_makes_progress() {
         let goal = Goals::pose(
             PoseGoal::with_tolerances(0, [p.x, p.y, p.z], [q.i, q.j, q.k, q.w], tol).unwrap(),
         );
-        let mut generator = MotionGenerator::new(&robot);
+        let mut generator = robot.motion_generator();
         let mut last = None;
         for _ in 0..300 {
             let a = generator.step(&goal, 1.0 / 30.0).unwrap();
@@ -316,7 +317,7 @@ fn a_starved_solver_slows_down_rather_than_drifting() {
             [0.1, 0.1, 0.1, inf, inf, inf],
         )
         .unwrap();
-        let mut generator = MotionGenerator::new(&robot);
+        let mut generator = robot.motion_generator();
         let mut rng = Rng(7);
         let mut worst = 0.0f64;
         for k in 0..300 {

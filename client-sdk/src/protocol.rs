@@ -288,7 +288,7 @@ pub struct Telemetry {
     /// Largest (ns).
     pub latency_max_ns: u64,
     /// Weighted loss per task at the last answer, in [`Task`] order.
-    pub task_losses: [f64; 9],
+    pub task_losses: [f64; Task::ALL.len()],
 }
 
 /// A task kind, for run-time reconfiguration.
@@ -312,6 +312,22 @@ pub enum Task {
     LookAt,
     /// Joint-space ranges.
     Joint,
+}
+
+impl Task {
+    /// Every task kind, in encoding order (the order of [`Telemetry::task_losses`]). The daemon
+    /// checks it against its own table of task kinds.
+    pub const ALL: [Task; 9] = [
+        Task::Position,
+        Task::Rotation,
+        Task::Velocity,
+        Task::Acceleration,
+        Task::Jerk,
+        Task::Manipulability,
+        Task::SelfCollision,
+        Task::LookAt,
+        Task::Joint,
+    ];
 }
 
 /// Loss parameters `Ω` of the paper's §IV.
@@ -418,8 +434,11 @@ pub struct RobotInfo {
     pub has_camera: bool,
 }
 
-/// How the daemon waits for this session's goal updates.
+/// How the daemon waits for this session's goal updates. Named in lower case in configs and on
+/// the command line (`spin`, `hybrid`, `block`); encoded by index on the wire.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum WaitStrategy {
     /// Busy-poll: lowest latency, one core per session.
     Spin,

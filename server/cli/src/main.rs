@@ -5,11 +5,14 @@ use std::path::PathBuf;
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
 use nalgebra::DMatrix;
+use rangedik_client::protocol::WaitStrategy;
 use rangedik_core::kinematics::{Jacobian, KinematicState};
 use rangedik_core::model::RobotModel;
 use rangedik_core::robot::Robot;
-use rangedik_core::solver::MotionGenerator;
-use rangedik_eval::track;
+use rangedik_core::settings::SolverMethod;
+use rangedik_eval::apps::App;
+use rangedik_eval::scene::Scene;
+use rangedik_eval::{track, EvalSettings};
 
 #[derive(Parser)]
 #[command(
@@ -32,9 +35,9 @@ enum Command {
         /// Override the config's service prefix.
         #[arg(long)]
         prefix: Option<String>,
-        /// Override the config's wait strategy: spin, hybrid or block.
-        #[arg(long)]
-        wait: Option<String>,
+        /// Override the config's wait strategy.
+        #[arg(long, value_enum)]
+        wait: Option<WaitStrategy>,
         /// Answer without solving (to measure the IPC path; never for a real robot).
         #[arg(long)]
         echo: bool,
@@ -93,12 +96,12 @@ enum Command {
         /// CI mode: 1 seed, 300 poses per application.
         #[arg(long)]
         quick: bool,
-        /// Only these applications (comma-separated: writing,spraying,wiping,filling).
-        #[arg(long, value_delimiter = ',')]
-        apps: Vec<String>,
-        /// The solver of the RangedIK and RelaxedIK-mode runs: newton (default) or panoc.
-        #[arg(long)]
-        solver: Option<String>,
+        /// Only these applications (comma-separated).
+        #[arg(long, value_enum, value_delimiter = ',')]
+        apps: Vec<App>,
+        /// The solver of the RangedIK and RelaxedIK-mode runs (default: newton).
+        #[arg(long, value_enum)]
+        solver: Option<SolverMethod>,
     },
 }
 
@@ -197,7 +200,7 @@ fn run_track(
         .with_context(|| format!("cannot read {}", goals.display()))?;
     let rows = track::parse_goals(&text, robot.model.chains.len())
         .with_context(|| goals.display().to_string())?;
-    let mut generator = MotionGenerator::new(&robot);
+    let mut generator = robot.motion_generator();
     if let Some(q0) = q0 {
         generator
             .reset(&parse_q(&q0)?)
@@ -240,17 +243,9 @@ fn run_eval(
     seeds: Option<u64>,
     poses: Option<usize>,
     quick: bool,
-    apps: Vec<String>,
-    solver: Option<String>,
+    apps: Vec<App>,
+    method: Option<SolverMethod>,
 ) -> Result<()> {
-    use rangedik_core::solver::SolverMethod;
-    use rangedik_eval::{apps::App, scene::Scene, EvalSettings};
-    let method = match solver.as_deref() {
-        None => None,
-        Some("newton") => Some(SolverMethod::Newton),
-        Some("panoc") => Some(SolverMethod::Panoc),
-        Some(other) => bail!("--solver must be newton or panoc, not {other:?}"),
-    };
     let mut settings = if quick {
         EvalSettings::quick()
     } else {
@@ -269,16 +264,7 @@ fn run_eval(
         settings.poses = p;
     }
     if !apps.is_empty() {
-        settings.apps = apps
-            .iter()
-            .map(|a| {
-                App::from_name(a).with_context(|| {
-                    format!(
-                        "--apps: unknown application {a:?} (writing, spraying, wiping, filling)"
-                    )
-                })
-            })
-            .collect::<Result<_>>()?;
+        settings.apps = apps;
     }
     let mut scenes = if scenes.is_empty() {
         Scene::builtin()
@@ -368,7 +354,7 @@ fn machine() -> String {
 fn serve(
     config: Option<PathBuf>,
     prefix: Option<String>,
-    wait: Option<String>,
+    wait: Option<WaitStrategy>,
     echo: bool,
 ) -> Result<()> {
     use std::sync::atomic::{AtomicBool, Ordering};
@@ -385,12 +371,7 @@ fn serve(
         config.service_prefix = prefix;
     }
     if let Some(wait) = wait {
-        config.wait = match wait.as_str() {
-            "spin" => rangedik_client::protocol::WaitStrategy::Spin,
-            "hybrid" => rangedik_client::protocol::WaitStrategy::Hybrid,
-            "block" => rangedik_client::protocol::WaitStrategy::Block,
-            other => bail!("--wait must be spin, hybrid or block, not {other:?}"),
-        };
+        config.wait = wait;
     }
     config.echo |= echo;
     let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| {

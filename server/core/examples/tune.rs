@@ -7,7 +7,7 @@
 use rangedik_core::goals::circle_goal;
 use rangedik_core::kinematics::KinematicState;
 use rangedik_core::robot::Robot;
-use rangedik_core::solver::MotionGenerator;
+use rangedik_core::settings::TaskKind;
 fn main() {
     let env = |k: &str| {
         std::env::var(k)
@@ -21,19 +21,19 @@ fn main() {
         robot.solver.tolerance = v;
     }
     if let Some(v) = env("WM") {
-        robot.tasks.weights.manipulability = v;
+        robot.tasks.weights[TaskKind::Manipulability] = v;
     }
     if let Some(v) = env("WJ") {
-        robot.tasks.weights.jerk = v;
+        robot.tasks.weights[TaskKind::Jerk] = v;
     }
     if let Some(v) = env("WA") {
-        robot.tasks.weights.acceleration = v;
+        robot.tasks.weights[TaskKind::Acceleration] = v;
     }
     if let Some(v) = env("WV") {
-        robot.tasks.weights.velocity = v;
+        robot.tasks.weights[TaskKind::Velocity] = v;
     }
     if let Some(v) = env("WC") {
-        robot.tasks.weights.self_collision = v;
+        robot.tasks.weights[TaskKind::SelfCollision] = v;
     }
     if let Some(v) = env("GT") {
         robot.solver.gradient_tolerance = v;
@@ -45,7 +45,7 @@ fn main() {
     let mut kin = KinematicState::new(&robot.model);
     kin.update(&robot.model, &robot.q0);
     let start = *kin.pose(robot.model.chains[0].ee_link);
-    let mut g = MotionGenerator::new(&robot);
+    let mut g = robot.motion_generator();
     for k in 1..200 {
         let goal = circle_goal(&start, 0.1, 0.006, [0.02, 0.02, 0.05, 0.2, 0.2, 0.2], k);
         let a = g.step(&goal, 1.0 / 30.0).unwrap();

@@ -6,7 +6,7 @@ use nalgebra::{Point3, Quaternion, UnitQuaternion, Vector3};
 use thiserror::Error;
 
 use crate::losses::{Goal, LossError};
-use crate::model::MAX_DOF;
+use crate::model::{ConfigurationError, MAX_DOF};
 
 /// The largest number of end-effector chains.
 pub const MAX_CHAINS: usize = 4;
@@ -86,6 +86,25 @@ pub enum GoalError {
     /// A look-at target was given to a robot with no camera.
     #[error("look-at target given, but the robot has no camera configured")]
     NoCamera,
+}
+
+impl From<ConfigurationError> for GoalError {
+    fn from(e: ConfigurationError) -> Self {
+        match e {
+            ConfigurationError::WrongDof { expected, got } => Self::WrongDof { expected, got },
+            ConfigurationError::OutOfLimits {
+                joint,
+                value,
+                lower,
+                upper,
+            } => Self::JointOutOfLimits {
+                joint,
+                value,
+                lower,
+                upper,
+            },
+        }
+    }
 }
 
 /// A per-DoF range in the goal frame, as a caller writes it: `[lower, upper]`, optionally a

@@ -8,7 +8,7 @@
 //! ```no_run
 //! use rangedik_core::{goals::{Goals, PoseGoal}, robot::Robot, solver::MotionGenerator};
 //! let robot = Robot::builtin_ur5();
-//! let mut generator = MotionGenerator::new(&robot);
+//! let mut generator = robot.motion_generator();
 //! let goal = PoseGoal::with_tolerances(0, [0.45, 0.1, 0.45], [0.0, 0.7071068, 0.0, 0.7071068],
 //!     [0.0, 0.0, 0.0, 0.0, 0.0, f64::INFINITY]).unwrap();
 //! let answer = generator.step(&Goals::pose(goal), 1.0 / 30.0).unwrap();
@@ -21,5 +21,6 @@ pub mod losses;
 pub mod model;
 pub mod objective;
 pub mod robot;
+pub mod settings;
 pub mod solver;
 pub mod tasks;

@@ -17,97 +17,7 @@
 
 use thiserror::Error;
 
-/// Parameters `Ω` shared by the loss functions.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct LossParams {
-    /// Gaussian spread `c` (task units).
-    pub c: f64,
-    /// Wall height `a1`.
-    pub a1: f64,
-    /// Polynomial severity `a2`.
-    pub a2: f64,
-    /// Polynomial degree `m` (even, ≥ 2).
-    pub m: i32,
-    /// Wall steepness `n` (even, ≥ 2).
-    pub n: i32,
-    /// Half-width `s` of the wall region of a one-sided range (task units).
-    pub one_sided_width: f64,
-}
-
-impl Default for LossParams {
-    fn default() -> Self {
-        Self::GROOVE
-    }
-}
-
-impl LossParams {
-    /// The Groove defaults of the authors' code: `c = 0.1`, `a2 = 10`, `m = 2`.
-    pub const GROOVE: Self = Self {
-        c: 0.1,
-        a1: 10.0,
-        a2: 10.0,
-        m: 2,
-        n: 20,
-        one_sided_width: 0.05,
-    };
-
-    /// Checks the parameters; the error names the bad one.
-    pub fn validate(&self) -> Result<(), LossError> {
-        let positive = |name: &'static str, v: f64| {
-            if v.is_finite() && v > 0.0 {
-                Ok(())
-            } else {
-                Err(LossError::BadParameter { name, value: v })
-            }
-        };
-        positive("c", self.c)?;
-        positive("one_sided_width", self.one_sided_width)?;
-        if !(self.a1.is_finite() && self.a1 >= 0.0) {
-            return Err(LossError::BadParameter {
-                name: "a1",
-                value: self.a1,
-            });
-        }
-        if !(self.a2.is_finite() && self.a2 >= 0.0) {
-            return Err(LossError::BadParameter {
-                name: "a2",
-                value: self.a2,
-            });
-        }
-        for (name, v) in [("m", self.m), ("n", self.n)] {
-            if v < 2 || v % 2 != 0 || v > 64 {
-                return Err(LossError::BadParameter {
-                    name,
-                    value: f64::from(v),
-                });
-            }
-        }
-        Ok(())
-    }
-
-    /// The wall location `b`, from `1 − exp(−1/bⁿ) = 0.95` (95 % of the wall height at the bounds).
-    #[inline]
-    pub fn b(&self) -> f64 {
-        static TABLE: std::sync::OnceLock<[f64; 33]> = std::sync::OnceLock::new();
-        let table = TABLE.get_or_init(|| {
-            let mut t = [0.0; 33];
-            for (k, b) in t.iter_mut().enumerate().skip(1) {
-                *b = wall_location(2 * k as i32);
-            }
-            t
-        });
-        match self.n {
-            2..=64 if self.n % 2 == 0 => table[(self.n / 2) as usize],
-            n => wall_location(n),
-        }
-    }
-}
-
-/// `b` such that `1 − exp(−1/bⁿ) = 0.95`.
-pub fn wall_location(n: i32) -> f64 {
-    (1.0 / 20f64.ln()).powf(1.0 / f64::from(n))
-}
+use crate::settings::LossParams;
 
 /// Why a loss cannot be built.
 #[derive(Clone, Copy, Debug, Error, PartialEq)]
@@ -136,14 +46,6 @@ pub enum LossError {
     /// A specific goal is not finite.
     #[error("goal {0} is not finite")]
     InfiniteGoal(f64),
-    /// A loss parameter is out of its domain.
-    #[error("loss parameter {name} = {value} is out of range")]
-    BadParameter {
-        /// Parameter name.
-        name: &'static str,
-        /// Its value.
-        value: f64,
-    },
 }
 
 /// Value, first and second derivative of a loss at `χ`.
@@ -387,6 +289,7 @@ impl Goal {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::settings::wall_location;
     use proptest::prelude::*;
 
     const P: LossParams = LossParams::GROOVE;

@@ -60,6 +60,31 @@ pub enum ModelError {
     NoChains,
 }
 
+/// A joint vector that does not fit the model. `Copy`, so it can travel on the hot path.
+#[derive(Clone, Copy, Debug, Error, PartialEq)]
+pub enum ConfigurationError {
+    /// A joint vector of the wrong length.
+    #[error("expected {expected} joint values, got {got}")]
+    WrongDof {
+        /// The model's DoF.
+        expected: usize,
+        /// What was given.
+        got: usize,
+    },
+    /// A value that is NaN or outside its joint's limits.
+    #[error("joint {joint}: value {value} is NaN or outside [{lower}, {upper}]")]
+    OutOfLimits {
+        /// The joint variable.
+        joint: usize,
+        /// The value.
+        value: f64,
+        /// Its lower limit.
+        lower: f64,
+        /// Its upper limit.
+        upper: f64,
+    },
+}
+
 /// How a link moves relative to its parent, after the fixed joint origin.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Motion {
@@ -306,6 +331,45 @@ impl RobotModel {
     /// The index of a link by name.
     pub fn link_index(&self, name: &str) -> Option<usize> {
         self.links.iter().position(|l| l.name == name)
+    }
+
+    /// Checks a joint vector: one value per variable, each within its limits (so not NaN).
+    pub fn check_configuration(&self, q: &[f64]) -> Result<(), ConfigurationError> {
+        if q.len() != self.dof() {
+            return Err(ConfigurationError::WrongDof {
+                expected: self.dof(),
+                got: q.len(),
+            });
+        }
+        for (joint, (v, &value)) in self.vars.iter().zip(q).enumerate() {
+            if !(value >= v.lower && value <= v.upper) {
+                return Err(ConfigurationError::OutOfLimits {
+                    joint,
+                    value,
+                    lower: v.lower,
+                    upper: v.upper,
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// `e` in words, naming the joint: `elbow_joint = 9 is NaN or outside [-3.14, 3.14]`.
+    pub fn describe(&self, e: &ConfigurationError) -> String {
+        match *e {
+            ConfigurationError::WrongDof { expected, got } => {
+                format!("{got} values, the robot has {expected} joints")
+            }
+            ConfigurationError::OutOfLimits {
+                joint,
+                value,
+                lower,
+                upper,
+            } => format!(
+                "{} = {value} is NaN or outside [{lower}, {upper}]",
+                self.vars[joint].name
+            ),
+        }
     }
 
     /// Lower joint limits, one per variable.

@@ -11,10 +11,11 @@ use serde::Deserialize;
 use thiserror::Error;
 
 use crate::model::{ModelError, RobotModel};
-use crate::objective::TaskSettings;
-use crate::solver::SolverSettings;
+use crate::objective::Objective;
+use crate::settings::{SettingsError, SolverSettings, TaskSettings};
+use crate::solver::MotionGenerator;
 use crate::tasks::look_at::Camera;
-use crate::tasks::self_collision::Capsule;
+use crate::tasks::self_collision::{Capsule, SelfCollision};
 
 /// The robots shipped in `config/robots/` (name, robot TOML, URDF), embedded so the binary runs
 /// with no files.
@@ -177,12 +178,8 @@ pub struct Robot {
     pub q0: Vec<f64>,
     /// Acceleration limits per joint (rad/s² or m/s²; ∞ when unknown).
     pub acceleration_limits: Vec<f64>,
-    /// Capsules, one per covered link.
-    pub capsules: Vec<Capsule>,
-    /// Capsule index pairs checked for self-collision.
-    pub collision_pairs: Vec<(usize, usize)>,
-    /// Minimum allowed distance between checked pairs (m).
-    pub min_distance: f64,
+    /// Capsules, the pairs checked for self-collision and their smallest allowed distance.
+    pub self_collision: SelfCollision,
     /// Camera for the look-at task.
     pub camera: Option<Camera>,
     /// Task weights and loss parameters.
@@ -256,17 +253,8 @@ impl Robot {
                 &format!("has {} values; the chains have {n} joints", q0.len()),
             ));
         }
-        for (v, &x) in model.vars.iter().zip(&q0) {
-            if !(x >= v.lower && x <= v.upper) {
-                return Err(invalid(
-                    "q0",
-                    format!("{q0:?}"),
-                    &format!(
-                        "joint {} = {x} is outside [{}, {}]",
-                        v.name, v.lower, v.upper
-                    ),
-                ));
-            }
+        if let Err(e) = model.check_configuration(&q0) {
+            return Err(invalid("q0", format!("{q0:?}"), &model.describe(&e)));
         }
         let acceleration_limits = raw
             .acceleration_limits
@@ -362,123 +350,55 @@ impl Robot {
                 })
             }
         };
-        validate_tasks(&raw.tasks).map_err(|(key, value, why)| invalid(&key, value, &why))?;
-        raw.solver
-            .validate()
-            .map_err(|(key, value, why)| invalid(&key, value, &why))?;
+        let settings = |e: SettingsError| invalid(&e.key, e.value, &e.why);
+        raw.tasks.validate().map_err(settings)?;
+        raw.solver.validate().map_err(settings)?;
 
         Ok(Self {
             name: raw.name,
             model: Arc::new(model),
             q0,
             acceleration_limits,
-            capsules,
-            collision_pairs,
-            min_distance: sc.min_distance,
+            self_collision: SelfCollision {
+                capsules,
+                pairs: collision_pairs,
+                min_distance: sc.min_distance,
+            },
             camera,
             tasks: raw.tasks,
             solver: raw.solver,
         })
     }
 
-    /// A bare robot from a model: no capsules, no camera, default tasks.
-    pub fn from_model(name: &str, model: RobotModel) -> Self {
-        let q0 = model
-            .vars
-            .iter()
-            .map(|v| 0.0_f64.clamp(v.lower, v.upper))
-            .collect();
-        let n = model.dof();
-        Self {
-            name: name.to_owned(),
-            model: Arc::new(model),
-            q0,
-            acceleration_limits: vec![f64::INFINITY; n],
-            capsules: Vec::new(),
-            collision_pairs: Vec::new(),
-            min_distance: default_min_distance(),
-            camera: None,
-            tasks: TaskSettings::default(),
-            solver: SolverSettings::default(),
-        }
+    /// The objective of this robot with its task settings, at rest at `q0`.
+    pub fn objective(&self) -> Objective {
+        Objective::new(
+            self.model.clone(),
+            &self.q0,
+            &self.acceleration_limits,
+            self.self_collision.clone(),
+            self.camera,
+            self.tasks,
+        )
+    }
+
+    /// A motion generator for this robot with its task and solver settings, at rest at `q0`.
+    pub fn motion_generator(&self) -> MotionGenerator {
+        MotionGenerator::new(self.objective(), &self.q0, self.solver)
+            .expect("a loaded robot's q0 is within its limits")
     }
 
     /// The link names of each checked collision pair.
     pub fn collision_pair_names(&self) -> Vec<(String, String)> {
-        self.collision_pairs
+        let sc = &self.self_collision;
+        sc.pairs
             .iter()
             .map(|&(a, b)| {
                 (
-                    self.model.links[self.capsules[a].link].name.clone(),
-                    self.model.links[self.capsules[b].link].name.clone(),
+                    self.model.links[sc.capsules[a].link].name.clone(),
+                    self.model.links[sc.capsules[b].link].name.clone(),
                 )
             })
             .collect()
     }
-}
-
-/// Checks task settings; the error is `(key, value, why)`.
-pub fn validate_tasks(t: &TaskSettings) -> Result<(), (String, String, String)> {
-    let w = &t.weights;
-    for (key, v) in [
-        ("position", w.position),
-        ("rotation", w.rotation),
-        ("velocity", w.velocity),
-        ("acceleration", w.acceleration),
-        ("jerk", w.jerk),
-        ("manipulability", w.manipulability),
-        ("self_collision", w.self_collision),
-        ("look_at", w.look_at),
-        ("joint", w.joint),
-    ] {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err((
-                format!("tasks.weights.{key}"),
-                v.to_string(),
-                "must be finite and ≥ 0".into(),
-            ));
-        }
-    }
-    let l = &t.losses;
-    for (key, p) in [
-        ("position", &l.position),
-        ("rotation", &l.rotation),
-        ("velocity", &l.velocity),
-        ("acceleration", &l.acceleration),
-        ("jerk", &l.jerk),
-        ("manipulability", &l.manipulability),
-        ("self_collision", &l.self_collision),
-        ("look_at", &l.look_at),
-        ("joint", &l.joint),
-    ] {
-        p.validate().map_err(|e| {
-            (
-                format!("tasks.losses.{key}"),
-                format!("{p:?}"),
-                e.to_string(),
-            )
-        })?;
-    }
-    if !(t.nominal_dt.is_finite() && t.nominal_dt > 0.0) {
-        return Err((
-            "tasks.nominal_dt".into(),
-            t.nominal_dt.to_string(),
-            "must be positive".into(),
-        ));
-    }
-    if !t.manipulability_goal.is_finite() {
-        return Err((
-            "tasks.manipulability_goal".into(),
-            t.manipulability_goal.to_string(),
-            "must be finite".into(),
-        ));
-    }
-    if !(t.look_at_cone.is_finite() && (0.0..std::f64::consts::PI).contains(&t.look_at_cone)) {
-        return Err((
-            "tasks.look_at_cone".into(),
-            t.look_at_cone.to_string(),
-            "must be in [0, π)".into(),
-        ));
-    }
-    Ok(())
 }

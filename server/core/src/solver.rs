@@ -18,113 +18,28 @@ use optimization_engine::constraints::Rectangle;
 use optimization_engine::core::panoc::{PANOCCache, PANOCOptimizer};
 use optimization_engine::core::{ExitStatus, Problem};
 use serde::{Deserialize, Serialize};
+use thiserror::Error;
 
 use crate::goals::{GoalError, Goals, MAX_CHAINS};
+use crate::losses::Goal;
 use crate::model::MAX_DOF;
-use crate::objective::{Hessian, Objective, TaskLosses, TaskSettings};
-use crate::robot::Robot;
+use crate::objective::Objective;
+use crate::settings::{
+    SettingsError, SolverMethod, SolverSettings, TaskLosses, TaskSettings, MAX_RESTARTS,
+};
 use crate::tasks::pose::{position_error, rotation_error};
+use crate::tasks::Hessian;
 
-/// Which optimizer solves each tick.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum SolverMethod {
-    /// Projected Gauss–Newton: Newton steps on the loss-curvature model of the Hessian
-    /// ([`Objective::eval_with_hessian`]) over the joints not held at a bound, with a projected
-    /// Armijo line search.
-    Newton,
-    /// PANOC (optimization_engine): L-BFGS directions on the gradient alone, as in the paper's
-    /// prototype.
+/// Why a solve stopped without an answer: the tick keeps the previous solution and reports
+/// [`Status::NumericalFailure`].
+#[derive(Clone, Copy, Debug, Error, PartialEq, Eq)]
+pub enum SolveError {
+    /// The objective, its gradient or a Newton step was not finite.
+    #[error("a non-finite value in the objective, its gradient or the Newton step")]
+    NonFinite,
+    /// PANOC returned an error (a non-finite cost or gradient).
+    #[error("PANOC failed")]
     Panoc,
-}
-
-/// Solver limits.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct SolverSettings {
-    /// The optimizer.
-    pub method: SolverMethod,
-    /// Newton: converged when the largest joint step of a Newton step is below this (rad or m).
-    pub step_tolerance: f64,
-    /// PANOC only: its tolerance on ‖γ · fixed-point residual‖.
-    pub tolerance: f64,
-    /// Iteration cap per tick.
-    pub max_iterations: usize,
-    /// Time budget per tick in µs (0: none). The best iterate found in time is returned.
-    pub time_budget_us: f64,
-    /// PANOC only: L-BFGS memory length.
-    pub lbfgs_memory: usize,
-    /// PANOC only: it is restarted (up to [`MAX_RESTARTS`] solves a tick) while the unit-step projected
-    /// gradient `‖q − Π(q − ∇F)‖` is above this.
-    pub gradient_tolerance: f64,
-}
-
-impl Default for SolverSettings {
-    fn default() -> Self {
-        Self {
-            method: SolverMethod::Newton,
-            step_tolerance: 1e-7,
-            tolerance: 1e-4,
-            max_iterations: 100,
-            time_budget_us: 0.0,
-            lbfgs_memory: 5,
-            gradient_tolerance: 1e-2,
-        }
-    }
-}
-
-impl SolverSettings {
-    /// Checks the settings; the error is `(key, value, why)`.
-    pub fn validate(&self) -> Result<(), (String, String, String)> {
-        if !(self.tolerance.is_finite() && self.tolerance > 0.0) {
-            return Err((
-                "solver.tolerance".into(),
-                self.tolerance.to_string(),
-                "must be positive".into(),
-            ));
-        }
-        if !(self.step_tolerance.is_finite() && self.step_tolerance > 0.0) {
-            return Err((
-                "solver.step_tolerance".into(),
-                self.step_tolerance.to_string(),
-                "must be positive".into(),
-            ));
-        }
-        if self.max_iterations == 0 {
-            return Err((
-                "solver.max_iterations".into(),
-                "0".into(),
-                "must be at least 1".into(),
-            ));
-        }
-        if !(self.time_budget_us.is_finite() && self.time_budget_us >= 0.0) {
-            return Err((
-                "solver.time_budget_us".into(),
-                self.time_budget_us.to_string(),
-                "must be finite and ≥ 0".into(),
-            ));
-        }
-        if !(self.gradient_tolerance.is_finite() && self.gradient_tolerance > 0.0) {
-            return Err((
-                "solver.gradient_tolerance".into(),
-                self.gradient_tolerance.to_string(),
-                "must be positive".into(),
-            ));
-        }
-        if !(1..=64).contains(&self.lbfgs_memory) {
-            return Err((
-                "solver.lbfgs_memory".into(),
-                self.lbfgs_memory.to_string(),
-                "must be in 1..=64".into(),
-            ));
-        }
-        Ok(())
-    }
-
-    /// The time budget, if any.
-    pub fn budget(&self) -> Option<Duration> {
-        (self.time_budget_us > 0.0).then(|| Duration::from_secs_f64(self.time_budget_us * 1e-6))
-    }
 }
 
 /// How a tick's solve ended.
@@ -293,36 +208,40 @@ struct NewtonScratch {
     factor: [[f64; MAX_DOF]; MAX_DOF],
 }
 
-/// The most PANOC solves per tick (see [`SolverSettings::gradient_tolerance`]).
-pub const MAX_RESTARTS: usize = 3;
-
 /// Tolerance for "an exact goal holds" in the answer's `goals_held`, position (m).
 pub const EXACT_POSITION_HOLDS: f64 = 1e-3;
 /// Tolerance for "an exact goal holds" in the answer's `goals_held`, rotation (rad).
 pub const EXACT_ROTATION_HOLDS: f64 = 1e-2;
 
 impl MotionGenerator {
-    /// A motion generator at the robot's `q0`. Allocates its solver cache here, once.
-    pub fn new(robot: &Robot) -> Self {
-        let n = robot.model.dof();
-        let mut q0 = [0.0; MAX_DOF];
-        q0[..n].copy_from_slice(&robot.q0);
-        Self {
-            objective: Objective::new(robot),
-            cache: PANOCCache::new(n, robot.solver.tolerance, robot.solver.lbfgs_memory),
-            lower: robot.model.lower_limits(),
-            upper: robot.model.upper_limits(),
-            history: [q0; 3],
+    /// A motion generator for `objective`'s robot, at rest at `q0` (checked against the
+    /// limits). Allocates its solver cache here, once.
+    pub fn new(
+        objective: Objective,
+        q0: &[f64],
+        settings: SolverSettings,
+    ) -> Result<Self, GoalError> {
+        let model = objective.model();
+        model.check_configuration(q0)?;
+        let n = model.dof();
+        let mut q = [0.0; MAX_DOF];
+        q[..n].copy_from_slice(q0);
+        Ok(Self {
+            cache: PANOCCache::new(n, settings.tolerance, settings.lbfgs_memory),
+            lower: model.lower_limits(),
+            upper: model.upper_limits(),
+            history: [q; 3],
             goals: Goals::default(),
-            settings: robot.solver,
-            chains: robot.model.chains.len(),
-            has_camera: robot.camera.is_some(),
+            settings,
+            chains: model.chains.len(),
+            has_camera: objective.has_camera(),
+            objective,
             newton: Box::new(NewtonScratch {
                 hess: Hessian::zeros(),
                 trial_hess: Hessian::zeros(),
                 factor: [[0.0; MAX_DOF]; MAX_DOF],
             }),
-        }
+        })
     }
 
     /// The number of joints.
@@ -335,21 +254,13 @@ impl MotionGenerator {
         &self.history[0][..self.dof()]
     }
 
-    /// The objective (for inspection).
-    pub fn objective(&self) -> &Objective {
-        &self.objective
-    }
-
     /// Solver settings in force.
     pub fn settings(&self) -> &SolverSettings {
         &self.settings
     }
 
     /// Replaces the solver settings (validated first; on error nothing changes).
-    pub fn set_settings(
-        &mut self,
-        settings: SolverSettings,
-    ) -> Result<(), (String, String, String)> {
+    pub fn set_settings(&mut self, settings: SolverSettings) -> Result<(), SettingsError> {
         settings.validate()?;
         if settings.lbfgs_memory != self.settings.lbfgs_memory {
             self.cache = PANOCCache::new(self.dof(), settings.tolerance, settings.lbfgs_memory);
@@ -359,38 +270,15 @@ impl MotionGenerator {
     }
 
     /// Replaces the task settings (validated first; on error nothing changes).
-    pub fn set_tasks(&mut self, tasks: TaskSettings) -> Result<(), (String, String, String)> {
-        crate::robot::validate_tasks(&tasks)?;
+    pub fn set_tasks(&mut self, tasks: TaskSettings) -> Result<(), SettingsError> {
+        tasks.validate()?;
         self.objective.set_settings(tasks);
-        Ok(())
-    }
-
-    /// Checks a joint vector: right length, finite, within the limits.
-    pub fn check_configuration(&self, q: &[f64]) -> Result<(), GoalError> {
-        if q.len() != self.dof() {
-            return Err(GoalError::WrongDof {
-                expected: self.dof(),
-                got: q.len(),
-            });
-        }
-        for (joint, ((&value, &lower), &upper)) in
-            q.iter().zip(&self.lower).zip(&self.upper).enumerate()
-        {
-            if !(value >= lower && value <= upper) {
-                return Err(GoalError::JointOutOfLimits {
-                    joint,
-                    value,
-                    lower,
-                    upper,
-                });
-            }
-        }
         Ok(())
     }
 
     /// Restarts at `q0`: the history is `q0` three times (the robot at rest).
     pub fn reset(&mut self, q0: &[f64]) -> Result<(), GoalError> {
-        self.check_configuration(q0)?;
+        self.objective.model().check_configuration(q0)?;
         let mut q = [0.0; MAX_DOF];
         q[..q0.len()].copy_from_slice(q0);
         self.history = [q; 3];
@@ -424,7 +312,7 @@ impl MotionGenerator {
                 let before = u;
                 match self.solve_newton(&mut u[..n], deadline) {
                     Ok(r) => r,
-                    Err(()) => {
+                    Err(_) => {
                         u = before;
                         (Status::NumericalFailure, 0)
                     }
@@ -485,7 +373,7 @@ impl MotionGenerator {
         &mut self,
         u: &mut [f64],
         deadline: Option<Instant>,
-    ) -> Result<(Status, usize), ()> {
+    ) -> Result<(Status, usize), SolveError> {
         let n = u.len();
         let NewtonScratch {
             hess,
@@ -498,7 +386,7 @@ impl MotionGenerator {
         let mut trial_grad = [0.0; MAX_DOF];
         for iteration in 0..self.settings.max_iterations {
             if !f.is_finite() {
-                return Err(());
+                return Err(SolveError::NonFinite);
             }
             if iteration > 0 && deadline.is_some_and(|d| Instant::now() >= d) {
                 return Ok((Status::TimeBudget, iteration));
@@ -510,7 +398,7 @@ impl MotionGenerator {
                 free[j] = !held;
             }
             let Some(step) = newton_direction(hess, &grad[..n], &free[..n], factor) else {
-                return Err(());
+                return Err(SolveError::NonFinite);
             };
             let largest = step[..n].iter().fold(0.0_f64, |m, d| m.max(d.abs()));
             if largest <= self.settings.step_tolerance {
@@ -603,7 +491,7 @@ impl MotionGenerator {
                     status = s;
                     iterations += it;
                 }
-                Err(()) => {
+                Err(_) => {
                     *u = before;
                     status = Status::NumericalFailure;
                     break;
@@ -627,7 +515,7 @@ impl MotionGenerator {
         u: &mut [f64],
         max_iterations: usize,
         budget: Option<Duration>,
-    ) -> Result<(Status, usize), ()> {
+    ) -> Result<(Status, usize), SolveError> {
         let objective = RefCell::new(&mut self.objective);
         let cost = |x: &[f64], c: &mut f64| {
             *c = objective.borrow_mut().eval(x, None);
@@ -645,7 +533,7 @@ impl MotionGenerator {
         if let Some(budget) = budget {
             panoc = panoc.with_max_duration(budget);
         }
-        let s = panoc.solve(u).map_err(|_| ())?;
+        let s = panoc.solve(u).map_err(|_| SolveError::Panoc)?;
         let status = match s.exit_status() {
             ExitStatus::Converged => Status::Converged,
             ExitStatus::NotConvergedIterations => Status::IterationCap,
@@ -707,8 +595,8 @@ impl MotionGenerator {
                 let e = if i < 3 { ep[i] } else { er[i - 3] };
                 errors[c][i] = e;
                 let tol = match g {
-                    crate::losses::Goal::Specific(_) if i < 3 => EXACT_POSITION_HOLDS,
-                    crate::losses::Goal::Specific(_) => EXACT_ROTATION_HOLDS,
+                    Goal::Specific(_) if i < 3 => EXACT_POSITION_HOLDS,
+                    Goal::Specific(_) => EXACT_ROTATION_HOLDS,
                     _ => 1e-9,
                 };
                 if g.holds(e, tol) {

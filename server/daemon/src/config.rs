@@ -44,7 +44,7 @@ struct ServerFile {
     #[serde(default = "default_budget")]
     budget_us: f64,
     #[serde(default = "default_wait")]
-    wait: String,
+    wait: WaitStrategy,
     #[serde(default = "default_spin")]
     spin_us: f64,
     #[serde(default = "default_max_sessions")]
@@ -64,14 +64,26 @@ struct RobotEntry {
     config: String,
 }
 
+/// The latency budgets a session may have (µs): from 50 µs to 1 s.
+pub const BUDGET_US: std::ops::RangeInclusive<f64> = 50.0..=1e6;
+
+/// Checks a session latency budget (µs) against [`BUDGET_US`].
+pub fn check_budget_us(budget_us: f64) -> Result<(), &'static str> {
+    if BUDGET_US.contains(&budget_us) {
+        Ok(())
+    } else {
+        Err("must be between 50 µs and 1 s")
+    }
+}
+
 fn default_prefix() -> String {
     "rangedik".into()
 }
 fn default_budget() -> f64 {
     1000.0
 }
-fn default_wait() -> String {
-    "hybrid".into()
+fn default_wait() -> WaitStrategy {
+    WaitStrategy::Hybrid
 }
 fn default_spin() -> f64 {
     100.0
@@ -135,25 +147,9 @@ impl ServerConfig {
         if robots.is_empty() {
             robots.push(Robot::builtin_ur5());
         }
-        if !(raw.budget_us.is_finite() && raw.budget_us >= 50.0 && raw.budget_us <= 1e6) {
-            return Err(invalid(
-                "budget_us",
-                raw.budget_us.to_string(),
-                "must be between 50 µs and 1 s",
-            ));
+        if let Err(why) = check_budget_us(raw.budget_us) {
+            return Err(invalid("budget_us", raw.budget_us.to_string(), why));
         }
-        let wait = match raw.wait.as_str() {
-            "spin" => WaitStrategy::Spin,
-            "hybrid" => WaitStrategy::Hybrid,
-            "block" => WaitStrategy::Block,
-            other => {
-                return Err(invalid(
-                    "wait",
-                    format!("{other:?}"),
-                    "must be \"spin\", \"hybrid\" or \"block\"",
-                ))
-            }
-        };
         if !(raw.spin_us.is_finite() && raw.spin_us >= 0.0 && raw.spin_us <= 1e6) {
             return Err(invalid(
                 "spin_us",
@@ -195,7 +191,7 @@ impl ServerConfig {
             service_prefix: raw.service_prefix,
             robots,
             budget_us: raw.budget_us,
-            wait,
+            wait: raw.wait,
             spin_us: raw.spin_us,
             max_sessions: raw.max_sessions,
             cpus: raw.cpus,
@@ -266,7 +262,7 @@ mod tests {
     fn invalid_values_name_file_key_and_value() {
         for (text, needle) in [
             ("budget_us = 10", "`budget_us` = 10"),
-            ("wait = \"sometimes\"", "`wait` = \"sometimes\""),
+            ("wait = \"sometimes\"", "unknown variant `sometimes`"),
             ("service_prefix = \"has space\"", "`service_prefix`"),
             ("max_sessions = 0", "`max_sessions` = 0"),
             ("cpus = [5000]", "`cpus` = 5000"),

@@ -23,16 +23,14 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::server::ServerCreateError;
 use rangedik_client::protocol::{
     decode, encode, Change, ControlErrorKind, ControlRequest, ControlResponse, RobotInfo,
-    SessionInfo, SolverChoice, Task, MAX_CONTROL_BYTES, PROTOCOL_VERSION,
+    SessionInfo, SolverChoice, MAX_CONTROL_BYTES, PROTOCOL_VERSION,
 };
 use tracing::{info, warn};
 
 use self::config::ServerConfig;
 use self::session::{Command, SessionSpec};
-use rangedik_core::losses::LossParams;
-use rangedik_core::objective::TaskSettings;
-use rangedik_core::robot::{validate_tasks, Robot};
-use rangedik_core::solver::{SolverMethod, SolverSettings};
+use rangedik_core::robot::Robot;
+use rangedik_core::settings::{SolverMethod, SolverSettings, TaskSettings};
 
 /// Why the daemon could not run.
 #[derive(Debug, thiserror::Error)]
@@ -394,9 +392,9 @@ impl Daemon {
         let mut budget_us = s.budget_us;
         for change in changes {
             match *change {
-                Change::Weight(task, w) => *weight_of(&mut tasks, task) = w,
+                Change::Weight(task, w) => tasks.weights[wire::task_kind(task)] = w,
                 Change::Loss(task, p) => {
-                    *loss_of(&mut tasks, task) = wire::loss_params_from_wire(p)
+                    tasks.losses[wire::task_kind(task)] = wire::loss_params_from_wire(p)
                 }
                 Change::NominalDt(t) => tasks.nominal_dt = t,
                 Change::LookAtCone(c) => tasks.look_at_cone = c,
@@ -411,22 +409,13 @@ impl Daemon {
                 }
             }
         }
-        if let Err((key, value, why)) = validate_tasks(&tasks) {
-            return error(
-                ControlErrorKind::InvalidValue,
-                format!("{key} = {value}: {why}"),
-            );
+        if let Err(e) = tasks.validate().and_then(|()| solver.validate()) {
+            return error(ControlErrorKind::InvalidValue, e.to_string());
         }
-        if let Err((key, value, why)) = solver.validate() {
+        if let Err(why) = config::check_budget_us(budget_us) {
             return error(
                 ControlErrorKind::InvalidValue,
-                format!("{key} = {value}: {why}"),
-            );
-        }
-        if !(budget_us.is_finite() && (50.0..=1e6).contains(&budget_us)) {
-            return error(
-                ControlErrorKind::InvalidValue,
-                format!("budget {budget_us} µs is outside [50, 1e6]"),
+                format!("budget {budget_us} µs: {why}"),
             );
         }
         let command = |applied| Command::Configure {
@@ -502,54 +491,9 @@ fn apply(
     }
 }
 
-fn weight_of(t: &mut TaskSettings, task: Task) -> &mut f64 {
-    let w = &mut t.weights;
-    match task {
-        Task::Position => &mut w.position,
-        Task::Rotation => &mut w.rotation,
-        Task::Velocity => &mut w.velocity,
-        Task::Acceleration => &mut w.acceleration,
-        Task::Jerk => &mut w.jerk,
-        Task::Manipulability => &mut w.manipulability,
-        Task::SelfCollision => &mut w.self_collision,
-        Task::LookAt => &mut w.look_at,
-        Task::Joint => &mut w.joint,
-    }
-}
-
-fn loss_of(t: &mut TaskSettings, task: Task) -> &mut LossParams {
-    let l = &mut t.losses;
-    match task {
-        Task::Position => &mut l.position,
-        Task::Rotation => &mut l.rotation,
-        Task::Velocity => &mut l.velocity,
-        Task::Acceleration => &mut l.acceleration,
-        Task::Jerk => &mut l.jerk,
-        Task::Manipulability => &mut l.manipulability,
-        Task::SelfCollision => &mut l.self_collision,
-        Task::LookAt => &mut l.look_at,
-        Task::Joint => &mut l.joint,
-    }
-}
-
 fn check_q(robot: &Robot, q: &[f64]) -> Result<(), String> {
     let m = &robot.model;
-    if q.len() != m.dof() {
-        return Err(format!(
-            "{} values, the robot has {} joints",
-            q.len(),
-            m.dof()
-        ));
-    }
-    for (v, x) in m.vars.iter().zip(q) {
-        if !(*x >= v.lower && *x <= v.upper) {
-            return Err(format!(
-                "{} = {x} is NaN or outside [{}, {}]",
-                v.name, v.lower, v.upper
-            ));
-        }
-    }
-    Ok(())
+    m.check_configuration(q).map_err(|e| m.describe(&e))
 }
 
 /// The online CPUs (Linux: `/sys/devices/system/cpu/online`, e.g. `0-3,6`); `None` where

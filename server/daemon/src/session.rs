@@ -14,9 +14,8 @@ use rangedik_client::protocol::{self as wire, ErrorCode, WaitStrategy, PROTOCOL_
 use tracing::{debug, error, info, warn};
 
 use super::wire::{answer_to_wire, goals_from_wire, rejection};
-use rangedik_core::objective::TaskSettings;
 use rangedik_core::robot::Robot;
-use rangedik_core::solver::{MotionGenerator, SolverSettings};
+use rangedik_core::settings::{SolverSettings, TaskSettings};
 
 /// A change for a session, validated by the control thread. The worker applies it between two
 /// ticks and then signals `applied`, so the control thread answers `Done` only once the next
@@ -152,7 +151,7 @@ pub fn run(
             return;
         }
     };
-    let mut generator = MotionGenerator::new(&spec.robot);
+    let mut generator = spec.robot.motion_generator();
     let mut budget = Duration::from_secs_f64(spec.budget_us * 1e-6);
     let _ = generator.set_settings(solver_for_budget(spec.robot.solver, spec.budget_us));
     if let Err(e) = generator.reset(&spec.q0) {
@@ -341,17 +340,7 @@ pub fn run(
                 latency_p50_ns: histogram.percentile(0.5),
                 latency_p99_ns: histogram.percentile(0.99),
                 latency_max_ns: histogram.max_ns,
-                task_losses: [
-                    losses.position,
-                    losses.rotation,
-                    losses.velocity,
-                    losses.acceleration,
-                    losses.jerk,
-                    losses.manipulability,
-                    losses.self_collision,
-                    losses.look_at,
-                    losses.joint,
-                ],
+                task_losses: losses.0,
             };
             let _ = ports.telemetry.send_copy(telemetry);
         }

@@ -4,8 +4,8 @@ use nalgebra::Point3;
 use rangedik_client::protocol::{self as wire, ErrorCode, FLAG_LOOK_AT, PROTOCOL_VERSION};
 
 use rangedik_core::goals::{DofRange, GoalError, Goals, PoseGoal, MAX_CHAINS};
-use rangedik_core::losses::LossParams;
 use rangedik_core::model::MAX_DOF;
+use rangedik_core::settings::{LossParams, TaskKind};
 use rangedik_core::solver::{Answer, Status};
 
 // The wire's fixed slots are the solver's.
@@ -87,6 +87,14 @@ pub fn goals_from_wire(
     Ok(goals)
 }
 
+/// The task kind of a wire [`wire::Task`]: both follow the core's table of task kinds, in the
+/// same order (checked here at compile time for the count, in the tests for the names).
+pub fn task_kind(task: wire::Task) -> TaskKind {
+    TaskKind::ALL[task as usize]
+}
+
+const _: () = assert!(TaskKind::COUNT == wire::Task::ALL.len());
+
 /// The solver's loss parameters from their wire form.
 pub fn loss_params_from_wire(p: wire::LossParams) -> LossParams {
     LossParams {
@@ -134,5 +142,18 @@ pub fn answer_to_wire(
         deadline_missed: 0,
         reserved: [0; 3],
         look_at_angle: a.look_at_angle.unwrap_or(f64::NAN),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_wire_task_kinds_are_the_core_table_in_order() {
+        for (i, task) in wire::Task::ALL.into_iter().enumerate() {
+            assert_eq!(task as usize, i);
+            assert_eq!(format!("{task:?}"), format!("{:?}", task_kind(task)));
+        }
     }
 }

@@ -20,6 +20,7 @@ pub const RATE_HZ: f64 = 30.0;
 
 /// A benchmark application.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum App {
     /// Drawing 5 random cubic Bézier curves with a marker on the whiteboard.
     Writing,

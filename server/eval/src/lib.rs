@@ -25,7 +25,6 @@ use thiserror::Error;
 use crate::track::GoalRow;
 use rangedik_core::goals::PoseGoal;
 use rangedik_core::model::MAX_DOF;
-use rangedik_core::solver::MotionGenerator;
 
 use apps::{generate, App, AppPath, Rng, RATE_HZ};
 use baseline::{DlsIk, DlsSettings};
@@ -219,7 +218,7 @@ pub fn run_method(scene: &Scene, method: Method, path: &AppPath, q_start: &[f64]
             } else {
                 path.rows.clone()
             };
-            let mut generator = MotionGenerator::new(robot);
+            let mut generator = robot.motion_generator();
             generator
                 .reset(q_start)
                 .expect("the start configuration is within the limits");

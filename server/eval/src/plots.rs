@@ -8,7 +8,8 @@ use plotters::prelude::*;
 use super::apps::{App, RATE_HZ};
 use super::report::{mean_std, Column, COLUMNS};
 use super::{EvalError, Method, Run};
-use rangedik_core::losses::{gaussian, groove, polynomial, swamp, swamp_groove, wall, LossParams};
+use rangedik_core::losses::{gaussian, groove, polynomial, swamp, swamp_groove, wall};
+use rangedik_core::settings::LossParams;
 
 const COLOURS: [RGBColor; 3] = [
     RGBColor(0x1f, 0x77, 0xb4),

@@ -9,8 +9,11 @@
 
 use nalgebra::{Point3, Unit, Vector3};
 
+use super::{weighted_jet, Terms};
 use crate::kinematics::KinematicState;
-use crate::model::RobotModel;
+use crate::losses::Goal;
+use crate::model::{RobotModel, MAX_DOF};
+use crate::settings::{TaskKind, TaskSettings};
 
 /// A camera fixed in a link.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -67,4 +70,37 @@ pub fn look_at_angle(
         }
     }
     theta
+}
+
+/// The look-at goal: within `[−cone, cone]` preferring 0 (Swamp Groove), or exactly 0 (Groove)
+/// for a cone of 0.
+pub fn goal(settings: &TaskSettings) -> Goal {
+    let cone = settings.look_at_cone;
+    if cone > 0.0 {
+        Goal::RangePreferred(-cone, cone, 0.0)
+    } else {
+        Goal::Specific(0.0)
+    }
+}
+
+/// Adds the look-at task at the configuration `kin` holds: `w f(θ)`, and as asked `w f'(θ) ∇θ`
+/// and `w f''⁺(θ) ∇θ ∇θᵀ`; `scratch` receives `∇θ`.
+pub fn add_terms(
+    terms: &mut Terms,
+    kin: &KinematicState,
+    model: &RobotModel,
+    camera: &Camera,
+    target: &Point3<f64>,
+    settings: &TaskSettings,
+    scratch: &mut [f64; MAX_DOF],
+) {
+    let kind = TaskKind::LookAt;
+    let n = terms.dof();
+    let grad = terms.wants_gradient().then_some(&mut scratch[..n]);
+    let theta = look_at_angle(kin, model, camera, target, grad);
+    let (w, loss) = (settings.weights[kind], &settings.losses[kind]);
+    let (f, df, d2f) = weighted_jet(&goal(settings), theta, w, loss);
+    terms.add_value(kind, f);
+    terms.add_gradient(df, &scratch[..n]);
+    terms.add_curvature(d2f, &scratch[..]);
 }

@@ -4,8 +4,11 @@
 
 use nalgebra::{Matrix6, Vector3, Vector6};
 
+use super::{weighted_jet, Terms};
 use crate::kinematics::{Jacobian, KinematicState};
+use crate::losses::Goal;
 use crate::model::{Chain, MAX_DOF};
+use crate::settings::{TaskKind, TaskSettings};
 
 /// Below this `det(J Jᵀ)` the configuration is treated as singular: `m = 0`, gradient 0.
 const SINGULAR_DET: f64 = 1e-24;
@@ -95,4 +98,34 @@ pub fn manipulability_and_gradient(
         }
     }
     m
+}
+
+/// Whether the manipulability task runs on `chain`: a weight, and at least 6 joints (below that
+/// `det(J Jᵀ)` of the 6 × n Jacobian is 0 everywhere).
+pub fn applies(chain: &Chain, settings: &TaskSettings) -> bool {
+    settings.weights[TaskKind::Manipulability] != 0.0 && chain.vars.len() >= 6
+}
+
+/// Adds the manipulability task of one chain (a Groove at `settings.manipulability_goal`):
+/// `w f(m)`, and as asked `w f'(m) ∇m` and `w f''⁺(m) ∇m ∇mᵀ`. `jacobian` is the chain end
+/// effector's at the state `kin` holds; `scratch` receives `∇m`.
+pub fn add_terms(
+    terms: &mut Terms,
+    kin: &KinematicState,
+    chain: &Chain,
+    jacobian: &Jacobian,
+    settings: &TaskSettings,
+    scratch: &mut [f64; MAX_DOF],
+) {
+    let kind = TaskKind::Manipulability;
+    let goal = Goal::Specific(settings.manipulability_goal);
+    let m = if terms.wants_gradient() {
+        manipulability_and_gradient(kin, chain, jacobian, scratch)
+    } else {
+        manipulability(jacobian)
+    };
+    let (f, df, d2f) = weighted_jet(&goal, m, settings.weights[kind], &settings.losses[kind]);
+    terms.add_value(kind, f);
+    terms.add_gradient(df, scratch);
+    terms.add_curvature(d2f, scratch);
 }

@@ -1,8 +1,147 @@
-//! Task functions of §IV-C, one file per kind. Each returns its value `χ(q)` with its analytic
-//! gradient; the objective composes them with a loss (§IV-B) and a weight.
+//! Task functions of §IV-C, one file per kind. Each file has the task's value `χ(q)` with its
+//! analytic gradient, and its `add_terms`: the weighted loss `w f(χ)`, its gradient
+//! `w f'(χ) ∇χ` and its Hessian-model term `w max(f''(χ), 0) ∇χ ∇χᵀ`, added to [`Terms`].
+//! The objective only sums them.
 
+pub mod joint_range;
 pub mod look_at;
 pub mod manipulability;
 pub mod pose;
 pub mod self_collision;
 pub mod smoothness;
+
+use crate::losses::Goal;
+use crate::model::MAX_DOF;
+use crate::settings::{LossParams, TaskKind, TaskLosses};
+
+/// The solver's Gauss–Newton model of `∇²F`: `Σ w f''⁺(χ) ∇χ ∇χᵀ` (only the first `dof` rows
+/// and columns are used).
+pub type Hessian = nalgebra::SMatrix<f64, MAX_DOF, MAX_DOF>;
+
+/// What one evaluation of the objective accumulates: `F`, and where asked for, `∇F`, the
+/// Hessian model and the per-kind breakdown. Allocates nothing.
+pub struct Terms<'a> {
+    n: usize,
+    total: f64,
+    grad: Option<&'a mut [f64]>,
+    hess: Option<&'a mut Hessian>,
+    parts: Option<&'a mut TaskLosses>,
+}
+
+impl<'a> Terms<'a> {
+    /// Empty terms over `n` joints; `grad` (length `n`) and the first `n × n` block of `hess`
+    /// are zeroed. A Hessian implies a gradient.
+    pub fn new(
+        n: usize,
+        grad: Option<&'a mut [f64]>,
+        hess: Option<&'a mut Hessian>,
+        parts: Option<&'a mut TaskLosses>,
+    ) -> Self {
+        debug_assert!(
+            hess.is_none() || grad.is_some(),
+            "a Hessian needs a gradient"
+        );
+        let mut terms = Self {
+            n,
+            total: 0.0,
+            grad,
+            hess,
+            parts,
+        };
+        if let Some(g) = terms.grad.as_deref_mut() {
+            g[..n].fill(0.0);
+        }
+        if let Some(h) = terms.hess.as_deref_mut() {
+            h.view_mut((0, 0), (n, n)).fill(0.0);
+        }
+        terms
+    }
+
+    /// The number of joints.
+    #[inline]
+    pub fn dof(&self) -> usize {
+        self.n
+    }
+
+    /// Whether the gradient is asked for.
+    #[inline]
+    pub fn wants_gradient(&self) -> bool {
+        self.grad.is_some()
+    }
+
+    /// Whether the Hessian model is asked for.
+    #[inline]
+    pub fn wants_hessian(&self) -> bool {
+        self.hess.is_some()
+    }
+
+    /// `F` so far.
+    #[inline]
+    pub fn total(&self) -> f64 {
+        self.total
+    }
+
+    /// Adds a weighted loss value `w f` of `kind`.
+    #[inline]
+    pub fn add_value(&mut self, kind: TaskKind, value: f64) {
+        self.total += value;
+        if let Some(p) = self.parts.as_deref_mut() {
+            p[kind] += value;
+        }
+    }
+
+    /// `∇F[j] += g`.
+    #[inline]
+    pub fn add_gradient_at(&mut self, j: usize, g: f64) {
+        if let Some(grad) = self.grad.as_deref_mut() {
+            grad[j] += g;
+        }
+    }
+
+    /// `∇F += s · v` over the first `n` entries of `v`.
+    #[inline]
+    pub fn add_gradient(&mut self, s: f64, v: &[f64]) {
+        if let Some(grad) = self.grad.as_deref_mut() {
+            for (g, x) in grad[..self.n].iter_mut().zip(v) {
+                *g += s * x;
+            }
+        }
+    }
+
+    /// `H += s · v vᵀ` over the first `n` entries, for `s > 0` (the positive part of a loss
+    /// curvature, so the model stays positive semi-definite).
+    #[inline]
+    pub fn add_curvature(&mut self, s: f64, v: &[f64]) {
+        let Some(h) = self.hess.as_deref_mut() else {
+            return;
+        };
+        if s <= 0.0 {
+            return;
+        }
+        let n = self.n;
+        for r in 0..n {
+            let vr = s * v[r];
+            if vr == 0.0 {
+                continue;
+            }
+            for c in 0..n {
+                h[(r, c)] += vr * v[c];
+            }
+        }
+    }
+
+    /// `H[j, j] += s` (a task whose `∇χ` is the unit vector of joint `j`); `s` is taken as given.
+    #[inline]
+    pub fn add_diagonal(&mut self, j: usize, s: f64) {
+        if let Some(h) = self.hess.as_deref_mut() {
+            h[(j, j)] += s;
+        }
+    }
+}
+
+/// `w f(χ)`, `w f'(χ)`, `w f''(χ)` of a goal's loss.
+#[inline]
+pub fn weighted_jet(goal: &Goal, chi: f64, weight: f64, loss: &LossParams) -> (f64, f64, f64) {
+    let (f, df, d2f) = goal.jet(chi, loss);
+    (weight * f, weight * df, weight * d2f)
+}

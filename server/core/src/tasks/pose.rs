@@ -5,6 +5,12 @@
 
 use nalgebra::{Isometry3, Matrix3, UnitQuaternion, Vector3};
 
+use super::{weighted_jet, Terms};
+use crate::goals::PoseGoal;
+use crate::kinematics::Jacobian;
+use crate::model::{Chain, MAX_DOF};
+use crate::settings::{TaskKind, TaskSettings};
+
 /// Position error of `pose` in the goal frame: `R_gᵀ (p − p_g)`.
 #[inline]
 pub fn position_error(
@@ -61,6 +67,79 @@ pub fn left_jacobian_inverse(phi: &Vector3<f64>) -> Matrix3<f64> {
     };
     let s = skew(phi);
     Matrix3::identity() - s * 0.5 + s * s * k
+}
+
+/// Adds the pose tasks of one chain: per DoF with a goal, `w f(χ)` and, as asked, its gradient
+/// and Hessian-model term. `pose` and `jacobian` are the chain end effector's at `q`.
+///
+/// The gradient in one pass over the chain's columns, with `w f'` per DoF:
+/// `∂/∂q_j Σ_i w f_i(e_i) = (R_g · w f'_p) · Jv_j + (R_g J_l⁻ᵀ(e_r) · w f'_r) · Jω_j`.
+pub fn add_terms(
+    terms: &mut Terms,
+    pose: &Isometry3<f64>,
+    jacobian: &Jacobian,
+    chain: &Chain,
+    goal: &PoseGoal,
+    settings: &TaskSettings,
+) {
+    let (w_p, w_r) = (
+        settings.weights[TaskKind::Position],
+        settings.weights[TaskKind::Rotation],
+    );
+    let (loss_p, loss_r) = (
+        &settings.losses[TaskKind::Position],
+        &settings.losses[TaskKind::Rotation],
+    );
+    let ep = position_error(pose, &goal.position, &goal.orientation);
+    let er = rotation_error(&pose.rotation, &goal.orientation);
+    let mut dp = Vector3::zeros();
+    let mut dr = Vector3::zeros();
+    let mut curv = [0.0; 6];
+    for i in 0..3 {
+        if goal.position_goals[i].is_active() {
+            let (f, df, d2f) = weighted_jet(&goal.position_goals[i], ep[i], w_p, loss_p);
+            terms.add_value(TaskKind::Position, f);
+            dp[i] = df;
+            curv[i] = d2f;
+        }
+        if goal.rotation_goals[i].is_active() {
+            let (f, df, d2f) = weighted_jet(&goal.rotation_goals[i], er[i], w_r, loss_r);
+            terms.add_value(TaskKind::Rotation, f);
+            dr[i] = df;
+            curv[i + 3] = d2f;
+        }
+    }
+    if !terms.wants_gradient() {
+        return;
+    }
+    let jl_inv = left_jacobian_inverse(&er);
+    if terms.wants_hessian() {
+        // Rows of ∂χ/∂q: R_gᵀ J_v and J_l⁻¹(e_r) R_gᵀ J_ω.
+        let rgt = goal
+            .orientation
+            .to_rotation_matrix()
+            .transpose()
+            .into_inner();
+        let rows_p = rgt * jacobian.fixed_rows::<3>(0);
+        let rows_r = (jl_inv * rgt) * jacobian.fixed_rows::<3>(3);
+        let mut row = [0.0; MAX_DOF];
+        for (i, &k) in curv.iter().enumerate() {
+            if k > 0.0 {
+                let m = if i < 3 { &rows_p } else { &rows_r };
+                for (j, r) in row.iter_mut().enumerate().take(terms.dof()) {
+                    *r = m[(i % 3, j)];
+                }
+                terms.add_curvature(k, &row);
+            }
+        }
+    }
+    let a = goal.orientation * dp;
+    let b = goal.orientation * (jl_inv.transpose() * dr);
+    for &j in &chain.vars {
+        let lin = jacobian.fixed_view::<3, 1>(0, j);
+        let ang = jacobian.fixed_view::<3, 1>(3, j);
+        terms.add_gradient_at(j, a.dot(&lin) + b.dot(&ang));
+    }
 }
 
 #[cfg(test)]

@@ -8,8 +8,11 @@ use parry3d_f64::math::Vector as PVector;
 use parry3d_f64::query::closest_points::closest_points_segment_segment_with_locations_nD;
 use parry3d_f64::shape::SegmentPointLocation;
 
+use super::{weighted_jet, Terms};
 use crate::kinematics::KinematicState;
-use crate::model::RobotModel;
+use crate::losses::Goal;
+use crate::model::{RobotModel, MAX_DOF};
+use crate::settings::{TaskKind, TaskSettings};
 
 /// A capsule fixed in a link: segment `[start, end]` in the link frame, and a radius.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -182,5 +185,78 @@ pub fn add_distance_gradient(
             dj -= column(&d.point_b);
         }
         *g += scale * d.normal.dot(&dj);
+    }
+}
+
+/// A robot's self-collision tasks: its capsules, the pairs checked (non-adjacent, not rigidly
+/// attached, not skipped) and the smallest allowed distance. Each pair's distance is a range
+/// goal `[min_distance, ∞)` (Swamp).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SelfCollision {
+    /// Capsules, one per covered link.
+    pub capsules: Vec<Capsule>,
+    /// Capsule index pairs checked.
+    pub pairs: Vec<(usize, usize)>,
+    /// The smallest allowed surface distance of a checked pair (m).
+    pub min_distance: f64,
+}
+
+impl SelfCollision {
+    /// The capsules placed at the configuration `kin` holds, into `placed` (cleared first; its
+    /// capacity is kept, so this allocates nothing once it has held them all).
+    pub fn place(&self, kin: &KinematicState, placed: &mut Vec<PlacedCapsule>) {
+        placed.clear();
+        placed.extend(self.capsules.iter().map(|c| c.place(kin)));
+    }
+
+    /// Adds every checked pair's task at the configuration `kin` holds: `w f(d)`, and as asked
+    /// `w f'(d) ∇d` and `w f''⁺(d) ∇d ∇dᵀ`. `placed` is scratch for the placed capsules.
+    pub fn add_terms(
+        &self,
+        terms: &mut Terms,
+        kin: &KinematicState,
+        model: &RobotModel,
+        settings: &TaskSettings,
+        placed: &mut Vec<PlacedCapsule>,
+    ) {
+        let kind = TaskKind::SelfCollision;
+        let (weight, loss) = (settings.weights[kind], &settings.losses[kind]);
+        if weight == 0.0 || self.pairs.is_empty() {
+            return;
+        }
+        self.place(kin, placed);
+        let goal = Goal::Range(self.min_distance, f64::INFINITY);
+        // Beyond the one-sided wall region the Swamp is exactly −1 with zero slope, so pairs
+        // whose bounding spheres are that far apart need no closest points.
+        let flat_beyond = self.min_distance + loss.one_sided_width;
+        let n = terms.dof();
+        for &(a, b) in &self.pairs {
+            let (pa, pb) = (&placed[a], &placed[b]);
+            if pa.distance_lower_bound(pb) > flat_beyond {
+                terms.add_value(kind, -weight);
+                continue;
+            }
+            let d = placed_distance(pa, pb);
+            let (f, df, d2f) = weighted_jet(&goal, d.distance, weight, loss);
+            terms.add_value(kind, f);
+            if terms.wants_gradient() && df != 0.0 {
+                // ∇d once: the gradient's term, and the Hessian model's when asked for.
+                let mut dd = [0.0; MAX_DOF];
+                let (ca, cb) = (&self.capsules[a], &self.capsules[b]);
+                add_distance_gradient(kin, model, ca, cb, &d, 1.0, &mut dd[..n]);
+                terms.add_gradient(df, &dd);
+                terms.add_curvature(d2f, &dd);
+            }
+        }
+    }
+
+    /// The distance of every checked pair at the configuration `kin` holds, into `out`.
+    pub fn pair_distances(&self, kin: &KinematicState, out: &mut Vec<f64>) {
+        out.clear();
+        out.extend(
+            self.pairs.iter().map(|&(a, b)| {
+                capsule_distance(kin, &self.capsules[a], &self.capsules[b]).distance
+            }),
+        );
     }
 }

@@ -9,6 +9,11 @@
 //! term's curvature by `dt⁻⁶`: at 1 kHz the greedy, one-tick jerk minimisation is then an
 //! unstable recursion, `q` flying off along `3q₁ − 3q₂ + q₃`.)
 
+use super::{weighted_jet, Terms};
+use crate::losses::Goal;
+use crate::model::MAX_DOF;
+use crate::settings::{TaskKind, TaskSettings};
+
 /// Per-tick differences of one joint: `(v·dt, a·dt², j·dt³)`, each with derivative 1 in `q`.
 #[inline]
 pub fn tick_differences(q: f64, q1: f64, q2: f64, q3: f64) -> (f64, f64, f64) {
@@ -20,4 +25,99 @@ pub fn tick_differences(q: f64, q1: f64, q2: f64, q3: f64) -> (f64, f64, f64) {
 pub fn derivatives(q: f64, q1: f64, q2: f64, q3: f64, dt: f64) -> (f64, f64, f64) {
     let (v, a, j) = tick_differences(q, q1, q2, q3);
     (v / dt, a / (dt * dt), j / (dt * dt * dt))
+}
+
+/// The smoothness tasks of a robot: per joint, velocity and acceleration within the motor limits
+/// preferring 0 (Swamp Groove; a Groove at 0 where a limit is unknown) and jerk at 0 (Groove).
+#[derive(Clone, Debug)]
+pub struct Smoothness {
+    dof: usize,
+    velocity_limits: [f64; MAX_DOF],
+    acceleration_limits: [f64; MAX_DOF],
+    /// This tick's velocity and acceleration goals in per-tick units.
+    velocity_goals: [Goal; MAX_DOF],
+    acceleration_goals: [Goal; MAX_DOF],
+}
+
+impl Smoothness {
+    /// The tasks for joints with these velocity and acceleration limits (∞ where unknown), at
+    /// time step `dt`.
+    pub fn new(
+        velocity_limits: &[f64],
+        acceleration_limits: &[f64],
+        dt: f64,
+        nominal_dt: f64,
+    ) -> Self {
+        let mut s = Self {
+            dof: velocity_limits.len(),
+            velocity_limits: [f64::INFINITY; MAX_DOF],
+            acceleration_limits: [f64::INFINITY; MAX_DOF],
+            velocity_goals: [Goal::Free; MAX_DOF],
+            acceleration_goals: [Goal::Free; MAX_DOF],
+        };
+        s.velocity_limits[..velocity_limits.len()].copy_from_slice(velocity_limits);
+        s.acceleration_limits[..acceleration_limits.len()].copy_from_slice(acceleration_limits);
+        s.set_time_step(dt, nominal_dt);
+        s
+    }
+
+    /// The velocity and acceleration ranges for this tick: the motor limits times `dt` and
+    /// `max(dt, nominal_dt)²`. Below the nominal time step the acceleration range keeps its
+    /// nominal width: a per-tick acceleration wall at a high rate (1.5e-5 rad per tick² for
+    /// 15 rad/s² at 1 kHz) makes the greedy one-tick solution oscillate and diverge while the
+    /// robot catches up with a moving goal (measured: metres of error at 1 kHz, 35 µm without).
+    pub fn set_time_step(&mut self, dt: f64, nominal_dt: f64) {
+        let tau_a = dt.max(nominal_dt);
+        for i in 0..self.dof {
+            let (v, a) = (
+                self.velocity_limits[i] * dt,
+                self.acceleration_limits[i] * tau_a * tau_a,
+            );
+            self.velocity_goals[i] = if v.is_finite() {
+                Goal::RangePreferred(-v, v, 0.0)
+            } else {
+                Goal::Specific(0.0)
+            };
+            self.acceleration_goals[i] = if a.is_finite() {
+                Goal::RangePreferred(-a, a, 0.0)
+            } else {
+                Goal::Specific(0.0)
+            };
+        }
+    }
+
+    /// Adds the velocity, acceleration and jerk tasks of every joint at `q` after `history`
+    /// (most recent first). Each per-tick difference has derivative 1 in its joint, so the
+    /// gradient is `w f'` and the Hessian model `w f''⁺` on the diagonal.
+    pub fn add_terms(
+        &self,
+        terms: &mut Terms,
+        q: &[f64],
+        history: &[[f64; MAX_DOF]; 3],
+        settings: &TaskSettings,
+    ) {
+        let [h1, h2, h3] = history;
+        let kinds = [TaskKind::Velocity, TaskKind::Acceleration, TaskKind::Jerk];
+        for i in 0..terms.dof() {
+            let (v, a, j) = tick_differences(q[i], h1[i], h2[i], h3[i]);
+            let goals = [
+                (self.velocity_goals[i], v),
+                (self.acceleration_goals[i], a),
+                (Goal::Specific(0.0), j),
+            ];
+            let (mut slope, mut curvature) = (0.0, 0.0);
+            for (kind, (goal, x)) in kinds.into_iter().zip(goals) {
+                let weight = settings.weights[kind];
+                if weight == 0.0 {
+                    continue;
+                }
+                let (f, df, d2f) = weighted_jet(&goal, x, weight, &settings.losses[kind]);
+                terms.add_value(kind, f);
+                slope += df;
+                curvature += d2f.max(0.0);
+            }
+            terms.add_gradient_at(i, slope);
+            terms.add_diagonal(i, curvature);
+        }
+    }
 }
