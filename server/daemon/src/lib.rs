@@ -8,6 +8,7 @@
 //!   ([`session`]); `{prefix}/session/{id}/telemetry` publishes its telemetry.
 
 pub mod config;
+pub mod histogram;
 pub mod session;
 pub mod wire;
 
@@ -354,7 +355,7 @@ impl Daemon {
         };
         match ready_rx.recv_timeout(Duration::from_secs(5)) {
             Ok(Ok(())) => {}
-            Ok(Err(e)) => return error(ControlErrorKind::Internal, e),
+            Ok(Err(e)) => return error(ControlErrorKind::Internal, e.to_string()),
             Err(_) => {
                 // It may still come up: tell it to stop first thing.
                 let _ = commands.send(Command::Close);

@@ -1,9 +1,12 @@
-//! One session: its own worker thread, solver state, history and iceoryx2 services.
+//! One session: its worker thread, solver state, history and iceoryx2 services.
 //!
-//! The hot path — receive a goal update, solve, answer — takes no lock and allocates nothing of
-//! ours: commands from the control thread arrive on a channel read with `try_recv` between two
-//! ticks, already validated.
+//! [`SessionWorker`] is the session without IPC — it applies commands, answers goal updates and
+//! builds telemetry, and is tested as it is; [`run`] drives it from the session's iceoryx2 ports
+//! on the worker thread. The hot path — receive a goal update, solve, answer — takes no lock and
+//! allocates nothing of ours: commands from the control thread arrive on a channel read with
+//! `try_recv` between two ticks, already validated.
 
+use std::fmt::Display;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{Receiver, SyncSender};
 use std::sync::Arc;
@@ -11,11 +14,15 @@ use std::time::{Duration, Instant};
 
 use iceoryx2::prelude::*;
 use rangedik_client::protocol::{self as wire, ErrorCode, WaitStrategy, PROTOCOL_VERSION};
-use tracing::{debug, error, info, warn};
-
-use super::wire::{answer_to_wire, goals_from_wire, rejection};
+use rangedik_core::goals::GoalError;
 use rangedik_core::robot::Robot;
-use rangedik_core::settings::{SolverSettings, TaskSettings};
+use rangedik_core::settings::{SettingsError, SolverSettings, TaskSettings};
+use rangedik_core::solver::{MotionGenerator, Status};
+use thiserror::Error;
+use tracing::{debug, info, warn};
+
+use crate::histogram::Histogram;
+use crate::wire::{answer_to_wire, goals_from_wire, rejection, Rejection};
 
 /// A change for a session, validated by the control thread. The worker applies it between two
 /// ticks and then signals `applied`, so the control thread answers `Done` only once the next
@@ -66,6 +73,32 @@ pub struct SessionSpec {
     pub echo: bool,
 }
 
+/// Why a session could not start, or could not apply a change the control thread validated.
+#[derive(Debug, Error)]
+pub enum SessionError {
+    /// iceoryx2 refused a node, service or port.
+    #[error("{what}: {message}")]
+    Ipc {
+        /// What was being created.
+        what: &'static str,
+        /// iceoryx2's message.
+        message: String,
+    },
+    /// The start configuration does not fit the robot.
+    #[error("start configuration: {0}")]
+    Start(#[from] GoalError),
+    /// Settings the solver refused.
+    #[error(transparent)]
+    Settings(#[from] SettingsError),
+}
+
+fn ipc(what: &'static str, e: impl Display) -> SessionError {
+    SessionError::Ipc {
+        what,
+        message: e.to_string(),
+    }
+}
+
 /// The solver's share of the latency budget; the rest covers the last iteration, the answer's
 /// checks and the send.
 pub const SOLVER_SHARE_OF_BUDGET: f64 = 0.7;
@@ -78,63 +111,275 @@ pub fn solver_for_budget(solver: SolverSettings, budget_us: f64) -> SolverSettin
     }
 }
 
-/// Latency histogram: 1 µs buckets below 100 µs, 10 µs below 1 ms, 100 µs below 10 ms, then one.
-struct Histogram {
-    buckets: [u64; 281],
-    count: u64,
-    max_ns: u64,
+/// What the worker does after a command.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Flow {
+    /// Keep serving.
+    Continue,
+    /// Close the session.
+    Close,
 }
 
-impl Histogram {
+/// A session without its ports: the motion generator, the time step from the client's
+/// timestamps, the budget, and the answer statistics its telemetry reports.
+pub struct SessionWorker {
+    id: u64,
+    generator: MotionGenerator,
+    echo: bool,
+    budget: Duration,
+    nominal_dt: f64,
+    /// Timestamp of the last solved update (0: none since the start or a reset).
+    last_timestamp: u64,
+    histogram: Histogram,
+    status_counts: [u64; 5],
+    misses: u64,
+}
+
+impl SessionWorker {
+    /// The worker of `spec`'s session, at rest at its start configuration.
+    pub fn new(spec: &SessionSpec) -> Result<Self, SessionError> {
+        let mut generator = spec.robot.motion_generator();
+        generator.set_settings(solver_for_budget(spec.robot.solver, spec.budget_us))?;
+        generator.reset(&spec.q0)?;
+        Ok(Self {
+            id: spec.id,
+            generator,
+            echo: spec.echo,
+            budget: Duration::from_secs_f64(spec.budget_us * 1e-6),
+            nominal_dt: spec.robot.tasks.nominal_dt,
+            last_timestamp: 0,
+            histogram: Histogram::new(),
+            status_counts: [0; 5],
+            misses: 0,
+        })
+    }
+
+    /// Applies a command between two ticks and acknowledges it. A change the solver refuses
+    /// (the control thread runs the same checks, so a bug) is an error and leaves that part as
+    /// it was; the acknowledgement is sent all the same, so the control thread does not wait.
+    pub fn apply(&mut self, command: Command) -> Result<Flow, SessionError> {
+        match command {
+            Command::Configure {
+                tasks,
+                solver,
+                budget_us,
+                applied,
+            } => {
+                let result = self.configure(*tasks, solver, budget_us);
+                let _ = applied.send(());
+                result.map(|()| Flow::Continue)
+            }
+            Command::Reset { q0, applied } => {
+                let result = self.generator.reset(&q0);
+                self.last_timestamp = 0;
+                let _ = applied.send(());
+                result.map(|()| Flow::Continue).map_err(SessionError::from)
+            }
+            Command::Close => Ok(Flow::Close),
+        }
+    }
+
+    fn configure(
+        &mut self,
+        tasks: TaskSettings,
+        solver: SolverSettings,
+        budget_us: f64,
+    ) -> Result<(), SessionError> {
+        self.budget = Duration::from_secs_f64(budget_us * 1e-6);
+        self.nominal_dt = tasks.nominal_dt;
+        let tasks = self.generator.set_tasks(tasks);
+        let solver = self
+            .generator
+            .set_settings(solver_for_budget(solver, budget_us));
+        tasks.and(solver).map_err(SessionError::from)
+    }
+
+    /// The answer to one goal update received at `received`: rejected with a code, echoed, or
+    /// solved; stamped with the time since `received` and whether that is over the budget.
+    pub fn answer(&mut self, update: &wire::GoalUpdate, received: Instant) -> wire::Answer {
+        // The update is read in place in shared memory: the scalars used more than once are
+        // read once, so a client rewriting its sent sample cannot make them disagree.
+        let (sequence, timestamp) = (update.sequence, update.timestamp_ns);
+        let mut answer = match goals_from_wire(update, self.id, self.generator.dof()) {
+            Ok(_) if self.echo => {
+                let mut a = self.generator.rejected();
+                a.status = Status::Converged;
+                answer_to_wire(self.id, sequence, &a, None)
+            }
+            Ok(goals) => {
+                let solved = self
+                    .time_step(timestamp)
+                    .and_then(|dt| self.generator.step(&goals, dt).map_err(|e| rejection(&e)));
+                match solved {
+                    Ok(a) => {
+                        self.last_timestamp = timestamp;
+                        answer_to_wire(self.id, sequence, &a, None)
+                    }
+                    Err(r) => self.rejected(sequence, r),
+                }
+            }
+            Err(r) => self.rejected(sequence, r),
+        };
+        let elapsed = received.elapsed();
+        answer.solve_time_ns = elapsed.as_nanos() as u64;
+        answer.deadline_missed = u8::from(elapsed > self.budget);
+        answer
+    }
+
+    fn rejected(&self, sequence: u64, r: Rejection) -> wire::Answer {
+        answer_to_wire(self.id, sequence, &self.generator.rejected(), Some(r))
+    }
+
+    /// The time step to this update: from the client's timestamps, or the nominal one for the
+    /// first update (or a client that sends none); a timestamp that does not advance is refused.
+    fn time_step(&self, timestamp: u64) -> Result<f64, Rejection> {
+        if timestamp == 0 || self.last_timestamp == 0 {
+            Ok(self.nominal_dt)
+        } else if timestamp > self.last_timestamp {
+            Ok((timestamp - self.last_timestamp) as f64 * 1e-9)
+        } else {
+            Err((ErrorCode::BadTimeStep, 0))
+        }
+    }
+
+    /// Counts a sent answer in the statistics (after the send, off the answer's latency).
+    pub fn record(&mut self, answer: &wire::Answer) {
+        self.histogram.record(answer.solve_time_ns);
+        self.misses += u64::from(answer.deadline_missed);
+        if let Some(c) = self.status_counts.get_mut(answer.status as usize) {
+            *c += 1;
+        }
+    }
+
+    /// The session's telemetry: answer statistics and the per-task losses at the last answer.
+    pub fn telemetry(&mut self) -> wire::Telemetry {
+        let losses = self.generator.task_losses();
+        wire::Telemetry {
+            protocol_version: PROTOCOL_VERSION,
+            reserved: 0,
+            session: self.id,
+            answers: self.histogram.count,
+            deadline_misses: self.misses,
+            status_counts: self.status_counts,
+            latency_p50_ns: self.histogram.percentile(0.5),
+            latency_p99_ns: self.histogram.percentile(0.99),
+            latency_max_ns: self.histogram.max_ns,
+            task_losses: losses.0,
+        }
+    }
+
+    /// Answers counted, and how many of them missed the budget.
+    pub fn answers(&self) -> (u64, u64) {
+        (self.histogram.count, self.misses)
+    }
+
+    /// The current joint configuration.
+    pub fn joints(&self) -> &[f64] {
+        self.generator.q()
+    }
+}
+
+/// Hybrid waiting follows the client's rhythm: it spins through the expected gap to the next
+/// update (twice the smoothed inter-arrival time, at most 10 ms, at least the configured spin
+/// window) and only then blocks, so a steady stream is served at busy-poll latency and an idle
+/// session costs no CPU.
+struct Pacing {
+    spin: Duration,
+    period: Duration,
+    last_arrival: Option<Instant>,
+    idle_since: Instant,
+}
+
+impl Pacing {
+    fn new(spin_us: f64) -> Self {
+        Self {
+            spin: Duration::from_secs_f64(spin_us * 1e-6),
+            period: Duration::ZERO,
+            last_arrival: None,
+            idle_since: Instant::now(),
+        }
+    }
+
+    /// An update arrived at `now`.
+    fn arrived(&mut self, now: Instant) {
+        if let Some(last) = self.last_arrival {
+            let gap = now - last;
+            self.period = if self.period.is_zero() {
+                gap
+            } else {
+                (self.period * 7 + gap) / 8
+            };
+        }
+        self.last_arrival = Some(now);
+    }
+
+    /// An answer went out: the idle stretch starts.
+    fn answered(&mut self) {
+        self.idle_since = Instant::now();
+    }
+
+    /// Whether to block now rather than poll again; `checkpoint` is a poll on which the clock
+    /// may be read (every [`POLLS_PER_CHECK`]).
+    fn block(&self, wait: WaitStrategy, checkpoint: bool) -> bool {
+        match wait {
+            WaitStrategy::Spin => false,
+            WaitStrategy::Hybrid => {
+                let window = self
+                    .spin
+                    .max((self.period * 2).min(Duration::from_millis(10)));
+                checkpoint && self.idle_since.elapsed() >= window
+            }
+            WaitStrategy::Block => true,
+        }
+    }
+}
+
+/// A session whose clients are all gone (closed without `close`, or killed: the daemon's
+/// dead-node cleanup removes their ports) is closed after [`ORPHAN_AFTER`]; one whose client
+/// never connected after four times that.
+struct Presence {
+    had_client: bool,
+    clientless_since: Option<Instant>,
+    last_check: Instant,
+}
+
+/// How long a session without clients stays open.
+pub const ORPHAN_AFTER: Duration = Duration::from_secs(3);
+
+impl Presence {
     fn new() -> Self {
         Self {
-            buckets: [0; 281],
-            count: 0,
-            max_ns: 0,
+            had_client: false,
+            clientless_since: None,
+            last_check: Instant::now(),
         }
     }
 
-    fn bucket(ns: u64) -> usize {
-        let us = ns / 1000;
-        match us {
-            0..=99 => us as usize,
-            100..=999 => 100 + ((us - 100) / 10) as usize,
-            1000..=9999 => 190 + ((us - 1000) / 100) as usize,
-            _ => 280,
+    /// Whether the session is orphaned; `clients` is asked for every 250 ms.
+    fn orphaned(&mut self, clients: impl FnOnce() -> usize) -> bool {
+        if self.last_check.elapsed() < Duration::from_millis(250) {
+            return false;
         }
-    }
-
-    fn upper_edge_ns(b: usize) -> u64 {
-        let us = match b {
-            0..=99 => b as u64 + 1,
-            100..=189 => 100 + (b as u64 - 99) * 10,
-            190..=279 => 1000 + (b as u64 - 189) * 100,
-            _ => u64::MAX / 1000,
+        self.last_check = Instant::now();
+        if clients() > 0 {
+            self.had_client = true;
+            self.clientless_since = None;
+            return false;
+        }
+        let since = *self.clientless_since.get_or_insert_with(Instant::now);
+        let limit = if self.had_client {
+            ORPHAN_AFTER
+        } else {
+            ORPHAN_AFTER * 4
         };
-        us * 1000
-    }
-
-    fn record(&mut self, ns: u64) {
-        self.buckets[Self::bucket(ns)] += 1;
-        self.count += 1;
-        self.max_ns = self.max_ns.max(ns);
-    }
-
-    fn percentile(&self, p: f64) -> u64 {
-        if self.count == 0 {
-            return 0;
-        }
-        let target = ((self.count as f64) * p).ceil().max(1.0) as u64;
-        let mut seen = 0;
-        for (b, &n) in self.buckets.iter().enumerate() {
-            seen += n;
-            if seen >= target {
-                return Self::upper_edge_ns(b).min(self.max_ns.max(1));
-            }
-        }
-        self.max_ns
+        since.elapsed() >= limit
     }
 }
+
+/// Polls without a request between two housekeepings (shutdown flag, commands, client check,
+/// hybrid window): done after every answer and every block, else every this many polls, so a
+/// busy-polling worker spends its loop on `receive`.
+const POLLS_PER_CHECK: u32 = 64;
 
 /// Runs a session until it is closed or the daemon shuts down. Reports readiness (its services
 /// exist) or the reason it could not start on `ready` first.
@@ -142,106 +387,39 @@ pub fn run(
     spec: SessionSpec,
     shutdown: Arc<AtomicBool>,
     commands: Receiver<Command>,
-    ready: SyncSender<Result<(), String>>,
+    ready: SyncSender<Result<(), SessionError>>,
 ) {
-    let ports = match Ports::create(&spec) {
-        Ok(p) => p,
+    let started = Ports::create(&spec).and_then(|p| Ok((p, SessionWorker::new(&spec)?)));
+    let (ports, mut worker) = match started {
+        Ok(s) => s,
         Err(e) => {
             let _ = ready.send(Err(e));
             return;
         }
     };
-    let mut generator = spec.robot.motion_generator();
-    let mut budget = Duration::from_secs_f64(spec.budget_us * 1e-6);
-    let _ = generator.set_settings(solver_for_budget(spec.robot.solver, spec.budget_us));
-    if let Err(e) = generator.reset(&spec.q0) {
-        let _ = ready.send(Err(e.to_string()));
-        return;
-    }
     let _ = ready.send(Ok(()));
     info!(session = spec.id, robot = %spec.robot.name, service = %spec.service, "session open");
 
-    let mut nominal_dt = spec.robot.tasks.nominal_dt;
-    let mut last_timestamp = 0u64;
-    let mut histogram = Histogram::new();
-    let mut status_counts = [0u64; 5];
-    let mut misses = 0u64;
+    let mut pacing = Pacing::new(spec.spin_us);
+    let mut presence = Presence::new();
     let mut last_telemetry = Instant::now();
-    let mut idle_since = Instant::now();
-    let spin = Duration::from_secs_f64(spec.spin_us * 1e-6);
-    // Hybrid waiting follows the client's rhythm: it spins through the expected gap to the next
-    // update (twice the smoothed inter-arrival time, at most 10 ms) and only then blocks, so a
-    // steady stream is served at busy-poll latency and an idle session costs no CPU.
-    let mut period = Duration::ZERO;
-    let mut last_arrival: Option<Instant> = None;
-    // A session whose clients are all gone (closed without `close`, or killed: the daemon's
-    // dead-node cleanup removes their ports) is closed after this long.
-    let orphan_after = Duration::from_secs(3);
-    let mut had_client = false;
-    let mut clientless_since: Option<Instant> = None;
-    let mut last_client_check = Instant::now();
-
-    // Polls without a request since the last housekeeping (shutdown flag, commands, client
-    // check, hybrid window): done after every answer and every block, else every
-    // `POLLS_PER_CHECK` polls, so a busy-polling worker spends its loop on `receive`.
-    const POLLS_PER_CHECK: u32 = 64;
     let mut idle_polls = 0u32;
     'serve: loop {
-        if idle_polls.is_multiple_of(POLLS_PER_CHECK) {
+        let checkpoint = idle_polls.is_multiple_of(POLLS_PER_CHECK);
+        if checkpoint {
             if shutdown.load(Ordering::Relaxed) {
                 break 'serve;
             }
             while let Ok(command) = commands.try_recv() {
-                match command {
-                    Command::Configure {
-                        tasks,
-                        solver,
-                        budget_us,
-                        applied,
-                    } => {
-                        // Validated by the control thread, which holds the same checks; a
-                        // failure here is a bug, logged, and leaves that part unchanged.
-                        nominal_dt = tasks.nominal_dt;
-                        if let Err(e) = generator.set_tasks(*tasks) {
-                            error!(session = spec.id, error = ?e, "task settings not applied");
-                        }
-                        let settings = solver_for_budget(solver, budget_us);
-                        if let Err(e) = generator.set_settings(settings) {
-                            error!(session = spec.id, error = ?e, "solver settings not applied");
-                        }
-                        budget = Duration::from_secs_f64(budget_us * 1e-6);
-                        let _ = applied.send(());
-                        debug!(session = spec.id, "reconfigured");
-                    }
-                    Command::Reset { q0, applied } => {
-                        if let Err(e) = generator.reset(&q0) {
-                            error!(session = spec.id, error = %e, "reset not applied");
-                        }
-                        last_timestamp = 0;
-                        let _ = applied.send(());
-                    }
-                    Command::Close => break 'serve,
+                match worker.apply(command) {
+                    Ok(Flow::Continue) => debug!(session = spec.id, "command applied"),
+                    Ok(Flow::Close) => break 'serve,
+                    Err(e) => warn!(session = spec.id, error = %e, "command not applied"),
                 }
             }
-            if last_client_check.elapsed() >= Duration::from_millis(250) {
-                last_client_check = Instant::now();
-                let clients = ports.service.dynamic_config().number_of_clients();
-                if clients > 0 {
-                    had_client = true;
-                    clientless_since = None;
-                } else {
-                    let since = *clientless_since.get_or_insert_with(Instant::now);
-                    // A client that never connected gets longer than one that left.
-                    let limit = if had_client {
-                        orphan_after
-                    } else {
-                        orphan_after * 4
-                    };
-                    if since.elapsed() >= limit {
-                        info!(session = spec.id, "all clients gone: closing the session");
-                        break 'serve;
-                    }
-                }
+            if presence.orphaned(|| ports.service.dynamic_config().number_of_clients()) {
+                info!(session = spec.id, "all clients gone: closing the session");
+                break 'serve;
             }
         }
         let request = match ports.server.receive() {
@@ -254,17 +432,7 @@ pub fn run(
             }
         };
         let Some(active) = request else {
-            let block = match spec.wait {
-                WaitStrategy::Spin => false,
-                WaitStrategy::Hybrid => {
-                    idle_polls.is_multiple_of(POLLS_PER_CHECK) && {
-                        let window = spin.max((period * 2).min(Duration::from_millis(10)));
-                        idle_since.elapsed() >= window
-                    }
-                }
-                WaitStrategy::Block => true,
-            };
-            if block {
+            if pacing.block(spec.wait, checkpoint) {
                 let _ = ports.listener.timed_wait(|_| {}, Duration::from_millis(10));
                 idle_polls = 0;
             } else {
@@ -275,81 +443,22 @@ pub fn run(
         };
         idle_polls = 0;
         let received = Instant::now();
-        if let Some(last) = last_arrival {
-            let gap = received - last;
-            period = if period.is_zero() {
-                gap
-            } else {
-                (period * 7 + gap) / 8
-            };
-        }
-        last_arrival = Some(received);
-        // Read in place in shared memory (not copied out: 1.3 kB); the scalars used more than
-        // once are read once, so a client rewriting its sent sample cannot make them disagree.
-        let update = active.payload();
-        let (sequence, timestamp) = (update.sequence, update.timestamp_ns);
-        let mut answer = match goals_from_wire(update, spec.id, generator.dof()) {
-            Ok(_) if spec.echo => {
-                let mut a = generator.rejected();
-                a.status = rangedik_core::solver::Status::Converged;
-                answer_to_wire(spec.id, sequence, &a, None)
-            }
-            Err(r) => answer_to_wire(spec.id, sequence, &generator.rejected(), Some(r)),
-            Ok(goals) => {
-                let dt = if timestamp == 0 || last_timestamp == 0 {
-                    Ok(nominal_dt)
-                } else if timestamp > last_timestamp {
-                    Ok((timestamp - last_timestamp) as f64 * 1e-9)
-                } else {
-                    Err((ErrorCode::BadTimeStep, 0))
-                };
-                match dt.and_then(|dt| generator.step(&goals, dt).map_err(|e| rejection(&e))) {
-                    Ok(a) => {
-                        last_timestamp = timestamp;
-                        answer_to_wire(spec.id, sequence, &a, None)
-                    }
-                    Err(r) => answer_to_wire(spec.id, sequence, &generator.rejected(), Some(r)),
-                }
-            }
-        };
-        let elapsed = received.elapsed();
-        answer.solve_time_ns = elapsed.as_nanos() as u64;
-        if elapsed > budget {
-            answer.deadline_missed = 1;
-            misses += 1;
-        }
+        pacing.arrived(received);
+        let answer = worker.answer(active.payload(), received);
         if let Err(e) = active.send_copy(answer) {
             debug!(session = spec.id, error = %e, "answer not delivered");
         }
-        histogram.record(answer.solve_time_ns);
-        if let Some(c) = status_counts.get_mut(answer.status as usize) {
-            *c += 1;
-        }
-        idle_since = Instant::now();
-
+        worker.record(&answer);
+        pacing.answered();
         if last_telemetry.elapsed() >= Duration::from_millis(100) {
             last_telemetry = Instant::now();
-            let losses = generator.task_losses();
-            let telemetry = wire::Telemetry {
-                protocol_version: PROTOCOL_VERSION,
-                reserved: 0,
-                session: spec.id,
-                answers: histogram.count,
-                deadline_misses: misses,
-                status_counts,
-                latency_p50_ns: histogram.percentile(0.5),
-                latency_p99_ns: histogram.percentile(0.99),
-                latency_max_ns: histogram.max_ns,
-                task_losses: losses.0,
-            };
-            let _ = ports.telemetry.send_copy(telemetry);
+            let _ = ports.telemetry.send_copy(worker.telemetry());
         }
     }
+    let (answers, deadline_misses) = worker.answers();
     info!(
         session = spec.id,
-        answers = histogram.count,
-        deadline_misses = misses,
-        "session closed"
+        answers, deadline_misses, "session closed"
     );
 }
 
@@ -369,17 +478,17 @@ struct Ports {
 }
 
 impl Ports {
-    fn create(spec: &SessionSpec) -> Result<Self, String> {
+    fn create(spec: &SessionSpec) -> Result<Self, SessionError> {
         let node = NodeBuilder::new()
             .config(rangedik_client::load_ipc_config())
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
-            .map_err(|e| format!("node: {e}"))?;
+            .map_err(|e| ipc("node", e))?;
         let name: ServiceName = spec
             .service
             .as_str()
             .try_into()
-            .map_err(|e| format!("service name: {e:?}"))?;
+            .map_err(|e| ipc("service name", format!("{e:?}")))?;
         let service = node
             .service_builder(&name)
             .request_response::<wire::GoalUpdate, wire::Answer>()
@@ -388,37 +497,37 @@ impl Ports {
             .max_active_requests_per_client(4)
             .max_nodes(16)
             .open_or_create()
-            .map_err(|e| format!("session service: {e}"))?;
+            .map_err(|e| ipc("session service", e))?;
         let server = service
             .server_builder()
             .create()
-            .map_err(|e| format!("server: {e}"))?;
+            .map_err(|e| ipc("server", e))?;
         let service_factory = service;
         let events = node
             .service_builder(&name)
             .event()
             .open_or_create()
-            .map_err(|e| format!("event service: {e}"))?;
+            .map_err(|e| ipc("event service", e))?;
         let listener = events
             .listener_builder()
             .create()
-            .map_err(|e| format!("listener: {e}"))?;
+            .map_err(|e| ipc("listener", e))?;
         let telemetry_name: ServiceName = spec
             .telemetry_service
             .as_str()
             .try_into()
-            .map_err(|e| format!("telemetry name: {e:?}"))?;
+            .map_err(|e| ipc("telemetry name", format!("{e:?}")))?;
         let telemetry = node
             .service_builder(&telemetry_name)
             .publish_subscribe::<wire::Telemetry>()
             .history_size(1)
             .max_subscribers(8)
             .open_or_create()
-            .map_err(|e| format!("telemetry service: {e}"))?;
+            .map_err(|e| ipc("telemetry service", e))?;
         let telemetry = telemetry
             .publisher_builder()
             .create()
-            .map_err(|e| format!("publisher: {e}"))?;
+            .map_err(|e| ipc("publisher", e))?;
         Ok(Self {
             _node: node,
             service: service_factory,
@@ -426,5 +535,217 @@ impl Ports {
             listener,
             telemetry,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::sync::mpsc;
+
+    use rangedik_core::settings::TaskKind;
+    use wire::{ChainGoal, GoalUpdate};
+
+    use super::*;
+
+    const ID: u64 = 7;
+
+    fn spec(echo: bool) -> SessionSpec {
+        let robot = Robot::builtin_ur5();
+        SessionSpec {
+            id: ID,
+            service: String::new(),
+            telemetry_service: String::new(),
+            q0: robot.q0.clone(),
+            robot,
+            budget_us: 1000.0,
+            wait: WaitStrategy::Block,
+            spin_us: 0.0,
+            echo,
+        }
+    }
+
+    /// A position goal 5 cm above the UR5's flange at `q0`, any orientation.
+    fn update(sequence: u64, timestamp_ns: u64) -> GoalUpdate {
+        let robot = Robot::builtin_ur5();
+        let mut kin = rangedik_core::kinematics::KinematicState::new(&robot.model);
+        kin.update(&robot.model, &robot.q0);
+        let p = kin.pose(robot.model.chains[0].ee_link).translation.vector;
+        let mut u = GoalUpdate::new(ID, 6);
+        u.sequence = sequence;
+        u.timestamp_ns = timestamp_ns;
+        let inf = f64::INFINITY;
+        u.chains[0] = ChainGoal::with_tolerances(
+            [p.x, p.y, p.z + 0.05],
+            [0.0, 0.0, 0.0, 1.0],
+            [0.0, 0.0, 0.0, inf, inf, inf],
+        );
+        u
+    }
+
+    fn configure(worker: &mut SessionWorker, budget_us: f64, jerk: f64) -> Flow {
+        let (applied, done) = mpsc::sync_channel(1);
+        let mut tasks = Robot::builtin_ur5().tasks;
+        tasks.weights[TaskKind::Jerk] = jerk;
+        let flow = worker.apply(Command::Configure {
+            tasks: Box::new(tasks),
+            solver: SolverSettings::default(),
+            budget_us,
+            applied,
+        });
+        done.try_recv().expect("acknowledged");
+        flow.unwrap()
+    }
+
+    #[test]
+    fn solves_an_update_and_answers_its_sequence() {
+        let mut worker = SessionWorker::new(&spec(false)).unwrap();
+        let q0 = worker.joints().to_vec();
+        let a = worker.answer(&update(3, 1), Instant::now());
+        assert_eq!((a.session, a.sequence), (ID, 3));
+        assert_eq!(a.error(), Some(ErrorCode::None));
+        assert_ne!(a.status(), Some(wire::Status::Rejected));
+        assert_ne!(worker.joints(), &q0[..], "a goal 5 cm away moves the robot");
+        assert_eq!(a.joints(), worker.joints());
+    }
+
+    #[test]
+    fn a_rejected_update_leaves_the_joints_and_says_why() {
+        let mut worker = SessionWorker::new(&spec(false)).unwrap();
+        let q0 = worker.joints().to_vec();
+        let mut bad = update(1, 1);
+        bad.chains[0].position[1] = f64::NAN;
+        let a = worker.answer(&bad, Instant::now());
+        assert_eq!(a.status(), Some(wire::Status::Rejected));
+        assert_eq!(a.error(), Some(ErrorCode::NonFinitePose));
+        assert_eq!(worker.joints(), &q0[..]);
+        let mut other = update(2, 1);
+        other.session = ID + 1;
+        let a = worker.answer(&other, Instant::now());
+        assert_eq!(a.error(), Some(ErrorCode::UnknownSession));
+        assert_eq!(worker.joints(), &q0[..]);
+    }
+
+    #[test]
+    fn a_timestamp_that_does_not_advance_is_refused_until_a_reset() {
+        let mut worker = SessionWorker::new(&spec(false)).unwrap();
+        assert_eq!(
+            worker.answer(&update(1, 5_000_000), Instant::now()).error(),
+            Some(ErrorCode::None)
+        );
+        let stale = worker.answer(&update(2, 5_000_000), Instant::now());
+        assert_eq!(stale.error(), Some(ErrorCode::BadTimeStep));
+        let (applied, done) = mpsc::sync_channel(1);
+        let q0 = Robot::builtin_ur5().q0;
+        let flow = worker.apply(Command::Reset {
+            q0: q0.clone(),
+            applied,
+        });
+        assert_eq!(flow.unwrap(), Flow::Continue);
+        done.try_recv().expect("acknowledged");
+        assert_eq!(worker.joints(), &q0[..]);
+        // After a reset the next update is the first again: the nominal time step.
+        let a = worker.answer(&update(3, 1_000_000), Instant::now());
+        assert_eq!(a.error(), Some(ErrorCode::None));
+    }
+
+    #[test]
+    fn answers_past_the_budget_are_flagged_and_counted() {
+        let mut worker = SessionWorker::new(&spec(false)).unwrap();
+        // Stamped as received in the future, the answer's elapsed time is 0 (no clock race with
+        // a slow debug solve); received 2 ms ago, it is over the 1 ms budget.
+        let future = || Instant::now() + Duration::from_secs(3600);
+        let on_time = worker.answer(&update(1, 1), future());
+        assert_eq!((on_time.deadline_missed, on_time.solve_time_ns), (0, 0));
+        worker.record(&on_time);
+        // Received 2 ms ago: over the 1 ms budget whatever the solve takes.
+        let late = worker.answer(&update(2, 2), Instant::now() - Duration::from_millis(2));
+        assert_eq!(late.deadline_missed, 1);
+        assert!(late.solve_time_ns >= 2_000_000);
+        worker.record(&late);
+        assert_eq!(worker.answers(), (2, 1));
+        // A larger budget from a reconfiguration takes effect at once.
+        assert_eq!(configure(&mut worker, 10_000.0, 0.3), Flow::Continue);
+        let a = worker.answer(&update(3, 3), Instant::now() - Duration::from_millis(2));
+        assert_eq!(a.deadline_missed, u8::from(a.solve_time_ns > 10_000_000));
+        let t = worker.telemetry();
+        assert_eq!((t.answers, t.deadline_misses), (2, 1));
+        assert_eq!(t.status_counts.iter().sum::<u64>(), 2);
+        assert!(t.latency_max_ns >= 2_000_000);
+    }
+
+    #[test]
+    fn a_refused_change_is_an_error_and_still_acknowledged() {
+        let mut worker = SessionWorker::new(&spec(false)).unwrap();
+        let (applied, done) = mpsc::sync_channel(1);
+        let mut tasks = Robot::builtin_ur5().tasks;
+        tasks.weights[TaskKind::Jerk] = -1.0;
+        let result = worker.apply(Command::Configure {
+            tasks: Box::new(tasks),
+            solver: SolverSettings::default(),
+            budget_us: 1000.0,
+            applied,
+        });
+        assert!(matches!(result, Err(SessionError::Settings(e)) if e.key == "tasks.weights.jerk"));
+        done.try_recv().expect("acknowledged all the same");
+        assert_eq!(worker.apply(Command::Close).unwrap(), Flow::Close);
+    }
+
+    #[test]
+    fn telemetry_breaks_the_loss_down_by_task() {
+        let mut worker = SessionWorker::new(&spec(false)).unwrap();
+        worker.answer(&update(1, 1), Instant::now());
+        let t = worker.telemetry();
+        // A position goal and the smoothness tasks ran; no look-at target was given.
+        assert!(t.task_losses[TaskKind::Position.index()] < 0.0);
+        assert!(t.task_losses[TaskKind::Velocity.index()] < 0.0);
+        assert_eq!(t.task_losses[TaskKind::LookAt.index()], 0.0);
+        assert_eq!(t.task_losses[TaskKind::Joint.index()], 0.0);
+    }
+
+    #[test]
+    fn echo_answers_without_moving() {
+        let mut worker = SessionWorker::new(&spec(true)).unwrap();
+        let q0 = worker.joints().to_vec();
+        let a = worker.answer(&update(1, 1), Instant::now());
+        assert_eq!(a.status(), Some(wire::Status::Converged));
+        assert_eq!(a.joints(), &q0[..]);
+    }
+
+    #[test]
+    fn hybrid_blocks_after_twice_the_clients_period() {
+        let mut pacing = Pacing::new(0.0);
+        let t0 = Instant::now() - Duration::from_millis(50);
+        pacing.arrived(t0);
+        pacing.arrived(t0 + Duration::from_millis(40));
+        pacing.answered();
+        // Period 40 ms: the window is capped at 10 ms, not yet passed.
+        assert!(!pacing.block(WaitStrategy::Hybrid, true));
+        assert!(!pacing.block(WaitStrategy::Spin, true));
+        assert!(pacing.block(WaitStrategy::Block, false));
+        pacing.idle_since = Instant::now() - Duration::from_millis(11);
+        assert!(pacing.block(WaitStrategy::Hybrid, true));
+        assert!(
+            !pacing.block(WaitStrategy::Hybrid, false),
+            "only at a checkpoint"
+        );
+    }
+
+    #[test]
+    fn a_session_is_orphaned_only_after_its_clients_left() {
+        let mut presence = Presence::new();
+        presence.last_check = Instant::now() - Duration::from_secs(1);
+        assert!(!presence.orphaned(|| 1));
+        presence.last_check = Instant::now() - Duration::from_secs(1);
+        assert!(!presence.orphaned(|| 0), "just left");
+        presence.clientless_since = Some(Instant::now() - ORPHAN_AFTER);
+        presence.last_check = Instant::now() - Duration::from_secs(1);
+        assert!(presence.orphaned(|| 0));
+        let mut never = Presence::new();
+        never.clientless_since = Some(Instant::now() - ORPHAN_AFTER * 2);
+        never.last_check = Instant::now() - Duration::from_secs(1);
+        assert!(
+            !never.orphaned(|| 0),
+            "a client that never came gets four times as long"
+        );
     }
 }
