@@ -76,13 +76,9 @@ struct Daemon(Child);
 
 impl Drop for Daemon {
     fn drop(&mut self) {
-        unsafe extern "C" {
-            fn kill(pid: i32, sig: i32) -> i32;
-        }
-        const SIGTERM: i32 = 15;
         // SAFETY: signals our own child, which has not been reaped yet (`try_wait` below).
         if let Ok(None) = self.0.try_wait() {
-            unsafe { kill(self.0.id() as i32, SIGTERM) };
+            unsafe { libc::kill(self.0.id() as i32, libc::SIGTERM) };
         }
         let start = Instant::now();
         while start.elapsed() < Duration::from_secs(5) {
@@ -98,16 +94,8 @@ impl Drop for Daemon {
 
 /// Restricts the calling thread to `cpus` (Linux), as a real-time client would be pinned.
 fn set_affinity(cpus: &[usize]) {
-    let mut mask = [0u64; 16];
-    for &cpu in cpus {
-        mask[cpu / 64] |= 1 << (cpu % 64);
-    }
-    unsafe extern "C" {
-        fn sched_setaffinity(pid: i32, size: usize, mask: *const u64) -> i32;
-    }
-    // SAFETY: `mask` is a valid cpu_set_t-sized buffer that outlives the call.
-    let rc = unsafe { sched_setaffinity(0, std::mem::size_of_val(&mask), mask.as_ptr()) };
-    assert_eq!(rc, 0, "cannot pin to CPUs {cpus:?}");
+    rangedik_daemon::cpu::pin_current_thread(cpus)
+        .unwrap_or_else(|e| panic!("cannot pin to CPUs {cpus:?}: {e}"));
 }
 
 /// One daemon run: the client's round trip, and the round trip minus the daemon's own time.

@@ -637,7 +637,7 @@ fn allowed_cpus(status: &str) -> Vec<usize> {
         .lines()
         .find_map(|l| l.strip_prefix("Cpus_allowed_list:"))
         .expect("Linux /proc status has Cpus_allowed_list");
-    rangedik_daemon::parse_cpu_list(list).expect("a CPU list")
+    rangedik_daemon::cpu::parse_cpu_list(list).expect("a CPU list")
 }
 
 #[test]

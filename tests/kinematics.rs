@@ -7,7 +7,7 @@ use common::{assert_nearly_equal, root};
 use nalgebra::UnitQuaternion;
 use rangedik_core::kinematics::{Jacobian, KinematicState};
 use rangedik_core::model::RobotModel;
-use rangedik_core::tasks::manipulability::manipulability;
+use rangedik_core::tasks::manipulability::{chain_manipulability, manipulability};
 use serde::Deserialize;
 
 #[derive(Deserialize)]
@@ -95,14 +95,17 @@ fn check_fixture(file: &str, ees: &[&str]) {
                 assert!(jac.column(v).norm() == 0.0, "{}", label("off-chain column"));
             }
         }
-        let m = match fx.manipulability_kind.as_deref() {
-            Some("JtJ") => {
-                let j =
-                    nalgebra::DMatrix::from_fn(6, chain.vars.len(), |r, c| jac[(r, chain.vars[c])]);
-                (j.transpose() * &j).determinant().max(0.0).sqrt()
-            }
-            _ => manipulability(&jac),
-        };
+        // The fixture says which measure pinocchio's side computed; ours picks by the chain.
+        assert_eq!(
+            fx.manipulability_kind.as_deref() == Some("JtJ"),
+            chain.vars.len() < 6,
+            "{}",
+            label("manipulability kind")
+        );
+        let m = chain_manipulability(&jac, chain);
+        if chain.vars.len() >= 6 {
+            assert_eq!(m, manipulability(&jac));
+        }
         assert_nearly_equal(
             sample.manipulability,
             m,

@@ -151,11 +151,6 @@ impl Client {
         })
     }
 
-    /// The timeout for control requests (default 5 s).
-    pub fn set_control_timeout(&mut self, timeout: Duration) {
-        self.timeout = timeout;
-    }
-
     /// The service prefix.
     pub fn prefix(&self) -> &str {
         &self.prefix

@@ -4,12 +4,12 @@ use std::path::PathBuf;
 
 use anyhow::{bail, Context, Result};
 use clap::{Parser, Subcommand};
-use nalgebra::DMatrix;
 use rangedik_client::protocol::WaitStrategy;
 use rangedik_core::kinematics::{Jacobian, KinematicState};
 use rangedik_core::model::RobotModel;
 use rangedik_core::robot::Robot;
 use rangedik_core::settings::SolverMethod;
+use rangedik_core::tasks::manipulability::chain_manipulability;
 use rangedik_eval::apps::App;
 use rangedik_eval::scene::Scene;
 use rangedik_eval::{track, EvalSettings};
@@ -169,19 +169,14 @@ fn fk(
     let pose = kin.pose(chain.ee_link);
     let mut jacobian = Jacobian::zeros();
     kin.jacobian(&model, chain.ee_link, &mut jacobian);
-    let n = chain.vars.len();
-    let j = DMatrix::from_fn(6, n, |r, c| jacobian[(r, chain.vars[c])]);
-    let manipulability = if n >= 6 {
-        (&j * j.transpose()).determinant().max(0.0).sqrt()
-    } else {
-        (j.transpose() * &j).determinant().max(0.0).sqrt()
-    };
     let quat = pose.rotation.as_ref();
     let out = serde_json::json!({
         "position": [pose.translation.x, pose.translation.y, pose.translation.z],
         "quaternion": [quat.i, quat.j, quat.k, quat.w],
-        "jacobian": (0..6).map(|r| (0..n).map(|c| j[(r, c)]).collect::<Vec<_>>()).collect::<Vec<_>>(),
-        "manipulability": manipulability,
+        "jacobian": (0..6)
+            .map(|r| chain.vars.iter().map(|&v| jacobian[(r, v)]).collect::<Vec<_>>())
+            .collect::<Vec<_>>(),
+        "manipulability": chain_manipulability(&jacobian, chain),
         "joint_names": chain.vars.iter().map(|&v| model.vars[v].name.clone()).collect::<Vec<_>>(),
     });
     println!("{out}");
@@ -216,23 +211,7 @@ fn run_track(
     if json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
-        eprintln!(
-            "{} rows ({} rejected), {} converged, {} at the iteration cap, {} exceedances; \
-             strict-DoF error: position mean {:.3e} m (max {:.3e}), rotation mean {:.3e} rad \
-             (max {:.3e}); solve time p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs",
-            summary.rows,
-            summary.rejected,
-            summary.converged,
-            summary.iteration_cap,
-            summary.exceedances,
-            summary.strict_position_mean,
-            summary.strict_position_max,
-            summary.strict_rotation_mean,
-            summary.strict_rotation_max,
-            summary.solve_us_p50,
-            summary.solve_us_p99,
-            summary.solve_us_max
-        );
+        eprintln!("{summary}");
     }
     Ok(())
 }
@@ -300,24 +279,7 @@ fn run_eval(
         );
     })?;
     let command: Vec<String> = std::env::args().collect();
-    let header = format!(
-        "# rangedik eval\n\nCommand: `{}`\n\n{} robot(s), {} application(s), {} seed(s), {} poses \
-         per run at 30 Hz, {} method(s): {} runs, {} solves. Solver of the RangedIK and \
-         RelaxedIK-mode runs: {}. Machine: {}.\n",
-        command.join(" "),
-        scenes.len(),
-        settings.apps.len(),
-        settings.seeds.len(),
-        settings.poses,
-        settings.methods.len(),
-        runs.len(),
-        runs.iter().map(|r| r.metrics.ticks).sum::<usize>(),
-        scenes
-            .first()
-            .map_or("–".to_owned(), |s| format!("{:?}", s.robot.solver.method)
-                .to_lowercase()),
-        machine()
-    );
+    let header = rangedik_eval::report::header(&command.join(" "), &scenes, &settings, &runs);
     let write = |name: &str, text: String| {
         let path = out.join(name);
         std::fs::write(&path, text).with_context(|| format!("cannot write {}", path.display()))
@@ -334,21 +296,6 @@ fn run_eval(
         plots.join(", ")
     );
     Ok(())
-}
-
-/// The CPU model and core count, for result headers.
-fn machine() -> String {
-    let cpu = std::fs::read_to_string("/proc/cpuinfo")
-        .ok()
-        .and_then(|t| {
-            t.lines()
-                .find(|l| l.starts_with("model name"))
-                .and_then(|l| l.split(':').nth(1))
-                .map(|s| s.trim().to_owned())
-        })
-        .unwrap_or_else(|| "unknown CPU".into());
-    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
-    format!("{cpu}, {cores} cores, {}", std::env::consts::OS)
 }
 
 fn serve(

@@ -11,9 +11,6 @@ use crate::model::{Motion, RobotModel, MAX_DOF};
 /// Geometric Jacobian: rows 0..3 linear velocity, rows 3..6 angular velocity.
 pub type Jacobian = SMatrix<f64, 6, MAX_DOF>;
 
-/// Linear Jacobian of a point.
-pub type PointJacobian = SMatrix<f64, 3, MAX_DOF>;
-
 /// Link poses and joint axes of one configuration.
 #[derive(Clone, Debug)]
 pub struct KinematicState {
@@ -72,29 +69,6 @@ impl KinematicState {
     /// base_from_link of link `link`.
     pub fn pose(&self, link: usize) -> &Isometry3<f64> {
         &self.link_poses[link]
-    }
-
-    /// Linear Jacobian of a point `point` (base frame) rigidly attached to link `link`.
-    pub fn point_jacobian(
-        &self,
-        model: &RobotModel,
-        link: usize,
-        point: &Point3<f64>,
-        out: &mut PointJacobian,
-    ) {
-        out.fill(0.0);
-        let movers = model.links[link].movers;
-        for j in 0..model.dof() {
-            if movers & (1 << j) == 0 {
-                continue;
-            }
-            let column = if self.prismatic[j] {
-                self.axes[j]
-            } else {
-                self.axes[j].cross(&(point - self.axis_points[j]))
-            };
-            out.fixed_view_mut::<3, 1>(0, j).copy_from(&column);
-        }
     }
 
     /// Geometric Jacobian of the origin of link `link`.

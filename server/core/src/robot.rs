@@ -10,7 +10,7 @@ use nalgebra::{Point3, Unit, Vector3};
 use serde::Deserialize;
 use thiserror::Error;
 
-use crate::model::{ModelError, RobotModel};
+use crate::model::{ConfigurationError, ModelError, RobotModel};
 use crate::objective::Objective;
 use crate::settings::{SettingsError, SolverSettings, TaskSettings};
 use crate::solver::MotionGenerator;
@@ -221,7 +221,6 @@ impl Robot {
         read_urdf: impl FnOnce(&str) -> Result<String, ConfigError>,
     ) -> Result<Self, ConfigError> {
         let raw: RobotFile = parse_toml(text, file)?;
-        let invalid = |key: &str, value: String, why: &str| invalid_value(file, key, value, why);
         let urdf = read_urdf(&raw.urdf)?;
         let ees: Vec<&str> = raw.ee_links.iter().map(String::as_str).collect();
         let model = RobotModel::from_urdf_str(&urdf, &raw.base_link, &ees).map_err(|source| {
@@ -230,140 +229,24 @@ impl Robot {
                 source,
             }
         })?;
-        let n = model.dof();
-
-        let q0 = match raw.q0 {
-            Some(q0) => q0,
-            None => model
-                .vars
-                .iter()
-                .map(|v| {
-                    if v.lower.is_finite() && v.upper.is_finite() {
-                        0.5 * (v.lower + v.upper)
-                    } else {
-                        0.0_f64.clamp(v.lower, v.upper)
-                    }
-                })
-                .collect(),
+        let check = Check {
+            file,
+            model: &model,
         };
-        if q0.len() != n {
-            return Err(invalid(
-                "q0",
-                format!("{q0:?}"),
-                &format!("has {} values; the chains have {n} joints", q0.len()),
-            ));
-        }
-        if let Err(e) = model.check_configuration(&q0) {
-            return Err(invalid("q0", format!("{q0:?}"), &model.describe(&e)));
-        }
-        let acceleration_limits = raw
-            .acceleration_limits
-            .unwrap_or_else(|| vec![f64::INFINITY; n]);
-        if acceleration_limits.len() != n
-            || acceleration_limits.iter().any(|a| a.is_nan() || *a <= 0.0)
-        {
-            return Err(invalid(
-                "acceleration_limits",
-                format!("{acceleration_limits:?}"),
-                &format!("needs {n} positive values"),
-            ));
-        }
-
-        let link = |key: &str, name: &str| {
-            model
-                .link_index(name)
-                .ok_or_else(|| invalid(key, format!("{name:?}"), "is not a link on the chains"))
-        };
-        let mut capsules = Vec::with_capacity(raw.capsule.len());
-        for c in &raw.capsule {
-            let index = link("capsule.link", &c.link)?;
-            if !(c.radius.is_finite() && c.radius > 0.0)
-                || c.start.iter().chain(&c.end).any(|v| !v.is_finite())
-            {
-                return Err(invalid(
-                    "capsule",
-                    format!("{c:?}"),
-                    "needs finite end points and a positive radius",
-                ));
-            }
-            if capsules.iter().any(|k: &Capsule| k.link == index) {
-                return Err(invalid(
-                    "capsule.link",
-                    format!("{:?}", c.link),
-                    "has two capsules",
-                ));
-            }
-            capsules.push(Capsule {
-                link: index,
-                start: Point3::from(c.start),
-                end: Point3::from(c.end),
-                radius: c.radius,
-            });
-        }
-        let sc = &raw.self_collision;
-        if !(sc.min_distance.is_finite() && sc.min_distance >= 0.0) {
-            return Err(invalid(
-                "self_collision.min_distance",
-                sc.min_distance.to_string(),
-                "must be finite and ≥ 0",
-            ));
-        }
-        let mut skip = Vec::new();
-        for [a, b] in &sc.skip_pairs {
-            let (la, lb) = (
-                link("self_collision.skip_pairs", a)?,
-                link("self_collision.skip_pairs", b)?,
-            );
-            skip.push((la.min(lb), la.max(lb)));
-        }
-        let capsule_links: Vec<usize> = capsules.iter().map(|c| c.link).collect();
-        let mut collision_pairs = Vec::new();
-        for i in 0..capsules.len() {
-            for j in i + 1..capsules.len() {
-                let (la, lb) = (capsules[i].link, capsules[j].link);
-                let adjacent = model.nearest_ancestor_among(la, lb, &capsule_links);
-                // Links moved by exactly the same joints never change distance.
-                let rigid = model.links[la].movers == model.links[lb].movers;
-                if !adjacent && !rigid && !skip.contains(&(la.min(lb), la.max(lb))) {
-                    collision_pairs.push((i, j));
-                }
-            }
-        }
-
-        let camera = match raw.camera {
-            None => None,
-            Some(c) => {
-                let index = link("camera.link", &c.link)?;
-                let axis = Unit::try_new(Vector3::from(c.axis), 1e-9)
-                    .filter(|_| c.axis.iter().chain(&c.centre).all(|v| v.is_finite()))
-                    .ok_or_else(|| {
-                        invalid(
-                            "camera.axis",
-                            format!("{:?}", c.axis),
-                            "needs a finite, non-zero axis",
-                        )
-                    })?;
-                Some(Camera {
-                    link: index,
-                    centre: Point3::from(c.centre),
-                    axis,
-                })
-            }
-        };
-        let settings = |e: SettingsError| invalid(&e.key, e.value, &e.why);
+        let q0 = check.q0(raw.q0)?;
+        let acceleration_limits = check.acceleration_limits(raw.acceleration_limits)?;
+        let capsules = check.capsules(&raw.capsule)?;
+        let self_collision = check.self_collision(capsules, &raw.self_collision)?;
+        let camera = raw.camera.as_ref().map(|c| check.camera(c)).transpose()?;
+        let settings = |e: SettingsError| invalid_value(file, &e.key, e.value, &e.why);
         raw.tasks.validate().map_err(settings)?;
         raw.solver.validate().map_err(settings)?;
-
         Ok(Self {
             name: raw.name,
             model: Arc::new(model),
             q0,
             acceleration_limits,
-            self_collision: SelfCollision {
-                capsules,
-                pairs: collision_pairs,
-                min_distance: sc.min_distance,
-            },
+            self_collision,
             camera,
             tasks: raw.tasks,
             solver: raw.solver,
@@ -400,5 +283,150 @@ impl Robot {
                 )
             })
             .collect()
+    }
+}
+
+/// The checks of a robot config's sections against its model; each error names the file, the
+/// key and the value.
+struct Check<'a> {
+    file: &'a str,
+    model: &'a RobotModel,
+}
+
+impl Check<'_> {
+    fn invalid(&self, key: &str, value: String, why: &str) -> ConfigError {
+        invalid_value(self.file, key, value, why)
+    }
+
+    /// The index of the link `name`, which must be on the chains.
+    fn link(&self, key: &str, name: &str) -> Result<usize, ConfigError> {
+        self.model
+            .link_index(name)
+            .ok_or_else(|| self.invalid(key, format!("{name:?}"), "is not a link on the chains"))
+    }
+
+    /// `q0`, or the middle of each joint's limits (0 clamped into them where unbounded).
+    fn q0(&self, q0: Option<Vec<f64>>) -> Result<Vec<f64>, ConfigError> {
+        let q0 = q0.unwrap_or_else(|| {
+            self.model
+                .vars
+                .iter()
+                .map(|v| {
+                    if v.lower.is_finite() && v.upper.is_finite() {
+                        0.5 * (v.lower + v.upper)
+                    } else {
+                        0.0_f64.clamp(v.lower, v.upper)
+                    }
+                })
+                .collect()
+        });
+        match self.model.check_configuration(&q0) {
+            Ok(()) => Ok(q0),
+            Err(ConfigurationError::WrongDof { expected, got }) => Err(self.invalid(
+                "q0",
+                format!("{q0:?}"),
+                &format!("has {got} values; the chains have {expected} joints"),
+            )),
+            Err(e) => Err(self.invalid("q0", format!("{q0:?}"), &self.model.describe(&e))),
+        }
+    }
+
+    /// One positive limit per joint, or ∞ for all.
+    fn acceleration_limits(&self, limits: Option<Vec<f64>>) -> Result<Vec<f64>, ConfigError> {
+        let n = self.model.dof();
+        let limits = limits.unwrap_or_else(|| vec![f64::INFINITY; n]);
+        if limits.len() != n || limits.iter().any(|a| a.is_nan() || *a <= 0.0) {
+            return Err(self.invalid(
+                "acceleration_limits",
+                format!("{limits:?}"),
+                &format!("needs {n} positive values"),
+            ));
+        }
+        Ok(limits)
+    }
+
+    /// At most one capsule per link, with finite end points and a positive radius.
+    fn capsules(&self, raw: &[CapsuleFile]) -> Result<Vec<Capsule>, ConfigError> {
+        let mut capsules = Vec::with_capacity(raw.len());
+        for c in raw {
+            let index = self.link("capsule.link", &c.link)?;
+            if !(c.radius.is_finite() && c.radius > 0.0)
+                || c.start.iter().chain(&c.end).any(|v| !v.is_finite())
+            {
+                return Err(self.invalid(
+                    "capsule",
+                    format!("{c:?}"),
+                    "needs finite end points and a positive radius",
+                ));
+            }
+            if capsules.iter().any(|k: &Capsule| k.link == index) {
+                let (key, value) = ("capsule.link", format!("{:?}", c.link));
+                return Err(self.invalid(key, value, "has two capsules"));
+            }
+            capsules.push(Capsule {
+                link: index,
+                start: Point3::from(c.start),
+                end: Point3::from(c.end),
+                radius: c.radius,
+            });
+        }
+        Ok(capsules)
+    }
+
+    /// The pairs to check: every two capsules but adjacent ones (no capsule-carrying link
+    /// between them on the tree), rigidly attached ones (moved by exactly the same joints, so
+    /// their distance never changes) and the skipped ones.
+    fn self_collision(
+        &self,
+        capsules: Vec<Capsule>,
+        raw: &SelfCollisionFile,
+    ) -> Result<SelfCollision, ConfigError> {
+        if !(raw.min_distance.is_finite() && raw.min_distance >= 0.0) {
+            return Err(self.invalid(
+                "self_collision.min_distance",
+                raw.min_distance.to_string(),
+                "must be finite and ≥ 0",
+            ));
+        }
+        let mut skip = Vec::new();
+        for [a, b] in &raw.skip_pairs {
+            let key = "self_collision.skip_pairs";
+            let (la, lb) = (self.link(key, a)?, self.link(key, b)?);
+            skip.push((la.min(lb), la.max(lb)));
+        }
+        let model = self.model;
+        let capsule_links: Vec<usize> = capsules.iter().map(|c| c.link).collect();
+        let mut pairs = Vec::new();
+        for i in 0..capsules.len() {
+            for j in i + 1..capsules.len() {
+                let (la, lb) = (capsules[i].link, capsules[j].link);
+                let adjacent = model.nearest_ancestor_among(la, lb, &capsule_links);
+                let rigid = model.links[la].movers == model.links[lb].movers;
+                if !adjacent && !rigid && !skip.contains(&(la.min(lb), la.max(lb))) {
+                    pairs.push((i, j));
+                }
+            }
+        }
+        Ok(SelfCollision {
+            capsules,
+            pairs,
+            min_distance: raw.min_distance,
+        })
+    }
+
+    /// A camera on a link of the chains with a finite centre and a finite, non-zero axis.
+    fn camera(&self, c: &CameraFile) -> Result<Camera, ConfigError> {
+        let link = self.link("camera.link", &c.link)?;
+        let axis = Unit::try_new(Vector3::from(c.axis), 1e-9)
+            .filter(|_| c.axis.iter().chain(&c.centre).all(|v| v.is_finite()))
+            .ok_or_else(|| {
+                let value = format!("{:?}", c.axis);
+                self.invalid("camera.axis", value, "needs a finite, non-zero axis")
+            })?;
+        Ok(Camera {
+            link,
+            centre: Point3::from(c.centre),
+            axis,
+        })
     }
 }

@@ -164,7 +164,7 @@ impl ServerConfig {
                 "must be in 1..=256",
             ));
         }
-        let online = super::online_cpus();
+        let online = crate::cpu::online_cpus();
         for &cpu in &raw.cpus {
             match &online {
                 Some(online) if !online.contains(&cpu) => {

@@ -8,6 +8,7 @@
 //!   ([`session`]); `{prefix}/session/{id}/telemetry` publishes its telemetry.
 
 pub mod config;
+pub mod cpu;
 pub mod histogram;
 pub mod session;
 pub mod wire;
@@ -36,12 +37,131 @@ use rangedik_core::settings::{SolverMethod, SolverSettings, TaskSettings};
 /// Why the daemon could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum DaemonError {
-    /// iceoryx2 refused something at start-up.
-    #[error("iceoryx2: {0}")]
-    Ipc(String),
+    /// iceoryx2 refused a node, service or port at start-up.
+    #[error("iceoryx2: {what}: {message}")]
+    Ipc {
+        /// What was being created.
+        what: &'static str,
+        /// iceoryx2's message.
+        message: String,
+    },
     /// Another daemon serves this prefix.
     #[error("another rangedik daemon is already serving the prefix {0:?}")]
     AlreadyServing(String),
+}
+
+/// The control service's server port.
+type ControlServer = iceoryx2::port::server::Server<ipc::Service, [u8], (), [u8], ()>;
+
+/// The control thread's iceoryx2 node and ports: the control service's one server slot, and the
+/// event clients signal after each request.
+struct ControlPorts {
+    node: Node<ipc::Service>,
+    server: ControlServer,
+    wake: iceoryx2::port::listener::Listener<ipc::Service>,
+}
+
+impl ControlPorts {
+    /// Claims `{prefix}/control`. A daemon killed with SIGKILL left its ports behind: they are
+    /// removed first. The service has room for one server, so a second daemon cannot join in.
+    fn claim(prefix: &str) -> Result<Self, DaemonError> {
+        let node = NodeBuilder::new()
+            .config(rangedik_client::load_ipc_config())
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| ipc("node", e))?;
+        let name = format!("{prefix}/control");
+        let name: ServiceName = name
+            .as_str()
+            .try_into()
+            .map_err(|e| ipc("service name", format!("{name}: {e:?}")))?;
+        let cleanup = |timeout| cleanup_dead_nodes(&node, Some(timeout));
+        cleanup(Duration::from_millis(500));
+        let control = node
+            .service_builder(&name)
+            .request_response::<[u8], [u8]>()
+            .max_clients(32)
+            .max_servers(1)
+            .max_nodes(64)
+            .open_or_create()
+            .map_err(|e| ipc("control service", e))?;
+        let create_server = || {
+            control
+                .server_builder()
+                .initial_max_slice_len(4096)
+                .allocation_strategy(AllocationStrategy::PowerOfTwo)
+                .create()
+        };
+        let server = match create_server() {
+            // A dead daemon's slot another process was still cleaning: wait for it once more.
+            Err(ServerCreateError::ExceedsMaxSupportedServers) => {
+                cleanup(Duration::from_secs(2));
+                create_server()
+            }
+            other => other,
+        };
+        let already = || DaemonError::AlreadyServing(prefix.to_owned());
+        let server = server.map_err(|e| match e {
+            ServerCreateError::ExceedsMaxSupportedServers => already(),
+            e => ipc("control server", e),
+        })?;
+        // A control service created by an older daemon may have room for more servers.
+        if control.dynamic_config().number_of_servers() > 1 {
+            return Err(already());
+        }
+        // Clients signal each control request on this event, so the control thread can block
+        // between requests instead of polling on the cores the session workers spin on.
+        let wake = node
+            .service_builder(&name)
+            .event()
+            .max_notifiers(64)
+            .max_nodes(64)
+            .open_or_create()
+            .map_err(|e| ipc("control event service", e))?
+            .listener_builder()
+            .create()
+            .map_err(|e| ipc("control listener", e))?;
+        Ok(Self { node, server, wake })
+    }
+
+    /// Removes the resources of dead processes (waiting up to `timeout` for another process's
+    /// cleanup, or not at all).
+    fn cleanup_dead_nodes(&self, timeout: Option<Duration>) {
+        cleanup_dead_nodes(&self.node, timeout);
+    }
+
+    /// Sleeps until a client signals a request. The timeout bounds how late shutdown, the
+    /// periodic cleanup and a client that does not signal are seen.
+    fn wait_for_request(&self) {
+        match self.wake.timed_wait(|_| {}, CONTROL_WAKE_PERIOD) {
+            // SIGINT/SIGTERM interrupt the wait: the loop then sees the shutdown flag.
+            Ok(_) | Err(ListenerWaitError::InterruptSignal) => {}
+            Err(e) => {
+                warn!(error = %e, "control wait failed");
+                std::thread::sleep(CONTROL_WAKE_PERIOD);
+            }
+        }
+    }
+}
+
+fn cleanup_dead_nodes(node: &Node<ipc::Service>, timeout: Option<Duration>) {
+    let cleaned = match timeout {
+        Some(t) => node.blocking_cleanup_dead_nodes(t),
+        None => node.try_cleanup_dead_nodes(),
+    };
+    if cleaned.cleanups > 0 {
+        info!(
+            cleanups = cleaned.cleanups,
+            "removed the resources of dead processes"
+        );
+    }
+}
+
+fn ipc(what: &'static str, e: impl std::fmt::Display) -> DaemonError {
+    DaemonError::Ipc {
+        what,
+        message: e.to_string(),
+    }
 }
 
 /// The longest the control thread sleeps when no client signals a request.
@@ -103,121 +223,18 @@ impl Daemon {
 
     /// Serves until shutdown; then closes every session and removes the services.
     pub fn run(mut self) -> Result<(), DaemonError> {
-        let node = NodeBuilder::new()
-            .config(rangedik_client::load_ipc_config())
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
-            .map_err(|e| DaemonError::Ipc(format!("node: {e}")))?;
-        let name = format!("{}/control", self.config.service_prefix);
-        let name: ServiceName = name
-            .as_str()
-            .try_into()
-            .map_err(|e| DaemonError::Ipc(format!("service name {name}: {e:?}")))?;
-        // A daemon killed with SIGKILL left its ports behind: remove them before claiming the
-        // control service, which has room for one server so a second daemon cannot join in.
-        let cleanup = |timeout| {
-            let cleaned = node.blocking_cleanup_dead_nodes(timeout);
-            if cleaned.cleanups > 0 {
-                info!(
-                    cleanups = cleaned.cleanups,
-                    "removed the resources of dead processes"
-                );
-            }
-        };
-        cleanup(Duration::from_millis(500));
-        let control = node
-            .service_builder(&name)
-            .request_response::<[u8], [u8]>()
-            .max_clients(32)
-            .max_servers(1)
-            .max_nodes(64)
-            .open_or_create()
-            .map_err(|e| DaemonError::Ipc(format!("control service: {e}")))?;
-        let create_server = || {
-            control
-                .server_builder()
-                .initial_max_slice_len(4096)
-                .allocation_strategy(AllocationStrategy::PowerOfTwo)
-                .create()
-        };
-        let server = match create_server() {
-            // A dead daemon's slot another process was still cleaning: wait for it once more.
-            Err(ServerCreateError::ExceedsMaxSupportedServers) => {
-                cleanup(Duration::from_secs(2));
-                create_server()
-            }
-            other => other,
-        };
-        let already = || DaemonError::AlreadyServing(self.config.service_prefix.clone());
-        let server = server.map_err(|e| match e {
-            ServerCreateError::ExceedsMaxSupportedServers => already(),
-            e => DaemonError::Ipc(format!("control server: {e}")),
-        })?;
-        // A control service created by an older daemon may have room for more servers.
-        if control.dynamic_config().number_of_servers() > 1 {
-            return Err(already());
-        }
-        // Clients signal each control request on this event, so the control thread can block
-        // between requests instead of polling on the cores the session workers spin on.
-        let wake = node
-            .service_builder(&name)
-            .event()
-            .max_notifiers(64)
-            .max_nodes(64)
-            .open_or_create()
-            .map_err(|e| DaemonError::Ipc(format!("control event service: {e}")))?
-            .listener_builder()
-            .create()
-            .map_err(|e| DaemonError::Ipc(format!("control listener: {e}")))?;
+        let control = ControlPorts::claim(&self.config.service_prefix)?;
         info!(prefix = %self.config.service_prefix, robots = self.config.robots.len(), "rangedik daemon serving");
-
         let mut last_cleanup = Instant::now();
         while !self.shutdown.load(Ordering::Relaxed) {
-            let mut served = false;
-            loop {
-                match server.receive() {
-                    Ok(Some(active)) => {
-                        served = true;
-                        let response = self.handle_bytes(active.payload());
-                        let bytes = encode(&response);
-                        match active.loan_slice_uninit(bytes.len()) {
-                            Ok(out) => {
-                                if let Err(e) = out.write_from_slice(&bytes).send() {
-                                    warn!(error = %e, "control answer not delivered");
-                                }
-                            }
-                            Err(e) => warn!(error = %e, "cannot loan a control answer"),
-                        }
-                    }
-                    Ok(None) => break,
-                    Err(e) => {
-                        warn!(error = %e, "control receive failed");
-                        break;
-                    }
-                }
-            }
+            let served = self.serve_pending(&control.server);
             if last_cleanup.elapsed() > Duration::from_secs(1) {
                 last_cleanup = Instant::now();
-                let state = node.try_cleanup_dead_nodes();
-                if state.cleanups > 0 {
-                    info!(
-                        cleanups = state.cleanups,
-                        "removed the resources of dead processes"
-                    );
-                }
+                control.cleanup_dead_nodes(None);
                 self.reap_finished();
             }
             if !served {
-                // Sleep until a client signals a request. The timeout bounds how late shutdown,
-                // the periodic cleanup and a client that does not signal are seen.
-                match wake.timed_wait(|_| {}, CONTROL_WAKE_PERIOD) {
-                    // SIGINT/SIGTERM interrupt the wait: the loop then sees the shutdown flag.
-                    Ok(_) | Err(ListenerWaitError::InterruptSignal) => {}
-                    Err(e) => {
-                        warn!(error = %e, "control wait failed");
-                        std::thread::sleep(CONTROL_WAKE_PERIOD);
-                    }
-                }
+                control.wait_for_request();
             }
         }
         info!("shutting down");
@@ -226,6 +243,32 @@ impl Daemon {
             let _ = s.thread.join();
         }
         Ok(())
+    }
+
+    /// Answers every control request waiting; whether there was any.
+    fn serve_pending(&mut self, server: &ControlServer) -> bool {
+        let mut served = false;
+        loop {
+            match server.receive() {
+                Ok(Some(active)) => {
+                    served = true;
+                    let bytes = encode(&self.handle_bytes(active.payload()));
+                    match active.loan_slice_uninit(bytes.len()) {
+                        Ok(out) => {
+                            if let Err(e) = out.write_from_slice(&bytes).send() {
+                                warn!(error = %e, "control answer not delivered");
+                            }
+                        }
+                        Err(e) => warn!(error = %e, "cannot loan a control answer"),
+                    }
+                }
+                Ok(None) => return served,
+                Err(e) => {
+                    warn!(error = %e, "control receive failed");
+                    return served;
+                }
+            }
+        }
     }
 
     fn reap_finished(&mut self) {
@@ -340,7 +383,9 @@ impl Daemon {
             .name(format!("session-{id}"))
             .spawn(move || {
                 if let Some(cpu) = cpu {
-                    pin_to_cpu(cpu);
+                    if let Err(e) = cpu::pin_current_thread(&[cpu]) {
+                        warn!(cpu, error = %e, "could not pin the session worker");
+                    }
                 }
                 session::run(spec, shutdown, receiver, ready_tx)
             });
@@ -495,48 +540,4 @@ fn apply(
 fn check_q(robot: &Robot, q: &[f64]) -> Result<(), String> {
     let m = &robot.model;
     m.check_configuration(q).map_err(|e| m.describe(&e))
-}
-
-/// The online CPUs (Linux: `/sys/devices/system/cpu/online`, e.g. `0-3,6`); `None` where
-/// unknown. A worker may be pinned to any of them, also outside the daemon's own affinity.
-pub fn online_cpus() -> Option<Vec<usize>> {
-    parse_cpu_list(&std::fs::read_to_string("/sys/devices/system/cpu/online").ok()?)
-}
-
-/// A Linux CPU list (`0-3,6`, as in `/sys/devices/system/cpu/online` and
-/// `Cpus_allowed_list`); `None` if it does not parse.
-pub fn parse_cpu_list(list: &str) -> Option<Vec<usize>> {
-    let mut cpus = Vec::new();
-    for part in list.trim().split(',') {
-        match part.split_once('-') {
-            Some((a, b)) => cpus.extend(a.parse::<usize>().ok()?..=b.parse::<usize>().ok()?),
-            None => cpus.push(part.parse().ok()?),
-        }
-    }
-    Some(cpus)
-}
-
-/// Pins the calling thread to `cpu` (Linux); logs and carries on if it cannot.
-fn pin_to_cpu(cpu: usize) {
-    #[cfg(target_os = "linux")]
-    {
-        // A CPU mask with one bit, passed to sched_setaffinity(2) for this thread (pid 0).
-        const WORDS: usize = 16;
-        if cpu >= WORDS * 64 {
-            warn!(cpu, "CPU index too large to pin to");
-            return;
-        }
-        let mut mask = [0u64; WORDS];
-        mask[cpu / 64] |= 1 << (cpu % 64);
-        unsafe extern "C" {
-            fn sched_setaffinity(pid: i32, size: usize, mask: *const u64) -> i32;
-        }
-        // SAFETY: `mask` is a valid cpu_set_t-sized buffer that outlives the call.
-        let rc = unsafe { sched_setaffinity(0, std::mem::size_of_val(&mask), mask.as_ptr()) };
-        if rc != 0 {
-            warn!(cpu, "could not pin the session worker");
-        }
-    }
-    #[cfg(not(target_os = "linux"))]
-    warn!(cpu, "CPU pinning is only supported on Linux");
 }

@@ -6,7 +6,44 @@ use std::fmt::Write as _;
 
 use super::apps::App;
 use super::metrics::quantile;
-use super::{Method, Run};
+use super::scene::Scene;
+use super::{EvalSettings, Method, Run};
+
+/// The head of `results.md`: the command, what ran, the solver and the machine.
+pub fn header(command: &str, scenes: &[Scene], settings: &EvalSettings, runs: &[Run]) -> String {
+    let solver = scenes.first().map_or("–".to_owned(), |s| {
+        format!("{:?}", s.robot.solver.method).to_lowercase()
+    });
+    format!(
+        "# rangedik eval\n\nCommand: `{command}`\n\n{} robot(s), {} application(s), {} seed(s), \
+         {} poses per run at 30 Hz, {} method(s): {} runs, {} solves. Solver of the RangedIK and \
+         RelaxedIK-mode runs: {solver}. Machine: {}.\n",
+        scenes.len(),
+        settings.apps.len(),
+        settings.seeds.len(),
+        settings.poses,
+        settings.methods.len(),
+        runs.len(),
+        runs.iter().map(|r| r.metrics.ticks).sum::<usize>(),
+        machine()
+    )
+}
+
+/// The CPU model, core count and OS, for result headers (the CPU from `/proc/cpuinfo` on
+/// Linux).
+pub fn machine() -> String {
+    let cpu = std::fs::read_to_string("/proc/cpuinfo")
+        .ok()
+        .and_then(|t| {
+            t.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split(':').nth(1))
+                .map(|s| s.trim().to_owned())
+        })
+        .unwrap_or_else(|| "unknown CPU".into());
+    let cores = std::thread::available_parallelism().map_or(0, |n| n.get());
+    format!("{cpu}, {cores} cores, {}", std::env::consts::OS)
+}
 
 /// Mean and sample standard deviation of the finite values (NaN, NaN if there are none).
 pub fn mean_std(values: impl IntoIterator<Item = f64>) -> (f64, f64) {

@@ -199,6 +199,29 @@ pub struct TrackSummary {
     pub solve_us_max: f64,
 }
 
+impl std::fmt::Display for TrackSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} rows ({} rejected), {} converged, {} at the iteration cap, {} exceedances; \
+             strict-DoF error: position mean {:.3e} m (max {:.3e}), rotation mean {:.3e} rad \
+             (max {:.3e}); solve time p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs",
+            self.rows,
+            self.rejected,
+            self.converged,
+            self.iteration_cap,
+            self.exceedances,
+            self.strict_position_mean,
+            self.strict_position_max,
+            self.strict_rotation_mean,
+            self.strict_rotation_max,
+            self.solve_us_p50,
+            self.solve_us_p99,
+            self.solve_us_max
+        )
+    }
+}
+
 /// Computes the summary. Exceedance: a DoF with a finite nonzero tolerance `h` whose error
 /// exceeds `h` (by more than 1e-9).
 pub fn summarize(rows: &[TrackedRow], goals: &[GoalRow]) -> TrackSummary {

@@ -30,6 +30,36 @@ pub fn manipulability(jacobian: &Jacobian) -> f64 {
     }
 }
 
+/// Yoshikawa's measure of a chain of `k` joints from its end effector's Jacobian:
+/// `sqrt(det(J Jᵀ))` for `k ≥ 6`, and `sqrt(det(Jᵀ J))` below (the volume of the velocity
+/// ellipsoid in the `k`-dimensional space the chain can reach; `det(J Jᵀ)` is 0 there). 0 at a
+/// singularity.
+pub fn chain_manipulability(jacobian: &Jacobian, chain: &Chain) -> f64 {
+    let k = chain.vars.len();
+    if k >= 6 {
+        return manipulability(jacobian);
+    }
+    // Jᵀ J over the chain's columns, padded with the identity to 6 × 6 (same determinant).
+    let mut a = Matrix6::<f64>::identity();
+    for (r, &i) in chain.vars.iter().enumerate() {
+        for (c, &j) in chain.vars.iter().enumerate() {
+            a[(r, c)] = jacobian.column(i).dot(&jacobian.column(j));
+        }
+    }
+    match a.cholesky() {
+        Some(chol) => {
+            let l = chol.l_dirty();
+            let m: f64 = (0..k).map(|i| l[(i, i)]).product();
+            if m * m < SINGULAR_DET {
+                0.0
+            } else {
+                m
+            }
+        }
+        None => 0.0,
+    }
+}
+
 /// Manipulability of `chain` and its gradient, written into `grad[..dof]` (overwritten).
 ///
 /// `jacobian` is the chain end effector's geometric Jacobian at the current state.
