@@ -73,11 +73,14 @@ fn newton_step_allocates_nothing_and_panoc_only_its_lipschitz_workspace() {
             .map(|k| circle_goal(&start, 0.1, 0.006, tol, k))
             .collect();
         let mut generator = robot.motion_generator();
-        let mut total_ticks = 0;
+        // The counted ticks must be real work: each evaluates the objective, and the stream is
+        // tracked (every DoF goal held at most ticks), else zero allocations would prove little.
+        let mut held = 0;
         for g in &goals {
             let sizes = allocations_of(|| {
                 let a = generator.step(g, 1.0 / 30.0).unwrap();
-                assert!(a.iterations < usize::MAX);
+                assert!(a.evaluations >= 1, "{name}: {a:?}");
+                held += usize::from(a.goals_held[0] == 0b11_1111);
             });
             match method {
                 SolverMethod::Newton => {
@@ -88,7 +91,6 @@ fn newton_step_allocates_nothing_and_panoc_only_its_lipschitz_workspace() {
                     "{name}: step allocated {sizes:?} (allowed: one {n}-float PANOC workspace per solve)"
                 ),
             }
-            total_ticks += 1;
         }
         // A rejected goal allocates nothing at all.
         let mut bad = goals[0];
@@ -100,7 +102,7 @@ fn newton_step_allocates_nothing_and_panoc_only_its_lipschitz_workspace() {
             sizes.is_empty(),
             "{name}: a rejected step allocated {sizes:?}"
         );
-        assert_eq!(total_ticks, 100);
+        assert!(held >= 90, "{name}/{method:?}: the goals held at {held} of 100 ticks");
     }
 }
 

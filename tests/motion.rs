@@ -188,12 +188,15 @@ fn bad_input_is_rejected_and_changes_nothing() {
         ),
     ];
     for (k, goal) in goals.iter().enumerate() {
+        let before = reference.q().to_vec();
         let a = reference.step(goal, 1.0 / 30.0).unwrap();
-        // Every bad input before each good one: each must be an error and leave no trace.
+        // Every bad input before each good one: each must be an error and leave no trace, and
+        // the answer to it is where the robot is.
         for (i, (b, dt)) in bad.iter().enumerate() {
             let result = b.and_then(|g| tested.step(&g, *dt));
             assert!(result.is_err(), "bad input {i} at tick {k} was accepted");
-            assert_eq!(tested.rejected().status, Status::Rejected);
+            assert_eq!(tested.q(), &before[..], "bad input {i} at tick {k} moved the robot");
+            assert_eq!(tested.rejected().joints(), &before[..]);
         }
         let b = tested.step(goal, 1.0 / 30.0).unwrap();
         assert_eq!(
