@@ -93,6 +93,21 @@ impl Daemon {
     }
 }
 
+/// The output of `child` once it exits; a child still running after `timeout` is killed and the
+/// test fails.
+fn output_within(mut child: std::process::Child, timeout: Duration) -> std::process::Output {
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > timeout {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("the process did not exit within {timeout:?}");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child.wait_with_output().unwrap()
+}
+
 impl Drop for Daemon {
     fn drop(&mut self) {
         let _ = self.child.kill();
@@ -181,7 +196,12 @@ fn bad_inputs_get_clear_errors_and_others_keep_being_served() {
         }
         k
     });
+    let start = Instant::now();
     while served.load(Ordering::Relaxed) == 0 {
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "the good client was never served"
+        );
         std::thread::sleep(Duration::from_millis(5));
     }
 
@@ -457,21 +477,25 @@ fn a_client_killed_mid_stream_does_not_disturb_the_others() {
         .unwrap();
     let client = Client::connect(&daemon.prefix).unwrap();
     let mut session = client.open_session("ur5", None).unwrap();
-    // Wait until the victim streams (it prints once it has answers).
+    // Wait until the victim streams (it prints once it has answers), reading its output on a
+    // thread so that a victim that never prints cannot block the test.
     let mut out = victim.stdout.take().unwrap();
-    let mut buf = [0u8; 64];
-    let start = Instant::now();
-    loop {
+    let (streaming, streams) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
         use std::io::Read;
-        let n = out.read(&mut buf).unwrap();
-        if n > 0 && buf[..n].contains(&b'!') {
-            break;
+        let mut buf = [0u8; 64];
+        while let Ok(n) = out.read(&mut buf) {
+            if n == 0 || buf[..n].contains(&b'!') {
+                let _ = streaming.send(n > 0);
+                return;
+            }
         }
-        assert!(
-            start.elapsed() < Duration::from_secs(20),
-            "victim never streamed"
-        );
-    }
+    });
+    assert_eq!(
+        streams.recv_timeout(Duration::from_secs(20)),
+        Ok(true),
+        "victim never streamed"
+    );
     victim.kill().unwrap();
     victim.wait().unwrap();
     for k in 0..100 {
@@ -590,8 +614,9 @@ fn telemetry_reports_answers_and_statuses() {
         .unwrap();
     let telemetry = session.telemetry().unwrap();
     let start = Instant::now();
-    // What the client saw, answer by answer: its status and whether it was flagged late.
-    let mut seen: Vec<(u32, bool)> = Vec::new();
+    // What the client saw, answer by answer: its status, whether it was flagged late and the
+    // daemon's time on it.
+    let mut seen: Vec<(u32, bool, u64)> = Vec::new();
     let sample = loop {
         let mut goal = circle_goal(&session, seen.len() * 5);
         if seen.len() % 7 == 6 {
@@ -599,7 +624,11 @@ fn telemetry_reports_answers_and_statuses() {
         }
         let answer = session.solve(&goal, TIMEOUT).unwrap();
         assert_valid(&session, &answer);
-        seen.push((answer.status, answer.deadline_missed == 1));
+        seen.push((
+            answer.status,
+            answer.deadline_missed == 1,
+            answer.solve_time_ns,
+        ));
         // Answers are sequential, so a sample reporting n answers covers exactly the first n.
         if let Some(t) = telemetry.latest().unwrap() {
             if t.answers >= 20 {
@@ -611,7 +640,7 @@ fn telemetry_reports_answers_and_statuses() {
     let first = &seen[..sample.answers as usize];
     assert_eq!(sample.session, session.info().session);
     let mut counts = [0u64; 5];
-    for (status, _) in first {
+    for (status, _, _) in first {
         counts[*status as usize] += 1;
     }
     assert_eq!(sample.status_counts, counts, "status counts");
@@ -620,10 +649,26 @@ fn telemetry_reports_answers_and_statuses() {
         counts[Status::IterationCap as usize] + counts[Status::Budget as usize] > 0,
         "no solve ended early: {counts:?}"
     );
-    let misses = first.iter().filter(|(_, late)| *late).count() as u64;
+    let misses = first.iter().filter(|(_, late, _)| *late).count() as u64;
     assert_eq!(sample.deadline_misses, misses, "deadline misses");
-    assert!(sample.latency_p50_ns > 0 && sample.latency_p50_ns <= sample.latency_p99_ns);
-    assert!(sample.latency_p99_ns <= sample.latency_max_ns.max(1) + 100_000);
+    // The latency figures against the times the answers carried: the largest exactly, the
+    // percentiles within their histogram bucket (1 µs below 100 µs, 10 % above), never below
+    // the sample they stand for.
+    let mut times: Vec<u64> = first.iter().map(|(_, _, t)| *t).collect();
+    times.sort_unstable();
+    assert_eq!(sample.latency_max_ns, *times.last().unwrap(), "max latency");
+    for (p, got) in [(0.5, sample.latency_p50_ns), (0.99, sample.latency_p99_ns)] {
+        let rank = ((times.len() as f64 * p).ceil() as usize).max(1);
+        let want = times[rank - 1];
+        // (Above 10 ms there is one bucket, reported as the largest sample.)
+        let within = got <= want + (want / 10).max(1000)
+            || (want >= 10_000_000 && got == sample.latency_max_ns);
+        assert!(
+            want <= got && within,
+            "p{}: telemetry {got} ns, the answers' {want} ns",
+            p * 100.0
+        );
+    }
     assert!(
         sample.task_losses[0] < 0.0,
         "position loss {:?}",
@@ -703,11 +748,15 @@ fn the_control_thread_sleeps_between_requests() {
     let daemon = Daemon::start(&unique_prefix(), &[]);
     let client = Client::connect(&daemon.prefix).unwrap();
     let status = format!("/proc/{0}/task/{0}/status", daemon.child.id());
-    let before = voluntary_switches(&status);
+    // A rate over the time actually measured (a loaded machine may oversleep): at most 40 a
+    // second, where the 100 ms wake period gives about 10 and the old polling about 500.
+    let (start, before) = (Instant::now(), voluntary_switches(&status));
     std::thread::sleep(Duration::from_secs(1));
     let idle = voluntary_switches(&status) - before;
-    assert!(idle <= 40, "{idle} wake-ups in an idle second");
-    eprintln!("control thread: {idle} wake-ups in an idle second");
+    let seconds = start.elapsed().as_secs_f64();
+    let rate = idle as f64 / seconds;
+    assert!(rate <= 40.0, "{idle} wake-ups in an idle {seconds:.2} s");
+    eprintln!("control thread: {idle} wake-ups in an idle {seconds:.2} s");
     for _ in 0..20 {
         assert!(!client.list_robots().unwrap().is_empty());
     }
@@ -751,7 +800,7 @@ fn a_second_daemon_on_the_same_prefix_refuses_to_start() {
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
-    let out = second.wait_with_output().unwrap();
+    let out = output_within(second, Duration::from_secs(20));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success(), "the second daemon ran: {stderr}");
     assert!(stderr.contains("already serving"), "{stderr}");
