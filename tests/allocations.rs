@@ -102,7 +102,10 @@ fn newton_step_allocates_nothing_and_panoc_only_its_lipschitz_workspace() {
             sizes.is_empty(),
             "{name}: a rejected step allocated {sizes:?}"
         );
-        assert!(held >= 90, "{name}/{method:?}: the goals held at {held} of 100 ticks");
+        assert!(
+            held >= 90,
+            "{name}/{method:?}: the goals held at {held} of 100 ticks"
+        );
     }
 }
 

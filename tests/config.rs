@@ -14,7 +14,8 @@ use rangedik_core::robot::{ConfigError, Robot};
 fn expected_pairs(name: &str) -> BTreeSet<(String, String)> {
     let dir = root().join("config/robots");
     let config: toml::Value =
-        toml::from_str(&std::fs::read_to_string(dir.join(format!("{name}.toml"))).unwrap()).unwrap();
+        toml::from_str(&std::fs::read_to_string(dir.join(format!("{name}.toml"))).unwrap())
+            .unwrap();
     let urdf = urdf_rs::read_file(dir.join(config["urdf"].as_str().unwrap())).unwrap();
     // child link → (parent link, whether the joint moves).
     let parent: BTreeMap<String, (String, bool)> = urdf
@@ -104,7 +105,10 @@ fn shipped_robots_load_with_capsules_and_pairs() {
         );
         assert!(!robot.self_collision.pairs.is_empty());
         assert_eq!(
-            robot.collision_pair_names().into_iter().collect::<BTreeSet<_>>(),
+            robot
+                .collision_pair_names()
+                .into_iter()
+                .collect::<BTreeSet<_>>(),
             expected_pairs(name),
             "{name}: checked pairs"
         );

@@ -8,8 +8,12 @@ use std::collections::HashMap;
 use std::process::Command;
 
 use common::root;
+use nalgebra::{Quaternion, UnitQuaternion, Vector3};
+use rangedik_core::kinematics::KinematicState;
+use rangedik_core::model::MAX_DOF;
 use rangedik_eval::apps::{generate, App};
 use rangedik_eval::scene::Scene;
+use rangedik_eval::track::GoalRow;
 use rangedik_eval::{run_method, start_configuration, Method};
 
 #[test]
@@ -85,9 +89,36 @@ fn quick_eval_writes_its_tables_and_plots_and_the_claims_hold() {
     let _ = std::fs::remove_dir_all(&out);
 }
 
+/// Every ranged DoF of every tick within its tolerance (plus 1e-9), from the raw trajectory: the
+/// hand's pose by forward kinematics (checked against pinocchio in tests/kinematics.rs), its error
+/// in the goal frame with nalgebra's own rotation log, not the metrics or the solver code.
+fn assert_within_tolerances(scene: &Scene, rows: &[GoalRow], qs: &[[f64; MAX_DOF]], label: &str) {
+    let model = &scene.robot.model;
+    let mut kin = KinematicState::new(model);
+    for (k, (row, q)) in rows.iter().zip(qs).enumerate() {
+        kin.update(model, &q[..model.dof()]);
+        let (p, r, tol) = row.chains[0];
+        let goal_rotation =
+            UnitQuaternion::from_quaternion(Quaternion::new(r[3], r[0], r[1], r[2]));
+        let pose = kin.pose(model.chains[0].ee_link);
+        let ep = goal_rotation.inverse() * (pose.translation.vector - Vector3::from(p));
+        let er = (goal_rotation.inverse() * pose.rotation).scaled_axis();
+        for (i, e) in ep.iter().chain(er.iter()).enumerate() {
+            if tol[i] > 0.0 && tol[i].is_finite() {
+                assert!(
+                    e.abs() <= tol[i] + 1e-9,
+                    "{label}: tick {k}, DoF {i}: error {e} beyond ±{}",
+                    tol[i]
+                );
+            }
+        }
+    }
+}
+
 #[test]
 fn every_method_stays_within_the_joint_limits_on_another_seed() {
-    // Independent of the metrics code: the raw trajectories against the model's limits.
+    // Independent of the metrics code: the raw trajectories against the model's limits, and
+    // RangedIK's hand against the tolerances.
     for scene in Scene::builtin() {
         let (lower, upper) = (
             scene.robot.model.lower_limits(),
@@ -110,7 +141,8 @@ fn every_method_stays_within_the_joint_limits_on_another_seed() {
                     }
                 }
                 if method == Method::RangedIk {
-                    assert_eq!(run.metrics.exceeded, 0, "{} {app:?}", scene.robot.name);
+                    let label = format!("{} {app:?}", scene.robot.name);
+                    assert_within_tolerances(&scene, &path.rows, &run.trajectory, &label);
                 }
             }
         }

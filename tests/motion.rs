@@ -195,7 +195,11 @@ fn bad_input_is_rejected_and_changes_nothing() {
         for (i, (b, dt)) in bad.iter().enumerate() {
             let result = b.and_then(|g| tested.step(&g, *dt));
             assert!(result.is_err(), "bad input {i} at tick {k} was accepted");
-            assert_eq!(tested.q(), &before[..], "bad input {i} at tick {k} moved the robot");
+            assert_eq!(
+                tested.q(),
+                &before[..],
+                "bad input {i} at tick {k} moved the robot"
+            );
             assert_eq!(tested.rejected().joints(), &before[..]);
         }
         let b = tested.step(goal, 1.0 / 30.0).unwrap();

@@ -327,21 +327,32 @@ mod tests {
 
     #[test]
     fn shapes_match_the_equations_at_sample_points() {
-        // Values written out by hand from Eqs. 6-11.
-        let c: f64 = 0.1;
-        let x: f64 = 0.05;
-        let gauss = -(-(x * x) / (2.0 * c * c)).exp();
-        assert!((gaussian(x, 0.0, c).0 - gauss).abs() < 1e-15);
-        assert!((groove(x, 0.0, &P).0 - (gauss + 10.0 * x * x)).abs() < 1e-15);
+        // Printed by tools/loss_reference.py, which evaluates Eqs. 6-11 from the paper in
+        // 50-digit decimal arithmetic, with b found by bisection on 1 − exp(−1/bⁿ) = 0.95.
+        let close = |got: f64, want: f64, what: &str| {
+            assert!(
+                (got - want).abs() <= 1e-13 * want.abs().max(1.0),
+                "{what}: {got} vs the equations' {want}"
+            );
+        };
         let (l, u) = (-0.2, 0.6);
-        let chi = 0.55;
-        let xs = (2.0 * chi - l - u) / (u - l);
-        let b = P.b();
-        let w = 1.0 - (-(xs / b).powi(20)).exp();
-        assert!((swamp(chi, l, u, &P).0 - ((10.0 + 10.0 * xs * xs) * w - 1.0)).abs() < 1e-13);
-        let sg =
-            -(-(chi - 0.1).powi(2) / (2.0 * c * c)).exp() + 10.0 * (chi - 0.1).powi(2) + 10.0 * w;
-        assert!((swamp_groove(chi, l, u, 0.1, &P).0 - sg).abs() < 1e-13);
+        close(P.b(), 9.466181999720432e-1, "b(n = 20)");
+        close(
+            gaussian(0.05, 0.0, P.c).0,
+            -8.824969025845954e-1,
+            "gaussian",
+        );
+        close(groove(0.05, 0.0, &P).0, -8.574969025845954e-1, "groove");
+        close(wall(0.55, l, u, &P).0, 1.872493436826156e+0, "wall");
+        close(swamp(0.55, l, u, &P).0, 2.306121224396182e+0, "swamp");
+        close(
+            swamp(0.59, l, u, &P).0,
+            1.529954480012223e+1,
+            "swamp near u",
+        );
+        close(swamp(0.2, l, u, &P).0, -1.0, "swamp floor");
+        let sg = swamp_groove(0.55, l, u, 0.1, &P).0;
+        close(sg, 3.897453371528763e+0, "swamp groove");
     }
 
     #[test]
