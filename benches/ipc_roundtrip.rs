@@ -17,6 +17,8 @@
 #[path = "../client-sdk/examples/common/mod.rs"]
 mod circle;
 
+use rangedik_core::stats::quantiles;
+
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -35,13 +37,12 @@ struct Stats {
 
 impl Stats {
     fn of(v: &mut [f64]) -> Self {
-        v.sort_by(f64::total_cmp);
-        let p = |q: f64| v[((v.len() - 1) as f64 * q).round() as usize];
+        let [p50, p99, p999, max] = quantiles(v, [0.5, 0.99, 0.999, 1.0]);
         Self {
-            p50: p(0.5),
-            p99: p(0.99),
-            p999: p(0.999),
-            max: v[v.len() - 1],
+            p50,
+            p99,
+            p999,
+            max,
         }
     }
 }

@@ -16,6 +16,7 @@ use rangedik_core::goals::circle_goal;
 use rangedik_core::kinematics::KinematicState;
 use rangedik_core::robot::Robot;
 use rangedik_core::settings::SolverMethod;
+use rangedik_core::stats::quantiles;
 
 const TICKS: usize = 20_000;
 const WARM_UP: usize = 200;
@@ -61,17 +62,16 @@ fn run(name: &str, robot: &Robot) {
             iterations += a.iterations;
             evaluations += a.evaluations;
         }
-        times.sort_by(f64::total_cmp);
-        let p = |q: f64| times[((times.len() - 1) as f64 * q).round() as usize];
+        let [p50, p90, p99, p999, max] = quantiles(&mut times, [0.5, 0.9, 0.99, 0.999, 1.0]);
         println!(
             "{name:7} {:6} step: p50 {:7.1} µs  p90 {:7.1}  p99 {:7.1}  p99.9 {:7.1}  max {:7.1}   \
              mean iterations {:.2}, evaluations {:.1} ({} DoF, {} capsule pairs)",
             format!("{:?}", robot.solver.method).to_lowercase(),
-            p(0.5),
-            p(0.9),
-            p(0.99),
-            p(0.999),
-            times[times.len() - 1],
+            p50,
+            p90,
+            p99,
+            p999,
+            max,
             iterations as f64 / TICKS as f64,
             evaluations as f64 / TICKS as f64,
             robot.model.dof(),

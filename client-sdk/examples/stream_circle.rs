@@ -45,6 +45,8 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             std::hint::spin_loop();
         }
     }
+    // Nearest rank on (len − 1) · p, as the server's `rangedik_core::stats` (an SDK example
+    // depends on the SDK alone).
     let pct = |v: &mut Vec<f64>, p: f64| {
         v.sort_by(f64::total_cmp);
         v[((v.len() - 1) as f64 * p).round() as usize]

@@ -23,4 +23,5 @@ pub mod objective;
 pub mod robot;
 pub mod settings;
 pub mod solver;
+pub mod stats;
 pub mod tasks;

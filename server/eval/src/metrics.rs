@@ -6,6 +6,7 @@ use serde::Serialize;
 use crate::track::GoalRow;
 use rangedik_core::kinematics::{Jacobian, KinematicState};
 use rangedik_core::model::{RobotModel, MAX_DOF};
+use rangedik_core::stats::quantile;
 use rangedik_core::tasks::manipulability::manipulability;
 use rangedik_core::tasks::pose::{position_error, rotation_error};
 use rangedik_core::tasks::smoothness::derivatives;
@@ -44,14 +45,6 @@ pub struct RunMetrics {
     pub solve_us_p50: f64,
     /// 99th percentile (µs).
     pub solve_us_p99: f64,
-}
-
-/// The `p`-quantile (nearest rank) of sorted values; 0 for none.
-pub fn quantile(sorted: &[f64], p: f64) -> f64 {
-    if sorted.is_empty() {
-        return 0.0;
-    }
-    sorted[((sorted.len() - 1) as f64 * p).round() as usize]
 }
 
 /// Computes the metrics of trajectory `qs` (one configuration per goal row, started at rest at

@@ -4,8 +4,9 @@
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 
+use rangedik_core::stats::quantile;
+
 use super::apps::App;
-use super::metrics::quantile;
 use super::scene::Scene;
 use super::{EvalSettings, Method, Run};
 

@@ -10,6 +10,7 @@ use thiserror::Error;
 
 use rangedik_core::goals::{GoalError, Goals, PoseGoal, MAX_CHAINS};
 use rangedik_core::solver::{Answer, MotionGenerator, Status};
+use rangedik_core::stats::quantiles;
 
 /// Columns per chain in a goal row.
 pub const COLUMNS_PER_CHAIN: usize = 13;
@@ -277,16 +278,6 @@ pub fn summarize(rows: &[TrackedRow], goals: &[GoalRow]) -> TrackSummary {
     } else {
         0.0
     };
-    times.sort_by(f64::total_cmp);
-    let pct = |p: f64| {
-        if times.is_empty() {
-            0.0
-        } else {
-            times[((times.len() - 1) as f64 * p).round() as usize]
-        }
-    };
-    s.solve_us_p50 = pct(0.5);
-    s.solve_us_p99 = pct(0.99);
-    s.solve_us_max = times.last().copied().unwrap_or(0.0);
+    [s.solve_us_p50, s.solve_us_p99, s.solve_us_max] = quantiles(&mut times, [0.5, 0.99, 1.0]);
     s
 }
