@@ -410,8 +410,8 @@ fn main() {
          raw: the paired runs, pooled"
     );
     println!(
-        "{:24} {:>6} {:>6} {:>8} {:>18} {:>8}  p99 ≤ {TARGET_P99_US} µs  p99 ≤ {TARGET_RATIO}× raw",
-        "", "p50", "p99", "p99.9", "p99 per round", "raw p99"
+        "{:24} {:>6} {:>6} {:>8} {:>18} {:>8} {:>8}  p99 ≤ {TARGET_P99_US} µs  p99 ≤ {TARGET_RATIO}× raw",
+        "", "p50", "p99", "p99.9", "p99 per round", "raw p50", "raw p99"
     );
     for (run, out) in RUNS.iter().zip(&mut results) {
         if out.ipc.is_empty() {
@@ -440,8 +440,8 @@ fn main() {
                 .count();
             let n = p99.len();
             line += &format!(
-                " {:8.1}  {absolute:>5} of {n:<5} {relative:>6} of {n}",
-                raw.p99
+                " {:8.1} {:8.1}  {absolute:>5} of {n:<5} {relative:>6} of {n}",
+                raw.p50, raw.p99
             );
         }
         println!("{line}");

@@ -728,6 +728,42 @@ fn session_workers_are_pinned_to_the_configured_cpus() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+#[test]
+fn a_spinning_worker_never_blocks_while_it_streams() {
+    // No lock waited on, no sleep, no blocking syscall on the hot path: a thread that blocks
+    // makes a voluntary context switch, so a worker taking a lock or waiting once per update
+    // would show about one per update.
+    let daemon = Daemon::start(&unique_prefix(), &["--wait", "spin"]);
+    let client = Client::connect(&daemon.prefix).unwrap();
+    let mut session = client.open_session("ur5", None).unwrap();
+    for k in 0..50 {
+        session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
+    }
+    let tasks = format!("/proc/{}/task", daemon.child.id());
+    let worker = std::fs::read_dir(&tasks)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|dir| {
+            let comm = std::fs::read_to_string(dir.join("comm")).unwrap_or_default();
+            comm.starts_with("session-")
+        })
+        .expect("the session's worker thread");
+    let status = worker.join("status").to_string_lossy().into_owned();
+    let before = voluntary_switches(&status);
+    let updates = 2000;
+    for k in 50..50 + updates {
+        let answer = session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
+        assert_ne!(answer.status(), Some(Status::Rejected));
+    }
+    let switches = voluntary_switches(&status) - before;
+    eprintln!("spinning worker: {switches} voluntary context switches in {updates} updates");
+    assert!(
+        switches <= 10,
+        "the worker blocked {switches} times in {updates} updates"
+    );
+    session.close().unwrap();
+}
+
 /// `voluntary_ctxt_switches` of one thread, from its `/proc/.../status`.
 fn voluntary_switches(status_path: &str) -> u64 {
     std::fs::read_to_string(status_path)
