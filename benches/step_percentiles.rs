@@ -7,7 +7,8 @@
 //!
 //! Each robot runs with the projected Newton solver (the default) and with PANOC.
 //!
-//! Run: `cargo bench -p rangedik-core --bench step_percentiles [-- ROBOT...]`.
+//! Run: `cargo bench -p rangedik-core --bench step_percentiles [-- ROBOT... SOLVER...]`
+//! (robots `ur5`, `sawyer`, `panda`; solvers `newton`, `panoc`; default all).
 
 use std::path::Path;
 use std::time::Instant;
@@ -22,19 +23,27 @@ const TICKS: usize = 20_000;
 const WARM_UP: usize = 200;
 
 fn main() {
-    // `cargo bench` passes `--bench`; anything else that is not a flag picks robots.
+    // `cargo bench` passes `--bench`; anything else that is not a flag picks robots and
+    // solvers (`sawyer newton`: the Sawyer with Newton only).
     let picked: Vec<String> = std::env::args()
         .skip(1)
         .filter(|a| !a.starts_with('-'))
         .collect();
-    for name in ["ur5", "sawyer", "panda"] {
-        if !picked.is_empty() && !picked.iter().any(|p| p == name) {
+    let wanted = |all: &[&str], name: &str| {
+        !picked.iter().any(|p| all.contains(&p.as_str())) || picked.iter().any(|p| p == name)
+    };
+    const ROBOTS: [&str; 3] = ["ur5", "sawyer", "panda"];
+    for name in ROBOTS {
+        if !wanted(&ROBOTS, name) {
             continue;
         }
         let path =
             Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("../../config/robots/{name}.toml"));
         let shipped = Robot::load(&path).expect("shipped robot");
         for method in [SolverMethod::Newton, SolverMethod::Panoc] {
+            if !wanted(&["newton", "panoc"], &format!("{method:?}").to_lowercase()) {
+                continue;
+            }
             let mut robot = shipped.clone();
             robot.solver.method = method;
             run(name, &robot);

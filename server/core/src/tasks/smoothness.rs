@@ -97,25 +97,22 @@ impl Smoothness {
         settings: &TaskSettings,
     ) {
         let [h1, h2, h3] = history;
-        let kinds = [TaskKind::Velocity, TaskKind::Acceleration, TaskKind::Jerk];
+        let (w, loss) = (&settings.weights, &settings.losses);
+        let (kv, ka, kj) = (TaskKind::Velocity, TaskKind::Acceleration, TaskKind::Jerk);
         for i in 0..terms.dof() {
             let (v, a, j) = tick_differences(q[i], h1[i], h2[i], h3[i]);
-            let goals = [
-                (self.velocity_goals[i], v),
-                (self.acceleration_goals[i], a),
-                (Goal::Specific(0.0), j),
-            ];
             let (mut slope, mut curvature) = (0.0, 0.0);
-            for (kind, (goal, x)) in kinds.into_iter().zip(goals) {
-                let weight = settings.weights[kind];
-                if weight == 0.0 {
-                    continue;
+            let mut term = |terms: &mut Terms, kind: TaskKind, goal: &Goal, x: f64| {
+                if w[kind] != 0.0 {
+                    let (f, df, d2f) = weighted_jet(goal, x, w[kind], &loss[kind]);
+                    terms.add_value(kind, f);
+                    slope += df;
+                    curvature += d2f.max(0.0);
                 }
-                let (f, df, d2f) = weighted_jet(&goal, x, weight, &settings.losses[kind]);
-                terms.add_value(kind, f);
-                slope += df;
-                curvature += d2f.max(0.0);
-            }
+            };
+            term(terms, kv, &self.velocity_goals[i], v);
+            term(terms, ka, &self.acceleration_goals[i], a);
+            term(terms, kj, &Goal::Specific(0.0), j);
             terms.add_gradient_at(i, slope);
             terms.add_diagonal(i, curvature);
         }
