@@ -3,15 +3,14 @@
 mod common;
 
 use std::process::Command;
+use std::time::Duration;
 
-use common::{assert_nearly_equal, root};
+use common::{assert_nearly_equal, root, run_within};
 
 fn rangedik(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_rangedik"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .expect("runs")
+    let mut command = Command::new(env!("CARGO_BIN_EXE_rangedik"));
+    command.args(args).current_dir(root());
+    run_within(&mut command, Duration::from_secs(120))
 }
 
 #[test]

@@ -6,8 +6,10 @@
 
 #[path = "../client-sdk/examples/common/mod.rs"]
 mod circle;
+mod common;
 
 use circle::{DOWN, UR5_START};
+use common::output_within;
 
 use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -91,21 +93,6 @@ impl Daemon {
             std::thread::sleep(Duration::from_millis(10));
         }
     }
-}
-
-/// The output of `child` once it exits; a child still running after `timeout` is killed and the
-/// test fails.
-fn output_within(mut child: std::process::Child, timeout: Duration) -> std::process::Output {
-    let start = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if start.elapsed() > timeout {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("the process did not exit within {timeout:?}");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    child.wait_with_output().unwrap()
 }
 
 impl Drop for Daemon {

@@ -153,12 +153,17 @@ fn session_ticks_allocate_nothing_of_ours(wait: WaitStrategy) {
         if let Some(wake) = &wake {
             wake.notify().unwrap();
         }
+        let start = std::time::Instant::now();
         loop {
             if let Some(answer) = pending.receive().unwrap() {
                 assert_eq!(answer.sequence, k as u64);
                 solves += 1;
                 break;
             }
+            assert!(
+                start.elapsed() < Duration::from_secs(10),
+                "no answer to {k}"
+            );
             std::hint::spin_loop();
         }
     };

@@ -6,8 +6,9 @@ mod common;
 
 use std::collections::HashMap;
 use std::process::Command;
+use std::time::Duration;
 
-use common::root;
+use common::{root, run_within};
 use nalgebra::{Quaternion, UnitQuaternion, Vector3};
 use rangedik_core::kinematics::KinematicState;
 use rangedik_core::model::MAX_DOF;
@@ -20,12 +21,12 @@ use rangedik_eval::{run_method, start_configuration, Method};
 fn quick_eval_writes_its_tables_and_plots_and_the_claims_hold() {
     let out = std::env::temp_dir().join(format!("rangedik-eval-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&out);
-    let status = Command::new(env!("CARGO_BIN_EXE_rangedik"))
+    let mut command = Command::new(env!("CARGO_BIN_EXE_rangedik"));
+    command
         .args(["eval", "--quick", "--out"])
         .arg(&out)
-        .current_dir(root())
-        .output()
-        .expect("runs");
+        .current_dir(root());
+    let status = run_within(&mut command, Duration::from_secs(600));
     assert!(
         status.status.success(),
         "{}",

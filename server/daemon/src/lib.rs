@@ -31,6 +31,7 @@ use tracing::{info, warn};
 
 use self::config::ServerConfig;
 use self::session::{Command, SessionSpec};
+use rangedik_core::model::ConfigurationError;
 use rangedik_core::robot::Robot;
 use rangedik_core::settings::{SolverMethod, SolverSettings, TaskSettings};
 
@@ -306,8 +307,8 @@ impl Daemon {
                     Err((kind, message)) => return error(kind, message),
                 };
                 let robot = &self.config.robots[s.robot];
-                if let Err(e) = check_q(robot, &q0) {
-                    return error(ControlErrorKind::InvalidValue, format!("q0: {e}"));
+                if let Err(e) = robot.model.check_configuration(&q0) {
+                    return bad_q0(robot, e);
                 }
                 match apply(session, s, |applied| Command::Reset { q0, applied }) {
                     Ok(()) => ControlResponse::Done,
@@ -356,8 +357,8 @@ impl Daemon {
         }
         let r = self.config.robots[index].clone();
         let q0 = q0.unwrap_or_else(|| r.q0.clone());
-        if let Err(e) = check_q(&r, &q0) {
-            return error(ControlErrorKind::InvalidValue, format!("q0: {e}"));
+        if let Err(e) = r.model.check_configuration(&q0) {
+            return bad_q0(&r, e);
         }
         let id = self.next_session;
         self.next_session += 1;
@@ -537,7 +538,8 @@ fn apply(
     }
 }
 
-fn check_q(robot: &Robot, q: &[f64]) -> Result<(), String> {
-    let m = &robot.model;
-    m.check_configuration(q).map_err(|e| m.describe(&e))
+/// A refusal of the start configuration `q0` for `robot`, naming the joint.
+fn bad_q0(robot: &Robot, e: ConfigurationError) -> ControlResponse {
+    let why = robot.model.describe(&e);
+    error(ControlErrorKind::InvalidValue, format!("q0: {why}"))
 }
