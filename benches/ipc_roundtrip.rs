@@ -22,8 +22,9 @@ use rangedik_core::stats::quantiles;
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+use clap::ValueEnum;
 use iceoryx2::prelude::*;
-use rangedik_client::protocol::{Answer, GoalUpdate, PROTOCOL_VERSION};
+use rangedik_client::protocol::{Answer, GoalUpdate, WaitStrategy, PROTOCOL_VERSION};
 use rangedik_client::Client;
 
 /// Percentiles of one run (µs).
@@ -118,7 +119,9 @@ fn daemon_run(run: &Run, seconds: f64) -> (Vec<f64>, Vec<f64>, usize) {
         "--prefix",
         &prefix,
         "--wait",
-        wait,
+        wait.to_possible_value()
+            .expect("a named wait strategy")
+            .get_name(),
     ])
     .env("RUST_LOG", "warn")
     .stdout(Stdio::null());
@@ -200,6 +203,8 @@ fn raw_server(name: &str, cpu: Option<usize>) {
         deadline_missed: 0,
         reserved: [0; 3],
         look_at_angle: f64::NAN,
+        limited: 0,
+        flags: 0,
     };
     while !stop.load(std::sync::atomic::Ordering::Relaxed) {
         if let Some(active) = server.receive().unwrap() {
@@ -282,8 +287,7 @@ fn raw_ping_pong(seconds: f64, server_cpu: Option<usize>) -> Vec<f64> {
 /// One configuration of the benchmark.
 struct Run {
     label: &'static str,
-    /// `spin`, `hybrid` or `block`.
-    wait: &'static str,
+    wait: WaitStrategy,
     echo: bool,
     /// Client on CPU 0, server (session worker or ping-pong thread) on CPU 1.
     pinned: bool,
@@ -292,12 +296,12 @@ struct Run {
 impl Run {
     /// Whether the round-trip target applies (and a raw ping-pong runs right before it).
     fn has_target(&self) -> bool {
-        self.wait != "block"
+        self.wait != WaitStrategy::Block
     }
 }
 
 const RUNS: [Run; 12] = {
-    const fn run(label: &'static str, wait: &'static str, echo: bool, pinned: bool) -> Run {
+    const fn run(label: &'static str, wait: WaitStrategy, echo: bool, pinned: bool) -> Run {
         Run {
             label,
             wait,
@@ -306,18 +310,18 @@ const RUNS: [Run; 12] = {
         }
     }
     [
-        run("spin, echo", "spin", true, false),
-        run("spin, solving", "spin", false, false),
-        run("hybrid, echo", "hybrid", true, false),
-        run("hybrid, solving", "hybrid", false, false),
-        run("block, echo", "block", true, false),
-        run("block, solving", "block", false, false),
-        run("spin pinned, echo", "spin", true, true),
-        run("spin pinned, solving", "spin", false, true),
-        run("hybrid pinned, echo", "hybrid", true, true),
-        run("hybrid pinned, solving", "hybrid", false, true),
-        run("block pinned, echo", "block", true, true),
-        run("block pinned, solving", "block", false, true),
+        run("spin, echo", WaitStrategy::Spin, true, false),
+        run("spin, solving", WaitStrategy::Spin, false, false),
+        run("hybrid, echo", WaitStrategy::Hybrid, true, false),
+        run("hybrid, solving", WaitStrategy::Hybrid, false, false),
+        run("block, echo", WaitStrategy::Block, true, false),
+        run("block, solving", WaitStrategy::Block, false, false),
+        run("spin pinned, echo", WaitStrategy::Spin, true, true),
+        run("spin pinned, solving", WaitStrategy::Spin, false, true),
+        run("hybrid pinned, echo", WaitStrategy::Hybrid, true, true),
+        run("hybrid pinned, solving", WaitStrategy::Hybrid, false, true),
+        run("block pinned, echo", WaitStrategy::Block, true, true),
+        run("block pinned, solving", WaitStrategy::Block, false, true),
     ]
 };
 
@@ -333,8 +337,7 @@ struct Outcome {
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    v[v.len() / 2]
+    quantiles(&mut v, [0.5])[0]
 }
 
 /// The target: round trip − daemon p99 ≤ 5 µs, and ≤ 1.5× the raw ping-pong's p99.

@@ -145,7 +145,7 @@ fn track_writes_the_documented_csv() {
     let mut lines = csv.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "t,q0,q1,q2,q3,q4,q5,solve_us,iterations,status,evaluations"
+        "t,q0,q1,q2,q3,q4,q5,solve_us,iterations,status,evaluations,limited"
     );
     assert_eq!(lines.count(), 300);
 

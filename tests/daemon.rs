@@ -657,7 +657,7 @@ fn telemetry_reports_answers_and_statuses() {
         );
     }
     assert!(
-        sample.task_losses[0] < 0.0,
+        sample.task_losses[Task::Position as usize] < 0.0,
         "position loss {:?}",
         sample.task_losses
     );

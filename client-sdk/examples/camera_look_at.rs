@@ -12,7 +12,7 @@ mod common;
 
 use std::time::Duration;
 
-use rangedik_client::protocol::{ChainGoal, Change, FLAG_LOOK_AT};
+use rangedik_client::protocol::{ChainGoal, Change, Task, FLAG_LOOK_AT};
 use rangedik_client::Client;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -52,7 +52,9 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
                 usize::from(answer.look_at_angle.is_nan() || answer.look_at_angle > CONE);
         }
         if k % 50 == 0 {
-            let look_at_loss = telemetry.latest()?.map(|t| t.task_losses[7]);
+            let look_at_loss = telemetry
+                .latest()?
+                .map(|t| t.task_losses[Task::LookAt as usize]);
             println!(
                 "t = {t:.2} s target {:?}: angle {:.3} rad, q = {:?} ({:?}, look-at loss {:?}; −5 is centred)",
                 goal.look_at,

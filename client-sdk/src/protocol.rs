@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// The protocol version; every hot-path message carries it.
-pub const PROTOCOL_VERSION: u32 = 2;
+pub const PROTOCOL_VERSION: u32 = 3;
 /// Joint slots in a message.
 pub const MAX_DOF: usize = 16;
 /// End-effector slots in a message.
@@ -209,7 +209,7 @@ impl ErrorCode {
 /// The answer to a [`GoalUpdate`].
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rangedik::Answer.v2")]
+#[type_name("rangedik::Answer.v3")]
 pub struct Answer {
     /// [`PROTOCOL_VERSION`].
     pub protocol_version: u32,
@@ -244,7 +244,16 @@ pub struct Answer {
     /// The look-at angle at `q` (rad) between the camera's view axis and the direction to the
     /// target; NaN when the update set no look-at target (or was rejected).
     pub look_at_angle: f64,
+    /// Bit `j` set when joint `j` is held at its hard velocity or acceleration bound this tick
+    /// (the goal asked for more than the robot may do).
+    pub limited: u32,
+    /// [`ANSWER_PAUSED`] when the time step since the last update was beyond the session's
+    /// `max_dt`: the stream paused, and this tick restarted at rest.
+    pub flags: u32,
 }
+
+/// [`Answer::flags`]: the stream had paused; this tick restarted at rest at the last answer.
+pub const ANSWER_PAUSED: u32 = 1;
 
 impl Answer {
     /// The status, if the value is known.
@@ -365,8 +374,12 @@ pub enum Change {
     BudgetMicros(f64),
     /// The solver's iteration cap.
     MaxIterations(u32),
-    /// The optimizer (appended last: earlier variants keep their encoding).
+    /// The optimizer (appended: earlier variants keep their encoding).
     Solver(SolverChoice),
+    /// The share of the URDF velocity limits answers may use, in (0, 1].
+    VelocityScale(f64),
+    /// The longest time step taken as a continuing stream (s); 0: four times the nominal one.
+    MaxDt(f64),
 }
 
 /// Which optimizer a session's motion generator runs.
@@ -555,12 +568,17 @@ mod tests {
         assert_eq!(offset_of!(GoalUpdate, chains), 40);
         assert_eq!(offset_of!(GoalUpdate, look_at), 872);
         assert_eq!(offset_of!(GoalUpdate, joint_lower), 896);
-        assert_eq!(size_of::<Answer>(), 24 + 128 + 16 + 8 + 192 + 4 + 8 + 4 + 8);
+        assert_eq!(
+            size_of::<Answer>(),
+            24 + 128 + 16 + 8 + 192 + 4 + 8 + 4 + 8 + 8
+        );
         assert_eq!(offset_of!(Answer, q), 24);
         assert_eq!(offset_of!(Answer, dof), 152);
         assert_eq!(offset_of!(Answer, pose_errors), 176);
         assert_eq!(offset_of!(Answer, error), 372);
         assert_eq!(offset_of!(Answer, look_at_angle), 384);
+        assert_eq!(offset_of!(Answer, limited), 392);
+        assert_eq!(offset_of!(Answer, flags), 396);
         assert_eq!(size_of::<Telemetry>(), 8 + 8 + 8 + 8 + 40 + 24 + 72);
         assert_eq!(offset_of!(Telemetry, session), 8);
         assert_eq!(offset_of!(Telemetry, status_counts), 32);
@@ -595,11 +613,11 @@ mod tests {
             [0.0, 0.0, 0.0, 0.1, 0.1, f64::INFINITY],
         );
         let bytes = bytes_of(&update);
-        // Header: version 2, flags 0, session 7, sequence 42, timestamp 1e6 ns, dof 6, mask 0.
+        // Header: version 3, flags 0, session 7, sequence 42, timestamp 1e6 ns, dof 6, mask 0.
         assert_eq!(
             &bytes[..40],
             &[
-                2, 0, 0, 0, 0, 0, 0, 0, 7, 0, 0, 0, 0, 0, 0, 0, 42, 0, 0, 0, 0, 0, 0, 0, 0x40,
+                3, 0, 0, 0, 0, 0, 0, 0, 7, 0, 0, 0, 0, 0, 0, 0, 42, 0, 0, 0, 0, 0, 0, 0, 0x40,
                 0x42, 0x0f, 0, 0, 0, 0, 0, 6, 0, 0, 0, 0, 0, 0, 0
             ]
         );
@@ -609,7 +627,7 @@ mod tests {
         // The whole message, pinned by hash: a change here is a protocol version bump.
         assert_eq!(
             fnv1a(&bytes),
-            0xfb89_8c4f_e965_bbe9,
+            0x62d6_aaac_49bd_17e8,
             "GoalUpdate layout changed: bump PROTOCOL_VERSION"
         );
 
@@ -630,15 +648,18 @@ mod tests {
             deadline_missed: 0,
             reserved: [0; 3],
             look_at_angle: 0.125,
+            limited: 0b10_0001,
+            flags: ANSWER_PAUSED,
         };
         answer.q[..6].copy_from_slice(&[0.0, -1.5, 1.5, -1.5, -1.5, 0.0]);
         let bytes = bytes_of(&answer);
-        assert_eq!(&bytes[..8], &[2, 0, 0, 0, 2, 0, 0, 0]);
+        assert_eq!(&bytes[..8], &[3, 0, 0, 0, 2, 0, 0, 0]);
         assert_eq!(&bytes[152..160], &[6, 0, 0, 0, 3, 0, 0, 0]);
         assert_eq!(&bytes[384..392], &0.125f64.to_le_bytes());
+        assert_eq!(&bytes[392..400], &[0x21, 0, 0, 0, 1, 0, 0, 0]);
         assert_eq!(
             fnv1a(&bytes),
-            0x158e_99ac_71ad_1200,
+            0x86fb_460b_0ffe_c491,
             "Answer layout changed: bump PROTOCOL_VERSION"
         );
     }
@@ -668,6 +689,13 @@ mod tests {
             encode(&configure(Change::Solver(SolverChoice::Panoc))),
             vec![2, 2, 1, 7, 1]
         );
+        // Protocol 3 appended the motion limits.
+        let mut scale = vec![2, 2, 1, 8];
+        scale.extend_from_slice(&0.5f64.to_le_bytes());
+        assert_eq!(encode(&configure(Change::VelocityScale(0.5))), scale);
+        let mut max_dt = vec![2, 2, 1, 9];
+        max_dt.extend_from_slice(&0.1f64.to_le_bytes());
+        assert_eq!(encode(&configure(Change::MaxDt(0.1))), max_dt);
     }
 
     #[test]

@@ -1,9 +1,10 @@
-//! rangedik: the RangedIK method (Wang, Praveena, Rakita, Gleicher) as a real-time motion
+//! rangedik-core: the RangedIK method (Wang, Praveena, Rakita, Gleicher) as a real-time motion
 //! generator.
 //!
-//! The math — [`model`], [`kinematics`], [`losses`], [`tasks`], [`objective`], [`solver`] —
-//! imports no IPC and allocates nothing per tick after construction; [`daemon`] serves it over
-//! iceoryx2.
+//! The math — [`model`], [`kinematics`], [`losses`], [`tasks`], [`objective`], [`solver`], with
+//! the hard motion bounds of each tick in [`bounds`] and every setting in [`settings`] — imports
+//! no IPC and allocates nothing per tick after construction; the `rangedik-daemon` crate serves
+//! it over iceoryx2.
 //!
 //! ```no_run
 //! use rangedik_core::{goals::{Goals, PoseGoal}, robot::Robot, solver::MotionGenerator};
@@ -15,6 +16,7 @@
 //! println!("{:?} {:?}", answer.joints(), answer.status);
 //! ```
 
+pub mod bounds;
 pub mod goals;
 pub mod kinematics;
 pub mod losses;

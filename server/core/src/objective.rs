@@ -37,6 +37,8 @@ pub struct Objective {
     memo_grad: [f64; MAX_DOF],
     memo: Memo,
     evaluations: u64,
+    /// Whether the smoothness tasks (velocity, acceleration, jerk from the history) count.
+    smoothness_on: bool,
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -60,16 +62,15 @@ impl Objective {
         let velocity_limits: Vec<f64> = model.vars.iter().map(|v| v.velocity).collect();
         let mut history = [0.0; MAX_DOF];
         history[..q0.len()].copy_from_slice(q0);
+        let mut smoothness =
+            Smoothness::new(&velocity_limits, acceleration_limits, settings.nominal_dt);
+        smoothness.set_velocity_scale(settings.velocity_scale);
+        smoothness.set_time_step(settings.nominal_dt);
         Self {
             kin: KinematicState::new(&model),
             jacobian: Jacobian::zeros(),
             scratch: [0.0; MAX_DOF],
-            smoothness: Smoothness::new(
-                &velocity_limits,
-                acceleration_limits,
-                settings.nominal_dt,
-                settings.nominal_dt,
-            ),
+            smoothness,
             settings,
             placed: Vec::with_capacity(self_collision.capsules.len()),
             self_collision,
@@ -82,6 +83,7 @@ impl Objective {
             memo_grad: [0.0; MAX_DOF],
             memo: Memo::Empty,
             evaluations: 0,
+            smoothness_on: true,
             model,
         }
     }
@@ -89,6 +91,11 @@ impl Objective {
     /// The robot model.
     pub fn model(&self) -> &RobotModel {
         &self.model
+    }
+
+    /// The smoothness tasks, with the velocity and acceleration limits in force.
+    pub fn smoothness(&self) -> &Smoothness {
+        &self.smoothness
     }
 
     /// Whether the robot has a camera for the look-at task.
@@ -104,7 +111,8 @@ impl Objective {
     /// Replaces the task settings (weights, losses, time scale). Validate before calling.
     pub fn set_settings(&mut self, settings: TaskSettings) {
         self.settings = settings;
-        self.smoothness.set_time_step(self.dt, settings.nominal_dt);
+        self.smoothness.set_velocity_scale(settings.velocity_scale);
+        self.smoothness.set_time_step(self.dt);
         self.memo = Memo::Empty;
     }
 
@@ -113,8 +121,17 @@ impl Objective {
         self.goals = *goals;
         self.history = *history;
         self.dt = dt;
-        self.smoothness.set_time_step(dt, self.settings.nominal_dt);
+        self.smoothness.set_time_step(dt);
         self.memo = Memo::Empty;
+    }
+
+    /// Counts the smoothness tasks or not (a target beyond the motion bounds is solved without
+    /// them: they tie it to the robot's last step, and it would move along with the robot).
+    pub fn set_smoothness(&mut self, on: bool) {
+        if on != self.smoothness_on {
+            self.smoothness_on = on;
+            self.memo = Memo::Empty;
+        }
     }
 
     /// How many full evaluations have run (for benchmarks and tests).
@@ -200,6 +217,7 @@ impl Objective {
             goals,
             history,
             memo_grad,
+            smoothness_on,
             ..
         } = self;
         let model: &RobotModel = model;
@@ -223,7 +241,9 @@ impl Objective {
                 manipulability::add_terms(&mut terms, kin, chain, jacobian, settings, scratch);
             }
         }
-        smoothness.add_terms(&mut terms, q, history, settings);
+        if *smoothness_on {
+            smoothness.add_terms(&mut terms, q, history, settings);
+        }
         joint_range::add_terms(&mut terms, q, &goals.joints, settings);
         self_collision.add_terms(&mut terms, kin, model, settings, placed);
         if let (Some(camera), Some(target)) = (camera.as_ref(), goals.look_at.as_ref()) {
@@ -237,13 +257,6 @@ impl Objective {
         self.kin.update(&self.model, q);
         self.memo = Memo::Empty;
         self.self_collision.pair_distances(&self.kin, out);
-    }
-
-    /// The look-at angle at `q`, if a camera and a target are set.
-    pub fn look_at_angle(&mut self, q: &[f64]) -> Option<f64> {
-        self.kin.update(&self.model, q);
-        self.memo = Memo::Empty;
-        self.current_look_at_angle()
     }
 
     /// The look-at angle at the configuration of the last evaluation, if a camera and a target

@@ -361,6 +361,13 @@ pub struct TaskSettings {
     pub manipulability_goal: f64,
     /// The look-at task's cone half-angle (rad); 0 makes it a specific goal.
     pub look_at_cone: f64,
+    /// The share of each joint's URDF `<limit velocity>` that answers may use, in (0, 1]: the
+    /// hard velocity bound `v̄` of every tick, and the range of the soft velocity task.
+    pub velocity_scale: f64,
+    /// The longest time step (s) taken as a continuing stream; a longer one is a pause: the
+    /// motion restarts at rest at the last answer, over the nominal time step. 0: four times
+    /// `nominal_dt`.
+    pub max_dt: f64,
 }
 
 impl Default for TaskSettings {
@@ -371,6 +378,8 @@ impl Default for TaskSettings {
             nominal_dt: 1.0 / 30.0,
             manipulability_goal: 1.0,
             look_at_cone: 0.2,
+            velocity_scale: 1.0,
+            max_dt: 0.0,
         }
     }
 }
@@ -406,7 +415,33 @@ impl TaskSettings {
                 "must be in [0, π)",
             ));
         }
+        let scale = self.velocity_scale;
+        if !(scale > 0.0 && scale <= 1.0) {
+            return Err(SettingsError::new(
+                "tasks.velocity_scale",
+                scale,
+                "must be in (0, 1]",
+            ));
+        }
+        let max_dt = self.max_dt;
+        if !(max_dt.is_finite() && max_dt >= 0.0) {
+            let why = "must be finite and ≥ 0 (0: four times nominal_dt)";
+            return Err(SettingsError::new("tasks.max_dt", max_dt, why));
+        }
+        if max_dt > 0.0 && max_dt < self.nominal_dt {
+            let why = format!("must be at least nominal_dt ({} s)", self.nominal_dt);
+            return Err(SettingsError::new("tasks.max_dt", max_dt, why));
+        }
         Ok(())
+    }
+
+    /// The longest time step taken as a continuing stream (see [`Self::max_dt`]).
+    pub fn pause_after(&self) -> f64 {
+        if self.max_dt > 0.0 {
+            self.max_dt
+        } else {
+            4.0 * self.nominal_dt
+        }
     }
 }
 

@@ -20,6 +20,7 @@ use optimization_engine::core::{ExitStatus, Problem};
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
+use crate::bounds::{MotionBox, MotionState};
 use crate::goals::{GoalError, Goals, MAX_CHAINS};
 use crate::losses::Goal;
 use crate::model::MAX_DOF;
@@ -95,6 +96,11 @@ pub struct Answer {
     pub goals_held: [u8; MAX_CHAINS],
     /// The look-at angle at `q` (rad), when a camera and a target are set.
     pub look_at_angle: Option<f64>,
+    /// Bit `j` set when joint `j` is held at a velocity or acceleration bound this tick.
+    pub limited: u32,
+    /// Whether the time step was longer than `max_dt`: the stream paused, and this tick
+    /// restarted at rest over the nominal time step.
+    pub paused: bool,
 }
 
 impl Answer {
@@ -191,6 +197,20 @@ pub struct MotionGenerator {
     cache: PANOCCache,
     lower: Vec<f64>,
     upper: Vec<f64>,
+    /// This tick's box: the joint limits, the hard velocity and acceleration bounds, and the
+    /// braking caps towards the target.
+    motion: MotionBox,
+    /// The joint limits as a box.
+    joint_box: MotionBox,
+    /// The box the solver works in: the joint limits, then (where the target is outside the
+    /// motion bounds) `motion`.
+    active: MotionBox,
+    /// The last tick's target (the optimum in the joint limits).
+    target: [f64; MAX_DOF],
+    /// Whether the last answer fell short of its target (held by the motion bounds).
+    transit: bool,
+    /// The time step between `history[1]` and `history[0]` (s).
+    previous_dt: f64,
     /// Previous solutions, most recent first; `history[0]` is the current configuration.
     history: [[f64; MAX_DOF]; 3],
     goals: Goals,
@@ -230,6 +250,12 @@ impl MotionGenerator {
             cache: PANOCCache::new(n, settings.tolerance, settings.lbfgs_memory),
             lower: model.lower_limits(),
             upper: model.upper_limits(),
+            motion: MotionBox::joint_limits(&model.lower_limits(), &model.upper_limits()),
+            joint_box: MotionBox::joint_limits(&model.lower_limits(), &model.upper_limits()),
+            active: MotionBox::joint_limits(&model.lower_limits(), &model.upper_limits()),
+            target: q,
+            transit: false,
+            previous_dt: objective.settings().nominal_dt,
             history: [q; 3],
             goals: Goals::default(),
             settings,
@@ -269,6 +295,11 @@ impl MotionGenerator {
         Ok(())
     }
 
+    /// The task settings in force.
+    pub fn task_settings(&self) -> &TaskSettings {
+        self.objective.settings()
+    }
+
     /// Replaces the task settings (validated first; on error nothing changes).
     pub fn set_tasks(&mut self, tasks: TaskSettings) -> Result<(), SettingsError> {
         tasks.validate()?;
@@ -282,6 +313,9 @@ impl MotionGenerator {
         let mut q = [0.0; MAX_DOF];
         q[..q0.len()].copy_from_slice(q0);
         self.history = [q; 3];
+        self.target = q;
+        self.transit = false;
+        self.previous_dt = self.objective.settings().nominal_dt;
         Ok(())
     }
 
@@ -296,41 +330,104 @@ impl MotionGenerator {
         }
         goals.validate(self.chains, self.dof(), self.has_camera)?;
         let n = self.dof();
-        self.goals = *goals;
-        self.objective.set_tick(goals, &self.history, dt);
-
-        let mut u = self.history[0];
-        let (status, iterations) = match self.settings.method {
-            SolverMethod::Newton => {
-                // Start from the constant-velocity prediction `2q₁ − q₂` (clamped): on a
-                // smoothly moving goal it is closer to this tick's optimum than `q₁`.
-                let [q1, q2, _] = &self.history;
-                for (j, x) in u[..n].iter_mut().enumerate() {
-                    *x = (2.0 * q1[j] - q2[j]).clamp(self.lower[j], self.upper[j]);
-                }
-                let deadline = self.settings.budget().map(|b| start + b);
-                let before = u;
-                match self.solve_newton(&mut u[..n], deadline) {
-                    Ok(r) => r,
-                    Err(_) => {
-                        u = before;
-                        (Status::NumericalFailure, 0)
-                    }
-                }
-            }
-            SolverMethod::Panoc => self.solve_panoc(&mut u, start),
-        };
-        let status = if u[..n].iter().all(|v| v.is_finite()) {
-            status
+        // A time step beyond `max_dt` is a paused stream: restart at rest at the last answer,
+        // over the nominal time step, so the first step after a pause starts from zero velocity.
+        let settings = self.objective.settings();
+        let (dt, paused) = if dt > settings.pause_after() {
+            (settings.nominal_dt, true)
         } else {
-            Status::NumericalFailure
+            (dt, false)
         };
+        if paused {
+            self.history = [self.history[0]; 3];
+            self.target = self.history[0];
+            self.transit = false;
+            self.previous_dt = dt;
+        }
+        self.goals = *goals;
+        // On the way to a target beyond the bounds, the target is solved as from rest at the
+        // last target: its smoothness terms keep it where it was (on a redundant arm, along the
+        // null space) instead of tying it to the robot's last step.
+        let rest = [self.target; 3];
+        let history = if self.transit { &rest } else { &self.history };
+        self.objective.set_tick(goals, history, dt);
+        let smoothness = self.objective.smoothness();
+        self.motion = MotionBox::new(&MotionState {
+            q1: &self.history[0][..n],
+            q2: &self.history[1][..n],
+            previous_dt: self.previous_dt,
+            dt,
+            lower: &self.lower,
+            upper: &self.upper,
+            velocity: smoothness.velocity_limits(),
+            acceleration: smoothness.acceleration_limits(),
+        });
+
+        // The solve runs in the joint limits: its answer is this tick's target.
+        self.active = self.joint_box;
+        let mut u = self.history[0];
+        if self.transit {
+            // The robot is on its way to a target beyond the bounds: the target's own basin is
+            // the start (from where the robot is, the solve may land on another optimum each
+            // tick, and the robot wanders between them).
+            u = self.target;
+        } else if self.settings.method == SolverMethod::Newton {
+            // Start from the constant-velocity prediction (in the limits): on a smoothly
+            // moving goal it is closer to this tick's optimum than `q₁`.
+            let [q1, q2, _] = &self.history;
+            let ratio = dt / self.previous_dt;
+            for (j, x) in u[..n].iter_mut().enumerate() {
+                let predicted = if ratio == 1.0 {
+                    2.0 * q1[j] - q2[j]
+                } else {
+                    q1[j] + (q1[j] - q2[j]) * ratio
+                };
+                *x = self.active.clamp(j, predicted);
+            }
+        }
+        let (status, iterations) = self.solve(&mut u, start);
         if status == Status::NumericalFailure {
             u = self.history[0];
         }
+        // The target's velocity, from the last tick's target (a jump counts at most v̄).
+        let smoothness = self.objective.smoothness();
+        let (velocity, acceleration) = (
+            smoothness.velocity_limits(),
+            smoothness.acceleration_limits(),
+        );
+        let mut target_velocity = [0.0; MAX_DOF];
+        for (j, v) in target_velocity[..n].iter_mut().enumerate() {
+            let limit = velocity[j];
+            *v = ((u[j] - self.target[j]) / dt).clamp(-limit, limit);
+        }
+        self.target = u;
+        // The box of this tick: the motion bounds, and each joint's approach to the target
+        // capped so it can brake there. A target outside it is clamped into it joint by joint:
+        // each joint heads for its target as a trapezoid profile would (re-solving the objective
+        // inside the box instead is greedy again, and overshot: joints pushed to their bounds to
+        // make up for others that were held).
+        self.motion = self.motion.towards(
+            &self.history[0][..n],
+            &u[..n],
+            &target_velocity[..n],
+            dt,
+            acceleration,
+        );
+        self.transit = !self.motion.contains(&u[..n]);
+        // Staying put, as near as the bounds allow (braking at ā where the robot moves).
+        let mut stay = self.history[0];
+        for (j, x) in stay[..n].iter_mut().enumerate() {
+            *x = self.motion.clamp(j, *x);
+        }
+        let status = if u[..n].iter().all(|v| v.is_finite()) {
+            status
+        } else {
+            u = stay;
+            Status::NumericalFailure
+        };
         // The solvers return projected (feasible) points; clamp anyway so no rounding leaks out.
-        for ((x, &l), &h) in u[..n].iter_mut().zip(&self.lower).zip(&self.upper) {
-            *x = x.clamp(l, h);
+        for (j, x) in u[..n].iter_mut().enumerate() {
+            *x = self.motion.clamp(j, *x);
         }
         // Cut short, the answer is the best trial found from the start point; if that is worse
         // than staying where the robot is, stay. Without this a starved solver (one or two
@@ -338,17 +435,18 @@ impl MotionGenerator {
         // n = 20) returns one improving trial from beyond it — still far worse than staying put
         // — and the velocity that step adds carries the next prediction further out: the robot
         // runs to its joint limits (`a_starved_solver_slows_down_rather_than_drifting` in
-        // tests/motion.rs). `q₁` is evaluated first so that the kinematics end at the answer.
-        let q1 = self.history[0];
-        let stay = (status == Status::TimeBudget).then(|| self.objective.eval(&q1[..n], None));
+        // tests/motion.rs). Staying is evaluated first so that the kinematics end at the answer.
+        let stay_loss =
+            (status == Status::TimeBudget).then(|| self.objective.eval(&stay[..n], None));
         let mut loss = self.objective.eval(&u[..n], None);
-        if let Some(stay) = stay.filter(|&stay| stay < loss) {
-            u = q1;
+        if let Some(stay_loss) = stay_loss.filter(|&stay_loss| stay_loss < loss) {
+            u = stay;
             loss = self.objective.eval(&u[..n], None);
-            debug_assert_eq!(loss, stay);
+            debug_assert_eq!(loss, stay_loss);
         }
 
         self.history = [u, self.history[0], self.history[1]];
+        self.previous_dt = dt;
         let (pose_errors, goals_held) = self.pose_report();
         let look_at_angle = self.objective.current_look_at_angle();
         Ok(Answer {
@@ -362,7 +460,28 @@ impl MotionGenerator {
             pose_errors,
             goals_held,
             look_at_angle,
+            limited: self.motion.limited(&u[..n]),
+            paused,
         })
+    }
+
+    /// One solve from `u`, in place, in the active box, with the tick's budget from `start`.
+    fn solve(&mut self, u: &mut [f64; MAX_DOF], start: Instant) -> (Status, usize) {
+        let n = self.dof();
+        match self.settings.method {
+            SolverMethod::Newton => {
+                let deadline = self.settings.budget().map(|b| start + b);
+                let before = *u;
+                match self.solve_newton(&mut u[..n], deadline) {
+                    Ok(r) => r,
+                    Err(_) => {
+                        *u = before;
+                        (Status::NumericalFailure, 0)
+                    }
+                }
+            }
+            SolverMethod::Panoc => self.solve_panoc(u, start),
+        }
     }
 
     /// Projected Gauss–Newton from `u`, in place, until the Newton step is below
@@ -393,8 +512,8 @@ impl MotionGenerator {
             }
             let mut free = [false; MAX_DOF];
             for j in 0..n {
-                let held = (u[j] <= self.lower[j] && grad[j] > 0.0)
-                    || (u[j] >= self.upper[j] && grad[j] < 0.0);
+                let held = (u[j] <= self.active.lower[j] && grad[j] > 0.0)
+                    || (u[j] >= self.active.upper[j] && grad[j] < 0.0);
                 free[j] = !held;
             }
             let Some(step) = newton_direction(hess, &grad[..n], &free[..n], factor) else {
@@ -424,7 +543,7 @@ impl MotionGenerator {
                 }
                 let mut decrease = 0.0;
                 for j in 0..n {
-                    trial[j] = (u[j] + alpha * step[j]).clamp(self.lower[j], self.upper[j]);
+                    trial[j] = self.active.clamp(j, u[j] + alpha * step[j]);
                     decrease += grad[j] * (trial[j] - u[j]);
                 }
                 let ft =
@@ -525,7 +644,8 @@ impl MotionGenerator {
             objective.borrow_mut().eval(x, Some(g));
             Ok(())
         };
-        let bounds = Rectangle::new(Some(&self.lower), Some(&self.upper));
+        let n = u.len();
+        let bounds = Rectangle::new(Some(&self.active.lower[..n]), Some(&self.active.upper[..n]));
         let problem = Problem::new(&bounds, gradient, cost);
         let mut panoc = PANOCOptimizer::new(problem, &mut self.cache)
             .with_tolerance(self.settings.tolerance)
@@ -546,7 +666,7 @@ impl MotionGenerator {
     fn projected_gradient_norm(&self, u: &[f64], grad: &[f64]) -> f64 {
         u.iter()
             .zip(grad)
-            .zip(self.lower.iter().zip(&self.upper))
+            .zip(self.active.lower.iter().zip(&self.active.upper))
             .map(|((&x, &g), (&l, &h))| {
                 let d = x - (x - g).clamp(l, h);
                 d * d
@@ -568,6 +688,8 @@ impl MotionGenerator {
             pose_errors: [[f64::NAN; 6]; MAX_CHAINS],
             goals_held: [0; MAX_CHAINS],
             look_at_angle: None,
+            limited: 0,
+            paused: false,
         }
     }
 

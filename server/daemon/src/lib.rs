@@ -448,6 +448,8 @@ impl Daemon {
                 Change::ManipulabilityGoal(g) => tasks.manipulability_goal = g,
                 Change::BudgetMicros(b) => budget_us = b,
                 Change::MaxIterations(n) => solver.max_iterations = n as usize,
+                Change::VelocityScale(v) => tasks.velocity_scale = v,
+                Change::MaxDt(t) => tasks.max_dt = t,
                 Change::Solver(choice) => {
                     solver.method = match choice {
                         SolverChoice::Newton => SolverMethod::Newton,

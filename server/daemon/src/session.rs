@@ -185,12 +185,18 @@ impl SessionWorker {
         solver: SolverSettings,
         budget_us: f64,
     ) -> Result<(), SessionError> {
-        self.budget = Duration::from_secs_f64(budget_us * 1e-6);
-        self.nominal_dt = tasks.nominal_dt;
+        let nominal_dt = tasks.nominal_dt;
         let tasks = self.generator.set_tasks(tasks);
         let solver = self
             .generator
             .set_settings(solver_for_budget(solver, budget_us));
+        // What was refused stays as it was; the budget and time step go with the tasks.
+        if tasks.is_ok() {
+            self.nominal_dt = nominal_dt;
+        }
+        if solver.is_ok() {
+            self.budget = Duration::from_secs_f64(budget_us * 1e-6);
+        }
         tasks.and(solver).map_err(SessionError::from)
     }
 
@@ -433,7 +439,12 @@ pub fn run(
         };
         let Some(active) = request else {
             if pacing.block(spec.wait, checkpoint) {
-                let _ = ports.listener.timed_wait(|_| {}, Duration::from_millis(10));
+                if let Err(e) = ports.listener.timed_wait(|_| {}, Duration::from_millis(10)) {
+                    if e != iceoryx2::port::listener::ListenerWaitError::InterruptSignal {
+                        warn!(session = spec.id, error = %e, "wait for an update failed");
+                        std::thread::sleep(Duration::from_millis(10));
+                    }
+                }
                 idle_polls = 0;
             } else {
                 std::hint::spin_loop();
@@ -452,7 +463,9 @@ pub fn run(
         pacing.answered();
         if last_telemetry.elapsed() >= Duration::from_millis(100) {
             last_telemetry = Instant::now();
-            let _ = ports.telemetry.send_copy(worker.telemetry());
+            if let Err(e) = ports.telemetry.send_copy(worker.telemetry()) {
+                debug!(session = spec.id, error = %e, "telemetry not published");
+            }
         }
     }
     let (answers, deadline_misses) = worker.answers();

@@ -142,6 +142,8 @@ pub fn answer_to_wire(
         deadline_missed: 0,
         reserved: [0; 3],
         look_at_angle: a.look_at_angle.unwrap_or(f64::NAN),
+        limited: a.limited,
+        flags: if a.paused { wire::ANSWER_PAUSED } else { 0 },
     }
 }
 

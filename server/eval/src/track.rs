@@ -9,6 +9,7 @@ use std::fmt::Write as _;
 use thiserror::Error;
 
 use rangedik_core::goals::{GoalError, Goals, PoseGoal, MAX_CHAINS};
+use rangedik_core::settings::TaskSettings;
 use rangedik_core::solver::{Answer, MotionGenerator, Status};
 use rangedik_core::stats::quantiles;
 
@@ -116,11 +117,27 @@ pub struct TrackedRow {
 /// Runs the motion generator over the rows. The first row's time step is the second row's
 /// spacing (the robot starts at rest at its current configuration).
 pub fn track(generator: &mut MotionGenerator, rows: &[GoalRow]) -> Vec<TrackedRow> {
-    let first_dt = if rows.len() > 1 {
-        rows[1].t - rows[0].t
-    } else {
-        1.0 / 30.0
-    };
+    // The file's median time step is the nominal period: the first row's, and the one a row
+    // after a pause (a step beyond `max_dt`, by default 4 × nominal) restarts with.
+    let mut steps: Vec<f64> = rows.windows(2).map(|w| w[1].t - w[0].t).collect();
+    let [median] = quantiles(&mut steps, [0.5]);
+    if median.is_finite() && median > 0.0 {
+        let t = *generator.task_settings();
+        let tasks = TaskSettings {
+            nominal_dt: median,
+            // A robot's own max_dt stays, unless it is below the file's period.
+            max_dt: if t.max_dt > 0.0 {
+                t.max_dt.max(median)
+            } else {
+                0.0
+            },
+            ..t
+        };
+        generator
+            .set_tasks(tasks)
+            .expect("a positive nominal step with max_dt at or above it is valid");
+    }
+    let first_dt = generator.task_settings().nominal_dt;
     let mut out = Vec::with_capacity(rows.len());
     for (k, row) in rows.iter().enumerate() {
         let dt = if k == 0 {
@@ -151,7 +168,7 @@ pub fn to_csv(rows: &[TrackedRow], dof: usize) -> String {
     for i in 0..dof {
         let _ = write!(s, ",q{i}");
     }
-    s.push_str(",solve_us,iterations,status,evaluations\n");
+    s.push_str(",solve_us,iterations,status,evaluations,limited\n");
     for r in rows {
         let _ = write!(s, "{}", r.t);
         for q in r.answer.joints() {
@@ -159,11 +176,12 @@ pub fn to_csv(rows: &[TrackedRow], dof: usize) -> String {
         }
         let _ = writeln!(
             s,
-            ",{:.3},{},{},{}",
+            ",{:.3},{},{},{},{}",
             r.answer.solve_time.as_secs_f64() * 1e6,
             r.answer.iterations,
             r.answer.status.as_str(),
-            r.answer.evaluations
+            r.answer.evaluations,
+            r.answer.limited.count_ones()
         );
     }
     s

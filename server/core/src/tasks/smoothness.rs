@@ -27,12 +27,18 @@ pub fn derivatives(q: f64, q1: f64, q2: f64, q3: f64, dt: f64) -> (f64, f64, f64
     (v / dt, a / (dt * dt), j / (dt * dt * dt))
 }
 
+/// The shortest time step the soft acceleration task's range is scaled to (s): the authors'
+/// 30 Hz (see [`Smoothness::set_time_step`]).
+pub const ACCELERATION_TASK_MIN_DT: f64 = 1.0 / 30.0;
+
 /// The smoothness tasks of a robot: per joint, velocity and acceleration within the motor limits
 /// preferring 0 (Swamp Groove; a Groove at 0 where a limit is unknown) and jerk at 0 (Groove).
 #[derive(Clone, Debug)]
 pub struct Smoothness {
     dof: usize,
+    /// The URDF's velocity limits times `velocity_scale`.
     velocity_limits: [f64; MAX_DOF],
+    urdf_velocity_limits: [f64; MAX_DOF],
     acceleration_limits: [f64; MAX_DOF],
     /// This tick's velocity and acceleration goals in per-tick units.
     velocity_goals: [Goal; MAX_DOF],
@@ -42,32 +48,52 @@ pub struct Smoothness {
 impl Smoothness {
     /// The tasks for joints with these velocity and acceleration limits (∞ where unknown), at
     /// time step `dt`.
-    pub fn new(
-        velocity_limits: &[f64],
-        acceleration_limits: &[f64],
-        dt: f64,
-        nominal_dt: f64,
-    ) -> Self {
+    pub fn new(velocity_limits: &[f64], acceleration_limits: &[f64], dt: f64) -> Self {
         let mut s = Self {
             dof: velocity_limits.len(),
             velocity_limits: [f64::INFINITY; MAX_DOF],
+            urdf_velocity_limits: [f64::INFINITY; MAX_DOF],
             acceleration_limits: [f64::INFINITY; MAX_DOF],
             velocity_goals: [Goal::Free; MAX_DOF],
             acceleration_goals: [Goal::Free; MAX_DOF],
         };
-        s.velocity_limits[..velocity_limits.len()].copy_from_slice(velocity_limits);
+        s.urdf_velocity_limits[..velocity_limits.len()].copy_from_slice(velocity_limits);
+        s.velocity_limits = s.urdf_velocity_limits;
         s.acceleration_limits[..acceleration_limits.len()].copy_from_slice(acceleration_limits);
-        s.set_time_step(dt, nominal_dt);
+        s.set_time_step(dt);
         s
     }
 
+    /// Scales the velocity limits to `scale` of the URDF's (in (0, 1]); takes effect at the next
+    /// [`Self::set_time_step`].
+    pub fn set_velocity_scale(&mut self, scale: f64) {
+        for (v, urdf) in self
+            .velocity_limits
+            .iter_mut()
+            .zip(&self.urdf_velocity_limits)
+        {
+            *v = urdf * scale;
+        }
+    }
+
+    /// The velocity limits `v̄` in force (the URDF's times the scale; ∞ where unknown).
+    pub fn velocity_limits(&self) -> &[f64] {
+        &self.velocity_limits[..self.dof]
+    }
+
+    /// The acceleration limits `ā` (∞ where unknown).
+    pub fn acceleration_limits(&self) -> &[f64] {
+        &self.acceleration_limits[..self.dof]
+    }
+
     /// The velocity and acceleration ranges for this tick: the motor limits times `dt` and
-    /// `max(dt, nominal_dt)²`. Below the nominal time step the acceleration range keeps its
-    /// nominal width: a per-tick acceleration wall at a high rate (1.5e-5 rad per tick² for
-    /// 15 rad/s² at 1 kHz) makes the greedy one-tick solution oscillate and diverge while the
-    /// robot catches up with a moving goal (measured: metres of error at 1 kHz, 35 µm without).
-    pub fn set_time_step(&mut self, dt: f64, nominal_dt: f64) {
-        let tau_a = dt.max(nominal_dt);
+    /// `max(dt, ACCELERATION_TASK_MIN_DT)²`. Below 1/30 s the soft acceleration range keeps that
+    /// width: a per-tick acceleration wall at a high rate (1.5e-5 rad per tick² for 15 rad/s² at
+    /// 1 kHz) makes the greedy one-tick solution oscillate and diverge while the robot catches up
+    /// with a moving goal (measured: metres of error at 1 kHz, 35 µm without). The hard bounds
+    /// (`crate::bounds`) hold the real acceleration limit.
+    pub fn set_time_step(&mut self, dt: f64) {
+        let tau_a = dt.max(ACCELERATION_TASK_MIN_DT);
         for i in 0..self.dof {
             let (v, a) = (
                 self.velocity_limits[i] * dt,

@@ -1,0 +1,326 @@
+//! The hard motion bounds, checked from the output joints alone: joint velocity and acceleration
+//! by finite differences of the answers, against the limits read straight from each shipped
+//! robot's URDF (`<limit velocity>`) and TOML (`acceleration_limits`), not from the model or the
+//! solver's report.
+
+mod common;
+
+use common::{robot, root, ROBOTS};
+use rangedik_core::goals::{Goals, PoseGoal};
+use rangedik_core::kinematics::KinematicState;
+use rangedik_core::robot::Robot;
+use rangedik_core::settings::{SolverMethod, TaskSettings};
+use rangedik_core::solver::{Answer, MotionGenerator};
+
+/// Velocity and acceleration limits per joint variable, in the model's joint order, from the
+/// robot's files.
+fn file_limits(name: &str, robot: &Robot) -> (Vec<f64>, Vec<f64>) {
+    let dir = root().join("config/robots");
+    let text = std::fs::read_to_string(dir.join(format!("{name}.toml"))).unwrap();
+    let config: toml::Value = toml::from_str(&text).unwrap();
+    let urdf = urdf_rs::read_file(dir.join(config["urdf"].as_str().unwrap())).unwrap();
+    let velocity = robot
+        .model
+        .vars
+        .iter()
+        .map(|v| {
+            let joint = urdf.joints.iter().find(|j| j.name == v.name).unwrap();
+            joint.limit.velocity
+        })
+        .collect();
+    let acceleration = config["acceleration_limits"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|a| a.as_float().unwrap())
+        .collect();
+    (velocity, acceleration)
+}
+
+/// The hand's pose at `q` as an exact goal, moved by `offset` (m, base frame).
+fn pose_goal(robot: &Robot, q: &[f64], offset: [f64; 3]) -> Goals {
+    let mut kin = KinematicState::new(&robot.model);
+    kin.update(&robot.model, q);
+    let pose = kin.pose(robot.model.chains[0].ee_link);
+    let p = pose.translation.vector;
+    let r = pose.rotation.as_ref();
+    let goal = PoseGoal::with_tolerances(
+        0,
+        [p.x + offset[0], p.y + offset[1], p.z + offset[2]],
+        [r.i, r.j, r.k, r.w],
+        [0.0; 6],
+    )
+    .unwrap();
+    Goals::pose(goal)
+}
+
+/// Checks every tick of `answers` (one per time step in `dts`, after starting at rest at `q0`)
+/// against `scale · v̄` and `ā`; returns the largest |v|/v̄ and |a|/ā seen.
+fn check_limits(
+    label: &str,
+    q0: &[f64],
+    answers: &[Answer],
+    dts: &[f64],
+    velocity: &[f64],
+    acceleration: &[f64],
+    scale: impl Fn(usize) -> f64,
+) -> (f64, f64) {
+    let n = q0.len();
+    let (mut q_prev, mut v_prev) = (q0.to_vec(), vec![0.0; n]);
+    let (mut worst_v, mut worst_a) = (0.0_f64, 0.0_f64);
+    for (k, (a, &dt)) in answers.iter().zip(dts).enumerate() {
+        let q = a.joints();
+        for j in 0..n {
+            assert!(
+                q[j].is_finite(),
+                "{label}: tick {k}: joint {j} is not finite"
+            );
+            let v = (q[j] - q_prev[j]) / dt;
+            let acc = (v - v_prev[j]) / dt;
+            let (rv, ra) = (
+                v.abs() / (velocity[j] * scale(k)),
+                acc.abs() / acceleration[j],
+            );
+            assert!(
+                rv <= 1.0 + 1e-9,
+                "{label}: tick {k}: joint {j} at {v} rad/s, limit {}",
+                velocity[j] * scale(k)
+            );
+            assert!(
+                ra <= 1.0 + 1e-9,
+                "{label}: tick {k}: joint {j} at {acc} rad/s², limit {}",
+                acceleration[j]
+            );
+            worst_v = worst_v.max(rv);
+            worst_a = worst_a.max(ra);
+            v_prev[j] = v;
+            q_prev[j] = q[j];
+        }
+    }
+    (worst_v, worst_a)
+}
+
+/// Time for a joint-space trapezoid (rest to rest) over `d` at `v`, `a`.
+fn trapezoid_time(d: f64, v: f64, a: f64) -> f64 {
+    if d * a <= v * v {
+        2.0 * (d / a).sqrt()
+    } else {
+        d / v + v / a
+    }
+}
+
+#[test]
+fn a_30_cm_goal_step_moves_within_the_limits_and_settles() {
+    let mut slow = Vec::new();
+    for name in ROBOTS {
+        let shipped = robot(name);
+        let (velocity, acceleration) = file_limits(name, &shipped);
+        for (rate, method) in [
+            (1000.0, SolverMethod::Newton),
+            (30.0, SolverMethod::Newton),
+            (1000.0, SolverMethod::Panoc),
+            (30.0, SolverMethod::Panoc),
+        ] {
+            let label = format!("{name} {rate} Hz {method:?}");
+            let mut r = shipped.clone();
+            r.solver.method = method;
+            r.tasks.nominal_dt = 1.0 / rate;
+            let mut generator = r.motion_generator();
+            let hold = pose_goal(&r, &r.q0, [0.0, 0.0, 0.0]);
+            // 30 cm sideways and towards the base: reachable for all three from their q0.
+            let stepped = pose_goal(&r, &r.q0, [-0.1, 0.2, -0.2]);
+            let dt = 1.0 / rate;
+            let before = (0.1 * rate) as usize;
+            let ticks = before + (4.0 * rate) as usize;
+            let mut answers = Vec::with_capacity(ticks);
+            for k in 0..ticks {
+                let goal = if k < before { &hold } else { &stepped };
+                answers.push(generator.step(goal, dt).unwrap());
+            }
+            let dts = vec![dt; ticks];
+            let (worst_v, worst_a) = check_limits(
+                &label,
+                &r.q0,
+                &answers,
+                &dts,
+                &velocity,
+                &acceleration,
+                |_| 1.0,
+            );
+            let limited = answers.iter().filter(|a| a.limited != 0).count();
+            assert!(limited > 0, "{label}: a 30 cm step never met a bound");
+            // Back on the goal within twice the time a trapezoid needs per joint (from the
+            // start to where the robot settled).
+            let last = answers.last().unwrap();
+            let trapezoid = (0..r.model.dof())
+                .map(|j| trapezoid_time((last.q[j] - r.q0[j]).abs(), velocity[j], acceleration[j]))
+                .fold(0.0, f64::max);
+            let error = |a: &Answer| {
+                a.pose_errors[0][..3]
+                    .iter()
+                    .map(|e| e * e)
+                    .sum::<f64>()
+                    .sqrt()
+            };
+            let settled = answers[before..]
+                .iter()
+                .position(|a| error(a) < 1e-3)
+                .map(|k| k as f64 * dt);
+            eprintln!(
+                "{label}: max |v|/v̄ {worst_v:.3}, |a|/ā {worst_a:.3}, {limited} limited ticks, \
+                 trapezoid {trapezoid:.3} s, under 1 mm after {settled:?} s"
+            );
+            let settled = settled.unwrap_or_else(|| panic!("{label}: never back under 1 mm"));
+            // PANOC, the paper's solver, answers ~1e-5 rad from the optimum tick to tick (README's
+            // design notes), and takes longer for the last millimetre: 2.15× on the Sawyer at
+            // 30 Hz when this was written; it is held to 2.5×, Newton (the default) to 2×.
+            let factor = match method {
+                SolverMethod::Newton => 2.0,
+                SolverMethod::Panoc => 2.5,
+            };
+            if settled > factor * trapezoid + 2.0 * dt {
+                slow.push(format!(
+                    "{label}: {settled:.3} s, trapezoid {trapezoid:.3} s"
+                ));
+            }
+        }
+    }
+    assert!(slow.is_empty(), "under 1 mm too late: {slow:#?}");
+}
+
+#[test]
+fn after_a_pause_the_motion_restarts_at_rest() {
+    let r = robot("ur5");
+    let (velocity, acceleration) = file_limits("ur5", &r);
+    let mut tasks = r.tasks;
+    tasks.nominal_dt = 0.001;
+    let mut r = r.clone();
+    r.tasks = tasks;
+    let mut generator = r.motion_generator();
+    let far = pose_goal(&r, &r.q0, [-0.1, 0.2, -0.2]);
+    // Moving at full speed towards a far goal...
+    let mut last = generator.step(&far, 0.001).unwrap();
+    for _ in 0..300 {
+        last = generator.step(&far, 0.001).unwrap();
+    }
+    assert!(last.limited != 0, "still moving at a bound");
+    assert!(!last.paused);
+    // ...then 5 s without an update: the next step starts from rest, over the nominal period.
+    let before = last.q;
+    let after = generator.step(&far, 5.0).unwrap();
+    assert!(after.paused);
+    for j in 0..r.model.dof() {
+        let step = (after.q[j] - before[j]).abs();
+        assert!(
+            step <= velocity[j] * 0.001 * (1.0 + 1e-9),
+            "joint {j}: {step} rad"
+        );
+        assert!(
+            step <= acceleration[j] * 1e-6 * (1.0 + 1e-9),
+            "joint {j} from rest: {step}"
+        );
+    }
+    // A long step below max_dt (4 × nominal) is no pause.
+    let next = generator.step(&far, 0.003).unwrap();
+    assert!(!next.paused);
+}
+
+#[test]
+fn lowering_the_velocity_scale_while_moving_brakes_at_the_acceleration_limit() {
+    for method in [SolverMethod::Newton, SolverMethod::Panoc] {
+        let mut r = robot("sawyer");
+        r.solver.method = method;
+        r.tasks.nominal_dt = 0.001;
+        let (velocity, acceleration) = file_limits("sawyer", &r);
+        let mut generator: MotionGenerator = r.motion_generator();
+        let far = pose_goal(&r, &r.q0, [-0.1, 0.2, -0.2]);
+        let (mut answers, mut dts) = (Vec::new(), Vec::new());
+        let mut scales = Vec::new();
+        for k in 0..1500 {
+            if k == 400 {
+                let tasks = TaskSettings {
+                    velocity_scale: 0.1,
+                    ..*generator.task_settings()
+                };
+                generator.set_tasks(tasks).unwrap();
+            }
+            answers.push(generator.step(&far, 0.001).unwrap());
+            dts.push(0.001);
+            scales.push(if k < 400 { 1.0 } else { 0.1 });
+        }
+        // While braking the velocity is above the new limit but falls at ā at most; once under
+        // it, it stays.
+        let label = format!("sawyer {method:?}");
+        let n = r.model.dof();
+        let mut under_since = vec![None; n];
+        let speed = |k: usize, j: usize| (answers[k].q[j] - answers[k - 1].q[j]).abs() / 0.001;
+        for k in 401..answers.len() {
+            for j in 0..n {
+                let v = speed(k, j);
+                if v <= 0.1 * velocity[j] * (1.0 + 1e-9) {
+                    under_since[j].get_or_insert(k);
+                } else {
+                    assert!(
+                        under_since[j].is_none(),
+                        "{label}: joint {j} sped up again at {k}"
+                    );
+                }
+            }
+        }
+        // Every joint is under the lowered limit within the braking time from full speed.
+        let braking = (0..n)
+            .map(|j| 0.9 * velocity[j] / acceleration[j])
+            .fold(0.0, f64::max);
+        for (j, since) in under_since.iter().enumerate() {
+            let since = since.unwrap_or_else(|| panic!("{label}: joint {j} never slowed down"));
+            assert!(
+                (since - 400) as f64 * 0.001 <= braking + 0.002,
+                "{label}: joint {j} under the new limit only after {} ticks",
+                since - 400
+            );
+        }
+        // And the acceleration bound held throughout (the velocity check is the one above).
+        check_limits(
+            &label,
+            &r.q0,
+            &answers,
+            &dts,
+            &velocity,
+            &acceleration,
+            |k| {
+                if k < 400 {
+                    1.0
+                } else {
+                    f64::INFINITY
+                }
+            },
+        );
+        assert!(scales.len() == answers.len());
+    }
+}
+
+#[test]
+fn a_starved_solver_keeps_the_bounds() {
+    for method in [SolverMethod::Newton, SolverMethod::Panoc] {
+        let mut r = robot("panda");
+        r.solver.method = method;
+        r.solver.time_budget_us = 1.0;
+        r.tasks.nominal_dt = 0.001;
+        let (velocity, acceleration) = file_limits("panda", &r);
+        let mut generator = r.motion_generator();
+        let far = pose_goal(&r, &r.q0, [-0.1, 0.2, -0.2]);
+        let answers: Vec<Answer> = (0..2000)
+            .map(|_| generator.step(&far, 0.001).unwrap())
+            .collect();
+        let label = format!("panda 1 µs budget {method:?}");
+        check_limits(
+            &label,
+            &r.q0,
+            &answers,
+            &vec![0.001; 2000],
+            &velocity,
+            &acceleration,
+            |_| 1.0,
+        );
+    }
+}
