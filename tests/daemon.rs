@@ -17,7 +17,8 @@ use std::time::{Duration, Instant};
 
 use rangedik_client::protocol::{
     encode, Answer, ChainGoal, Change, ControlErrorKind, ControlRequest, ControlResponse,
-    ErrorCode, GoalUpdate, SolverChoice, Status, Task, MAX_CONTROL_BYTES, PROTOCOL_VERSION,
+    ErrorCode, GoalUpdate, SolverChoice, Status, Task, ANSWER_PAUSED, MAX_CONTROL_BYTES,
+    PROTOCOL_VERSION,
 };
 use rangedik_client::{Client, Error, Session};
 
@@ -748,6 +749,70 @@ fn a_spinning_worker_never_blocks_while_it_streams() {
         switches <= 10,
         "the worker blocked {switches} times in {updates} updates"
     );
+    session.close().unwrap();
+}
+
+#[test]
+fn timestamps_that_jump_forward_restart_the_motion_at_rest() {
+    let daemon = Daemon::start(&unique_prefix(), &[]);
+    let client = Client::connect(&daemon.prefix).unwrap();
+    let mut session = client.open_session("ur5", None).unwrap();
+    session.configure(vec![Change::NominalDt(0.001)]).unwrap();
+    // Every joint of the shipped UR5 has `<limit velocity>` π rad/s.
+    let v_max = std::f64::consts::PI;
+    let mut far = session.goal();
+    far.chains[0] = ChainGoal::with_tolerances(
+        [UR5_START[0] - 0.1, UR5_START[1] + 0.2, UR5_START[2] - 0.2],
+        DOWN,
+        [0.0, 0.0, 0.0, 0.0, 0.0, f64::INFINITY],
+    );
+    let mut send = |session: &mut Session, timestamp_ns: u64, sequence: u64| {
+        let mut update = far;
+        update.sequence = sequence;
+        update.timestamp_ns = timestamp_ns;
+        session.send_raw(&update).unwrap();
+        let start = Instant::now();
+        loop {
+            if let Some(a) = session.poll().unwrap() {
+                assert_eq!(a.sequence, sequence);
+                assert_valid(session, &a);
+                return a;
+            }
+            assert!(start.elapsed() < TIMEOUT, "no answer to {sequence}");
+            std::thread::yield_now();
+        }
+    };
+    let mut t = 1_000_000u64;
+    let mut last = send(&mut session, t, 1);
+    for k in 2..300 {
+        t += 1_000_000;
+        let a = send(&mut session, t, k);
+        for j in 0..6 {
+            let v = (a.q[j] - last.q[j]) / 0.001;
+            assert!(
+                v.abs() <= v_max * (1.0 + 1e-9),
+                "tick {k}: joint {j} at {v} rad/s"
+            );
+        }
+        assert_eq!(a.flags & ANSWER_PAUSED, 0);
+        last = a;
+    }
+    assert_ne!(last.limited, 0, "a 30 cm goal is approached at the bounds");
+    // 10 s without an update: a pause, the next step from rest over the 1 ms nominal period.
+    t += 10_000_000_000;
+    let after = send(&mut session, t, 300);
+    assert_eq!(after.flags & ANSWER_PAUSED, ANSWER_PAUSED);
+    for j in 0..6 {
+        let step = (after.q[j] - last.q[j]).abs();
+        assert!(
+            step <= v_max * 0.001 * (1.0 + 1e-9),
+            "joint {j}: {step} rad after the pause"
+        );
+    }
+    // 3 ms is below max_dt (4 × nominal): no pause.
+    t += 3_000_000;
+    let next = send(&mut session, t, 301);
+    assert_eq!(next.flags & ANSWER_PAUSED, 0);
     session.close().unwrap();
 }
 
