@@ -766,7 +766,7 @@ fn timestamps_that_jump_forward_restart_the_motion_at_rest() {
         DOWN,
         [0.0, 0.0, 0.0, 0.0, 0.0, f64::INFINITY],
     );
-    let mut send = |session: &mut Session, timestamp_ns: u64, sequence: u64| {
+    let send = |session: &mut Session, timestamp_ns: u64, sequence: u64| {
         let mut update = far;
         update.sequence = sequence;
         update.timestamp_ns = timestamp_ns;
