@@ -119,6 +119,73 @@ fn fk_with_a_robot_config_and_clear_errors() {
 }
 
 #[test]
+fn track_holds_the_motion_bounds_through_a_30_cm_goal_step_at_1_khz() {
+    // The stream: the UR5's start pose, stepping 30 cm sideways at t = 1 s, at 1 kHz.
+    let dir = std::env::temp_dir().join(format!("rangedik-step-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut goals = String::from("t,x,y,z,qx,qy,qz,qw,tol_x,tol_y,tol_z,tol_rx,tol_ry,tol_rz\n");
+    for k in 0..2000 {
+        let t = k as f64 * 0.001;
+        let y = 0.10915 + if t >= 1.0 { 0.3 } else { 0.0 };
+        goals += &format!(
+            "{t:.6},0.4869,{y},0.431859,-0.7071067811865476,0.7071067811865475,0,0,0,0,0,0,0,inf\n"
+        );
+    }
+    let (goals_csv, out_csv) = (dir.join("step.csv"), dir.join("out.csv"));
+    std::fs::write(&goals_csv, goals).unwrap();
+    let out = rangedik(&[
+        "track",
+        "--robot",
+        "config/robots/ur5.toml",
+        "--goals",
+        goals_csv.to_str().unwrap(),
+        "--out",
+        out_csv.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let ratio = |key: &str| summary[key].as_f64().unwrap();
+    assert!(ratio("max_velocity_ratio") <= 1.0 + 1e-9, "{summary}");
+    assert!(ratio("max_acceleration_ratio") <= 1.0 + 1e-9, "{summary}");
+    assert!(
+        ratio("max_acceleration_ratio") > 0.99,
+        "the step is taken at ā: {summary}"
+    );
+    // The same from out.csv alone: joint speeds by finite differences, under π rad/s (the URDF's).
+    let csv = std::fs::read_to_string(&out_csv).unwrap();
+    let rows: Vec<Vec<f64>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').filter_map(|x| x.parse().ok()).collect())
+        .collect();
+    let limited: usize = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.rsplit(',').next().unwrap().parse::<usize>().unwrap())
+        .filter(|&n| n > 0)
+        .count();
+    assert_eq!(limited as u64, summary["limited_ticks"].as_u64().unwrap());
+    assert!(limited > 0);
+    for w in rows.windows(2) {
+        let dt = w[1][0] - w[0][0];
+        for j in 1..=6 {
+            let v = (w[1][j] - w[0][j]) / dt;
+            assert!(
+                v.abs() <= std::f64::consts::PI * (1.0 + 1e-6),
+                "t = {}: {v} rad/s",
+                w[1][0]
+            );
+        }
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
 fn track_writes_the_documented_csv() {
     let dir = std::env::temp_dir().join(format!("rangedik-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

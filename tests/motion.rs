@@ -10,7 +10,7 @@ use rangedik_core::kinematics::KinematicState;
 use rangedik_core::robot::Robot;
 use rangedik_core::settings::SolverMethod;
 use rangedik_core::solver::Status;
-use rangedik_eval::track::{parse_goals, summarize, track};
+use rangedik_eval::track::{parse_goals, summarize, track, MotionLimits};
 
 fn start_pose(robot: &Robot) -> Isometry3<f64> {
     let mut kin = KinematicState::new(&robot.model);
@@ -49,7 +49,12 @@ fn circle_with_mixed_tolerances_has_no_exceedances() {
         assert_eq!(rows.len(), 300);
         let mut generator = robot.motion_generator();
         let tracked = track(&mut generator, &rows);
-        let s = summarize(&tracked, &rows);
+        let motion = MotionLimits {
+            q_start: robot.q0.clone(),
+            ..MotionLimits::of(&generator)
+        };
+        let s = summarize(&tracked, &rows, &motion);
+        assert!(s.max_velocity_ratio <= 1.0 + 1e-9 && s.max_acceleration_ratio <= 1.0 + 1e-9);
         println!("{name} mixed tolerances: {s:?}");
         assert_eq!(s.rejected, 0);
         assert_eq!(s.exceedances, 0, "{name}: {s:?}");

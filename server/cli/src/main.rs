@@ -201,13 +201,18 @@ fn run_track(
             .reset(&parse_q(&q0)?)
             .map_err(|e| anyhow::anyhow!("--q0: {e}"))?;
     }
+    let q_start = generator.q().to_vec();
     let tracked = track::track(&mut generator, &rows);
+    let motion = track::MotionLimits {
+        q_start,
+        ..track::MotionLimits::of(&generator)
+    };
     std::fs::write(&out, track::to_csv(&tracked, robot.model.dof()))
         .with_context(|| format!("cannot write {}", out.display()))?;
     for r in tracked.iter().filter(|r| r.rejection.is_some()) {
         eprintln!("t = {}: rejected: {}", r.t, r.rejection.unwrap());
     }
-    let summary = track::summarize(&tracked, &rows);
+    let summary = track::summarize(&tracked, &rows, &motion);
     if json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {

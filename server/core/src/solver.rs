@@ -295,6 +295,13 @@ impl MotionGenerator {
         Ok(())
     }
 
+    /// The velocity bounds `v̄` (the URDF's times `velocity_scale`) and acceleration bounds `ā`
+    /// (∞ where unknown) in force.
+    pub fn motion_limits(&self) -> (&[f64], &[f64]) {
+        let s = self.objective.smoothness();
+        (s.velocity_limits(), s.acceleration_limits())
+    }
+
     /// The task settings in force.
     pub fn task_settings(&self) -> &TaskSettings {
         self.objective.settings()

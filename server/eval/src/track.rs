@@ -216,6 +216,13 @@ pub struct TrackSummary {
     pub solve_us_p99: f64,
     /// Largest (µs).
     pub solve_us_max: f64,
+    /// The largest joint speed over its bound `v̄` (by finite differences of the answers; at
+    /// most 1).
+    pub max_velocity_ratio: f64,
+    /// The largest joint acceleration over its bound `ā` (at most 1; 0 without `ā`).
+    pub max_acceleration_ratio: f64,
+    /// Ticks with some joint held at a velocity or acceleration bound.
+    pub limited_ticks: usize,
 }
 
 impl std::fmt::Display for TrackSummary {
@@ -224,7 +231,8 @@ impl std::fmt::Display for TrackSummary {
             f,
             "{} rows ({} rejected), {} converged, {} at the iteration cap, {} exceedances; \
              strict-DoF error: position mean {:.3e} m (max {:.3e}), rotation mean {:.3e} rad \
-             (max {:.3e}); solve time p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs",
+             (max {:.3e}); solve time p50 {:.1} µs, p99 {:.1} µs, max {:.1} µs; largest |v|/v̄ \
+             {:.3}, |a|/ā {:.3}, {} ticks at a bound",
             self.rows,
             self.rejected,
             self.converged,
@@ -236,18 +244,77 @@ impl std::fmt::Display for TrackSummary {
             self.strict_rotation_max,
             self.solve_us_p50,
             self.solve_us_p99,
-            self.solve_us_max
+            self.solve_us_max,
+            self.max_velocity_ratio,
+            self.max_acceleration_ratio,
+            self.limited_ticks
         )
+    }
+}
+
+/// What a run's joint speeds and accelerations are measured against: where it started (at rest),
+/// the nominal time step (of the tick after a pause) and the bounds `v̄`, `ā` per joint.
+#[derive(Clone, Debug)]
+pub struct MotionLimits {
+    /// The configuration the run started at, at rest.
+    pub q_start: Vec<f64>,
+    /// The nominal time step (s).
+    pub nominal_dt: f64,
+    /// `v̄` per joint.
+    pub velocity: Vec<f64>,
+    /// `ā` per joint (∞ where unknown).
+    pub acceleration: Vec<f64>,
+}
+
+impl MotionLimits {
+    /// The limits a generator runs with, from its current configuration.
+    pub fn of(generator: &MotionGenerator) -> Self {
+        let (velocity, acceleration) = generator.motion_limits();
+        Self {
+            q_start: generator.q().to_vec(),
+            nominal_dt: generator.task_settings().nominal_dt,
+            velocity: velocity.to_vec(),
+            acceleration: acceleration.to_vec(),
+        }
+    }
+
+    /// The largest |v|/v̄ and |a|/ā over the answered rows, by finite differences over the
+    /// rows' times (after a pause: from rest, over the nominal step).
+    pub fn ratios(&self, rows: &[TrackedRow]) -> (f64, f64) {
+        let n = self.q_start.len();
+        let (mut q, mut v) = (self.q_start.clone(), vec![0.0; n]);
+        let (mut t_prev, mut worst_v, mut worst_a) = (None::<f64>, 0.0_f64, 0.0_f64);
+        for r in rows.iter().filter(|r| r.rejection.is_none()) {
+            let dt = match (t_prev, r.answer.paused) {
+                (Some(t), false) => r.t - t,
+                _ => self.nominal_dt,
+            };
+            if r.answer.paused {
+                v.fill(0.0);
+            }
+            for (j, &x) in r.answer.joints().iter().enumerate() {
+                let vj = (x - q[j]) / dt;
+                worst_v = worst_v.max(vj.abs() / self.velocity[j]);
+                if self.acceleration[j].is_finite() {
+                    worst_a = worst_a.max(((vj - v[j]) / dt).abs() / self.acceleration[j]);
+                }
+                (q[j], v[j]) = (x, vj);
+            }
+            t_prev = Some(r.t);
+        }
+        (worst_v, worst_a)
     }
 }
 
 /// Computes the summary. Exceedance: a DoF with a finite nonzero tolerance `h` whose error
 /// exceeds `h` (by more than 1e-9).
-pub fn summarize(rows: &[TrackedRow], goals: &[GoalRow]) -> TrackSummary {
+pub fn summarize(rows: &[TrackedRow], goals: &[GoalRow], motion: &MotionLimits) -> TrackSummary {
     let mut s = TrackSummary {
         rows: rows.len(),
         ..Default::default()
     };
+    (s.max_velocity_ratio, s.max_acceleration_ratio) = motion.ratios(rows);
+    s.limited_ticks = rows.iter().filter(|r| r.answer.limited != 0).count();
     let (mut pos_sum, mut pos_n, mut rot_sum, mut rot_n) = (0.0, 0usize, 0.0, 0usize);
     let mut times = Vec::with_capacity(rows.len());
     for (r, g) in rows.iter().zip(goals) {
