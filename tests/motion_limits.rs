@@ -324,3 +324,128 @@ fn a_starved_solver_keeps_the_bounds() {
         );
     }
 }
+
+/// Velocity sign changes per joint (a wandering or oscillating answer changes direction often),
+/// ignoring speeds below `floor` (rad/s).
+fn direction_changes(answers: &[Answer], dt: f64, floor: f64) -> Vec<usize> {
+    let n = answers[0].dof;
+    (0..n)
+        .map(|j| {
+            let mut last = 0.0_f64;
+            let mut changes = 0;
+            for w in answers.windows(2) {
+                let v = (w[1].q[j] - w[0].q[j]) / dt;
+                if v.abs() < floor {
+                    continue;
+                }
+                if last != 0.0 && v.signum() != last.signum() {
+                    changes += 1;
+                }
+                last = v;
+            }
+            changes
+        })
+        .collect()
+}
+
+#[test]
+fn a_goal_out_of_reach_is_approached_within_the_limits_and_reported() {
+    for name in ROBOTS {
+        let mut r = robot(name);
+        r.tasks.nominal_dt = 0.001;
+        let (velocity, acceleration) = file_limits(name, &r);
+        let mut generator = r.motion_generator();
+        // 1 m beyond the start, straight out: out of every shipped arm's reach.
+        let far = pose_goal(&r, &r.q0, [1.5, 0.0, 0.0]);
+        let answers: Vec<Answer> = (0..3000)
+            .map(|_| generator.step(&far, 0.001).unwrap())
+            .collect();
+        let label = format!("{name} out of reach");
+        check_limits(
+            &label,
+            &r.q0,
+            &answers,
+            &vec![0.001; 3000],
+            &velocity,
+            &acceleration,
+            |_| 1.0,
+        );
+        // It comes to rest, stretched out, without oscillating.
+        let last = &answers[2999];
+        let speed = (0..r.model.dof())
+            .map(|j| (last.q[j] - answers[2998].q[j]).abs() / 0.001)
+            .fold(0.0, f64::max);
+        assert!(speed < 1e-3, "{label}: still moving at {speed} rad/s");
+        let changes = direction_changes(&answers, 0.001, 0.05);
+        assert!(
+            changes.iter().all(|&c| c <= 3),
+            "{label}: direction changes {changes:?}"
+        );
+        // The answer reports where the hand is: its pose error is the hand's offset from the
+        // goal, in the goal frame, by forward kinematics of the answer.
+        let mut kin = KinematicState::new(&r.model);
+        kin.update(&r.model, last.joints());
+        let hand = kin.pose(r.model.chains[0].ee_link);
+        let goal = far.poses[0].unwrap();
+        let offset = goal.orientation.inverse() * (hand.translation.vector - goal.position);
+        for i in 0..3 {
+            assert!(
+                (last.pose_errors[0][i] - offset[i]).abs() < 1e-9,
+                "{label}: DoF {i}"
+            );
+        }
+        let distance = offset.norm();
+        assert!(
+            distance > 0.5,
+            "{label}: {distance} m from a goal out of reach"
+        );
+        eprintln!("{label}: rests {distance:.3} m short, direction changes {changes:?}");
+    }
+}
+
+#[test]
+fn a_stream_through_the_ur5_wrist_singularity_keeps_the_limits_without_oscillating() {
+    // The wrist is singular where wrist_2 (joint 4) is 0: joints 3 and 5 line up. The goals are
+    // the poses of a joint-space sweep of joint 4 from −0.4 to 0.4 rad in 2 s, at 1 kHz.
+    let mut r = robot("ur5");
+    r.tasks.nominal_dt = 0.001;
+    let (velocity, acceleration) = file_limits("ur5", &r);
+    let mut q_start = r.q0.clone();
+    q_start[4] = -0.4;
+    let mut generator = r.motion_generator();
+    generator.reset(&q_start).unwrap();
+    let ticks = 2000;
+    let answers: Vec<Answer> = (0..ticks)
+        .map(|k| {
+            let mut q = q_start.clone();
+            q[4] = -0.4 + 0.8 * k as f64 / (ticks - 1) as f64;
+            generator.step(&pose_goal(&r, &q, [0.0; 3]), 0.001).unwrap()
+        })
+        .collect();
+    check_limits(
+        "ur5 wrist",
+        &q_start,
+        &answers,
+        &vec![0.001; ticks],
+        &velocity,
+        &acceleration,
+        |_| 1.0,
+    );
+    let changes = direction_changes(&answers, 0.001, 0.05);
+    let worst = answers
+        .iter()
+        .map(|a| {
+            a.pose_errors[0][..3]
+                .iter()
+                .map(|e| e * e)
+                .sum::<f64>()
+                .sqrt()
+        })
+        .fold(0.0, f64::max);
+    eprintln!("ur5 wrist: direction changes {changes:?}, worst position error {worst:.2e} m");
+    assert!(
+        changes.iter().all(|&c| c <= 3),
+        "ur5 wrist: direction changes {changes:?}"
+    );
+    assert!(worst < 0.01, "ur5 wrist: {worst} m off the stream");
+}

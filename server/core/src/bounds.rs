@@ -179,9 +179,11 @@ fn joint_box(s: &MotionState, j: usize) -> (f64, f64, bool, bool) {
     } else {
         (f64::NEG_INFINITY, f64::INFINITY)
     };
-    // Stoppable before the limits at ā (no cap where ā or the limit is unknown).
+    // Stoppable before the limits at ā (no cap where ā or the limit is unknown). The braking
+    // speed's distance is exact for whole ticks of braking; a last partial tick can take up to
+    // ā·dt²/8 more, which is kept back from the room.
     let stoppable = |room: f64| {
-        let v = braking_speed(room.max(0.0), a_max, dt);
+        let v = braking_speed((room - a_max * dt * dt / 8.0).max(0.0), a_max, dt);
         if v.is_nan() {
             f64::INFINITY
         } else {
@@ -262,10 +264,12 @@ mod tests {
     #[test]
     fn a_joint_near_its_limit_may_only_move_as_fast_as_it_can_stop() {
         // 5 mm from the limit at 0.3 rad/s: it can still stop at ā = 10 rad/s² from 0.27 rad/s
-        // (in ticks of 10 ms), so that is the fastest it may go on (braking already).
+        // (in ticks of 10 ms, keeping back ā·dt²/8 for a last partial tick), so that is the
+        // fastest it may go on (braking already).
         let limits = [[-3.0, -3.0], [0.1, 3.0]];
         let b = MotionBox::new(&state(&[0.095, 0.0], &[0.092, 0.0], 0.01, &limits));
-        let cap = 0.095 + braking_speed(0.005, 10.0, 0.01) * 0.01;
+        let room = 0.005 - 10.0 * 1e-4 / 8.0;
+        let cap = 0.095 + braking_speed(room, 10.0, 0.01) * 0.01;
         assert!((braking_speed(0.005, 10.0, 0.01) - 0.270_156_211_871_642_4).abs() < 1e-12);
         assert!((b.upper[0] - cap).abs() < 1e-12, "{b:?}");
         assert!(
