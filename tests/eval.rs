@@ -76,6 +76,11 @@ fn quick_eval_writes_its_tables_and_plots_and_the_claims_hold() {
         if method == "rangedik" {
             assert_eq!(num("exceeded"), 0.0, "RangedIK exceeded a tolerance: {r:?}");
         }
+        if method != "eq13_dls" {
+            // The motion generator's hard bounds, measured from the trajectory.
+            assert!(num("max_velocity_ratio") <= 1.0 + 1e-9, "{r:?}");
+            assert!(num("max_acceleration_ratio") <= 1.0 + 1e-9, "{r:?}");
+        }
         jerk.entry((robot, method)).or_default().push(num("jerk"));
     }
     let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;

@@ -28,7 +28,7 @@ use rangedik_core::model::MAX_DOF;
 
 use apps::{generate, App, AppPath, Rng, RATE_HZ};
 use baseline::{DlsIk, DlsSettings};
-use metrics::{measure, RunMetrics};
+use metrics::{measure, Bounds, RunMetrics};
 use scene::Scene;
 
 /// A compared method (§V-B).
@@ -204,6 +204,7 @@ pub fn run_method(scene: &Scene, method: Method, path: &AppPath, q_start: &[f64]
     let mut trajectory = Vec::with_capacity(path.rows.len());
     let mut solve_us = Vec::with_capacity(path.rows.len());
     let mut failures = 0;
+    let mut limited_ticks = 0;
     match method {
         Method::RangedIk | Method::RelaxedIk => {
             let rows: Vec<GoalRow> = if method == Method::RelaxedIk {
@@ -230,6 +231,7 @@ pub fn run_method(scene: &Scene, method: Method, path: &AppPath, q_start: &[f64]
                 }
                 trajectory.push(r.answer.q);
                 solve_us.push(r.answer.solve_time.as_secs_f64() * 1e6);
+                limited_ticks += usize::from(r.answer.limited != 0);
             }
         }
         Method::Eq13Dls => {
@@ -251,14 +253,28 @@ pub fn run_method(scene: &Scene, method: Method, path: &AppPath, q_start: &[f64]
         }
     }
     let dt = 1.0 / RATE_HZ;
-    let (metrics, jerk_trace) = measure(
+    // The bounds the motion generator works to; the baseline is measured against the same.
+    let scale = robot.tasks.velocity_scale;
+    let velocity: Vec<f64> = robot
+        .model
+        .vars
+        .iter()
+        .map(|v| v.velocity * scale)
+        .collect();
+    let bounds = Bounds {
+        velocity: &velocity,
+        acceleration: &robot.acceleration_limits,
+    };
+    let (mut metrics, jerk_trace) = measure(
         &robot.model,
         &path.rows,
         q_start,
         &trajectory,
         &solve_us,
         dt,
+        bounds,
     );
+    metrics.limited_ticks = limited_ticks;
     Run {
         robot: robot.name.clone(),
         app: path.app,

@@ -45,6 +45,22 @@ pub struct RunMetrics {
     pub solve_us_p50: f64,
     /// 99th percentile (µs).
     pub solve_us_p99: f64,
+    /// The largest |joint velocity| over its bound `v̄` (by finite differences; at most 1 for
+    /// the motion generator).
+    pub max_velocity_ratio: f64,
+    /// The largest |joint acceleration| over its bound `ā` (0 where no `ā` is known).
+    pub max_acceleration_ratio: f64,
+    /// Ticks the motion generator reported a joint held at a velocity or acceleration bound.
+    pub limited_ticks: usize,
+}
+
+/// The motion bounds a run is measured against, per joint: `v̄` and `ā` (∞ where unknown).
+#[derive(Clone, Copy, Debug)]
+pub struct Bounds<'a> {
+    /// `v̄`.
+    pub velocity: &'a [f64],
+    /// `ā`.
+    pub acceleration: &'a [f64],
 }
 
 /// Computes the metrics of trajectory `qs` (one configuration per goal row, started at rest at
@@ -57,6 +73,7 @@ pub fn measure(
     qs: &[[f64; MAX_DOF]],
     solve_us: &[f64],
     dt: f64,
+    bounds: Bounds,
 ) -> (RunMetrics, Vec<f64>) {
     let n = model.dof();
     let chain = &model.chains[0];
@@ -89,6 +106,11 @@ pub fn measure(
         let mut jerk_sq = 0.0;
         for j in 0..n {
             let (v, a, jk) = derivatives(q[j], history[0][j], history[1][j], history[2][j], dt);
+            m.max_velocity_ratio = m.max_velocity_ratio.max(v.abs() / bounds.velocity[j]);
+            if bounds.acceleration[j].is_finite() {
+                let ratio = a.abs() / bounds.acceleration[j];
+                m.max_acceleration_ratio = m.max_acceleration_ratio.max(ratio);
+            }
             v_sum += v.abs();
             a_sum += a.abs();
             j_sum += jk.abs();
@@ -163,6 +185,15 @@ pub fn measure(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    const NO_BOUND: [f64; MAX_DOF] = [f64::INFINITY; MAX_DOF];
+
+    fn unbounded(_: &RobotModel) -> Bounds<'static> {
+        Bounds {
+            velocity: &NO_BOUND,
+            acceleration: &NO_BOUND,
+        }
+    }
     use rangedik_core::robot::Robot;
 
     fn row_at(model: &RobotModel, q: &[f64], tol: [f64; 6]) -> GoalRow {
@@ -200,7 +231,7 @@ mod tests {
             .iter()
             .map(|q| row_at(model, &q[..6], [0.0; 6]))
             .collect();
-        let (m, trace) = measure(model, &rows, &q0, &qs, &[1.0; 10], dt);
+        let (m, trace) = measure(model, &rows, &q0, &qs, &[1.0; 10], dt, unbounded(model));
         // The one jerk pulse: up at the first tick, down at the second, zero after.
         assert!((trace[0] - 0.3 / dt / dt).abs() < 1e-6 && (trace[1] - 0.3 / dt / dt).abs() < 1e-6);
         assert!(trace[2..].iter().all(|j| j.abs() < 1e-6));
@@ -232,10 +263,26 @@ mod tests {
         nan[2] = f64::NAN;
         let mut out = a;
         out[1] = 100.0;
-        let (m, _) = measure(model, &[row; 2], &q0, &[a, b], &[1.0; 2], 1.0 / 30.0);
+        let (m, _) = measure(
+            model,
+            &[row; 2],
+            &q0,
+            &[a, b],
+            &[1.0; 2],
+            1.0 / 30.0,
+            unbounded(model),
+        );
         assert_eq!(m.exceeded, 1, "b exceeds, a does not");
         assert_eq!((m.non_finite, m.limit_violations), (0, 0));
-        let (bad, trace) = measure(model, &[row; 2], &q0, &[nan, out], &[1.0; 2], 1.0 / 30.0);
+        let (bad, trace) = measure(
+            model,
+            &[row; 2],
+            &q0,
+            &[nan, out],
+            &[1.0; 2],
+            1.0 / 30.0,
+            unbounded(model),
+        );
         assert!(trace[0].is_nan() && trace[1].is_finite());
         assert_eq!((bad.non_finite, bad.limit_violations), (1, 1));
         assert!(

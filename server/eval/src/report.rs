@@ -151,6 +151,34 @@ pub const COLUMNS: [Column; 8] = [
     },
 ];
 
+/// Per robot and method, the largest joint speed and acceleration over the robot's bounds
+/// (`v̄`: URDF × `velocity_scale`; `ā`: `acceleration_limits`) in any run, and the ticks the
+/// motion generator held a joint at a bound.
+pub fn bounds_table(runs: &[&Run]) -> String {
+    let mut s = String::from(
+        "\n## Motion bounds\n\n| Robot | Method | max \\|v\\|/v̄ | max \\|a\\|/ā | ticks at a bound |\n\
+         |---|---|---|---|---|\n",
+    );
+    for (robot, methods) in by_robot_method(runs.iter().copied()) {
+        for (m, rs) in &methods {
+            let worst = |f: fn(&Run) -> f64| rs.iter().map(|r| f(r)).fold(0.0, f64::max);
+            let limited: usize = rs.iter().map(|r| r.metrics.limited_ticks).sum();
+            let _ = writeln!(
+                s,
+                "| {robot} | {} | {:.3} | {:.3} | {limited} |",
+                m.name(),
+                worst(|r| r.metrics.max_velocity_ratio),
+                worst(|r| r.metrics.max_acceleration_ratio),
+            );
+        }
+    }
+    s.push_str(
+        "\nBy finite differences of the joint trajectories at 30 Hz. The Eq. 13 baseline has no \
+         bounds; it is measured against the same ones.\n",
+    );
+    s
+}
+
 /// Runs grouped by robot (in first-seen order), then method.
 fn by_robot_method<'a>(
     runs: impl Iterator<Item = &'a Run>,
@@ -266,6 +294,7 @@ pub fn markdown(runs: &[Run], header: &str) -> String {
          Position and rotation errors are measured only in the DoFs without tolerance \
          (writing has no such rotation DoF). Solve times are percentiles over all ticks.\n",
     );
+    s.push_str(&bounds_table(&all));
     s.push_str("\n## RangedIK / RelaxedIK-mode ratios (paper: jerk ≤ 0.67, movement ≤ 0.83)\n\n");
     s.push_str(
         "| Robot | jerk | joint movement | acceleration | velocity |\n|---|---|---|---|---|\n",
@@ -297,13 +326,15 @@ pub fn csv(runs: &[Run]) -> String {
     let mut s = String::from(
         "robot,app,seed,method,facing,ticks,position_error,rotation_error,velocity,\
          acceleration,jerk,manipulability,exceeded,movement,limit_violations,non_finite,\
-         failures,position_error_max,solve_us_p50,solve_us_p99\n",
+         failures,position_error_max,solve_us_p50,solve_us_p99,max_velocity_ratio,\
+         max_acceleration_ratio,limited_ticks\n",
     );
     for r in runs {
         let m = &r.metrics;
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e},{},{},{},{:e},{:.3},{:.3}",
+            "{},{},{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{},{:e},{},{},{},{:e},{:.3},{:.3},{:.6},\
+             {:.6},{}",
             r.robot,
             r.app.name(),
             r.seed,
@@ -323,7 +354,10 @@ pub fn csv(runs: &[Run]) -> String {
             r.failures,
             m.position_error_max,
             m.solve_us_p50,
-            m.solve_us_p99
+            m.solve_us_p99,
+            m.max_velocity_ratio,
+            m.max_acceleration_ratio,
+            m.limited_ticks
         );
     }
     s
