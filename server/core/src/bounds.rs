@@ -163,6 +163,28 @@ pub fn braking_speed(distance: f64, a: f64, dt: f64) -> f64 {
     2.0 * a * distance / ((h * h + 2.0 * a * distance).sqrt() + h)
 }
 
+/// The fastest speed `w` from which a joint `distance` from its limit can move this tick and then
+/// stop before the limit, braking by at most `ā·dt` per tick (`a`): exactly, with the last
+/// partial tick. With `m` whole ticks of braking (`m·ā·dt ≤ w`) it covers
+/// `dt·((m + 1)·w − ā·dt·m(m + 1)/2)`. NaN for an unknown `ā`.
+pub fn stopping_speed(distance: f64, a: f64, dt: f64) -> f64 {
+    let step = a * dt;
+    if !step.is_finite() || step <= 0.0 {
+        return f64::NAN;
+    }
+    // The continuous estimate is within a tick of the answer; the exact speed for `m` whole
+    // ticks is linear in the distance.
+    let estimate = braking_speed(distance, a, dt);
+    let exact = |m: f64| (distance / dt + step * m * (m + 1.0) / 2.0) / (m + 1.0);
+    let mut m = (estimate / step).floor().max(0.0);
+    let mut w = exact(m);
+    while w < m * step && m > 0.0 {
+        m -= 1.0;
+        w = exact(m);
+    }
+    w
+}
+
 /// Joint `j`'s box and whether its lower and upper edges are motion bounds.
 fn joint_box(s: &MotionState, j: usize) -> (f64, f64, bool, bool) {
     let (q1, q2, dt, dt1) = (s.q1[j], s.q2[j], s.dt, s.previous_dt);
@@ -179,11 +201,9 @@ fn joint_box(s: &MotionState, j: usize) -> (f64, f64, bool, bool) {
     } else {
         (f64::NEG_INFINITY, f64::INFINITY)
     };
-    // Stoppable before the limits at ā (no cap where ā or the limit is unknown). The braking
-    // speed's distance is exact for whole ticks of braking; a last partial tick can take up to
-    // ā·dt²/8 more, which is kept back from the room.
+    // Stoppable before the limits at ā (no cap where ā or the limit is unknown).
     let stoppable = |room: f64| {
-        let v = braking_speed((room - a_max * dt * dt / 8.0).max(0.0), a_max, dt);
+        let v = stopping_speed(room.max(0.0), a_max, dt);
         if v.is_nan() {
             f64::INFINITY
         } else {
@@ -263,13 +283,11 @@ mod tests {
 
     #[test]
     fn a_joint_near_its_limit_may_only_move_as_fast_as_it_can_stop() {
-        // 5 mm from the limit at 0.3 rad/s: it can still stop at ā = 10 rad/s² from 0.27 rad/s
-        // (in ticks of 10 ms, keeping back ā·dt²/8 for a last partial tick), so that is the
-        // fastest it may go on (braking already).
+        // 5 mm from the limit at 0.3 rad/s: it can still stop at ā = 10 rad/s² from about
+        // 0.27 rad/s (in ticks of 10 ms), so that is the fastest it may go on (braking already).
         let limits = [[-3.0, -3.0], [0.1, 3.0]];
         let b = MotionBox::new(&state(&[0.095, 0.0], &[0.092, 0.0], 0.01, &limits));
-        let room = 0.005 - 10.0 * 1e-4 / 8.0;
-        let cap = 0.095 + braking_speed(room, 10.0, 0.01) * 0.01;
+        let cap = 0.095 + stopping_speed(0.005, 10.0, 0.01) * 0.01;
         assert!((braking_speed(0.005, 10.0, 0.01) - 0.270_156_211_871_642_4).abs() < 1e-12);
         assert!((b.upper[0] - cap).abs() < 1e-12, "{b:?}");
         assert!(
@@ -334,6 +352,41 @@ mod tests {
             &[10.0, 10.0],
         );
         assert!(follow.contains(&[0.001, 0.0]));
+    }
+
+    /// Where a joint moving at `w` stops, braking by `a·dt` per tick after this tick's move.
+    fn stopping_distance(w: f64, a: f64, dt: f64) -> f64 {
+        let (mut v, mut d) = (w, w * dt);
+        while v > 0.0 {
+            v = (v - a * dt).max(0.0);
+            d += v * dt;
+        }
+        d
+    }
+
+    #[test]
+    fn the_stopping_speed_stops_exactly_at_the_limit() {
+        for (distance, a, dt) in [
+            (0.005, 10.0, 0.01),
+            (1e-6, 15.0, 0.001),
+            (0.3, 8.0, 0.001),
+            (0.0123, 20.0, 1.0 / 30.0),
+            (0.0, 10.0, 0.01),
+        ] {
+            let w = stopping_speed(distance, a, dt);
+            let d = stopping_distance(w, a, dt);
+            assert!(
+                d <= distance * (1.0 + 1e-12) + 1e-15,
+                "{distance} {a} {dt}: {d}"
+            );
+            if distance > 0.0 {
+                let faster = stopping_distance(w * (1.0 + 1e-6) + 1e-12, a, dt);
+                assert!(
+                    faster > distance,
+                    "{distance} {a} {dt}: {w} is not the fastest"
+                );
+            }
+        }
     }
 
     #[test]
