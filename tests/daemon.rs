@@ -96,6 +96,16 @@ impl Daemon {
     }
 }
 
+/// A child process killed when the test is done with it, or panics.
+struct KillOnDrop(Child);
+
+impl Drop for KillOnDrop {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
 impl Drop for Daemon {
     fn drop(&mut self) {
         let _ = self.child.kill();
@@ -456,18 +466,20 @@ fn a_client_killed_mid_stream_does_not_disturb_the_others() {
     .unwrap();
     let daemon = Daemon::start(&unique_prefix(), &["--config", config.to_str().unwrap()]);
     // The victim: this test binary re-run as a streaming client, SIGKILLed mid-stream.
-    let mut victim = Command::new(std::env::current_exe().unwrap())
-        .args(["--exact", "streaming_child", "--nocapture", "--ignored"])
-        .env("RANGEDIK_CHILD_PREFIX", &daemon.prefix)
-        .stdout(Stdio::piped())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut victim = KillOnDrop(
+        Command::new(std::env::current_exe().unwrap())
+            .args(["--exact", "streaming_child", "--nocapture", "--ignored"])
+            .env("RANGEDIK_CHILD_PREFIX", &daemon.prefix)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
     let client = Client::connect(&daemon.prefix).unwrap();
     let mut session = client.open_session("ur5", None).unwrap();
     // Wait until the victim streams (it prints once it has answers), reading its output on a
     // thread so that a victim that never prints cannot block the test.
-    let mut out = victim.stdout.take().unwrap();
+    let mut out = victim.0.stdout.take().unwrap();
     let (streaming, streams) = std::sync::mpsc::channel();
     std::thread::spawn(move || {
         use std::io::Read;
@@ -484,8 +496,8 @@ fn a_client_killed_mid_stream_does_not_disturb_the_others() {
         Ok(true),
         "victim never streamed"
     );
-    victim.kill().unwrap();
-    victim.wait().unwrap();
+    victim.0.kill().unwrap();
+    victim.0.wait().unwrap();
     for k in 0..100 {
         let answer = session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
         assert_ne!(answer.status(), Some(Status::Rejected));
