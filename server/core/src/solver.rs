@@ -370,71 +370,10 @@ impl MotionGenerator {
             acceleration: smoothness.acceleration_limits(),
         });
 
-        // The solve runs in the joint limits: its answer is this tick's target.
-        self.active = self.joint_box;
-        let mut u = self.history[0];
-        if self.transit {
-            // The robot is on its way to a target beyond the bounds: the target's own basin is
-            // the start (from where the robot is, the solve may land on another optimum each
-            // tick, and the robot wanders between them).
-            u = self.target;
-        } else if self.settings.method == SolverMethod::Newton {
-            // Start from the constant-velocity prediction (in the limits): on a smoothly
-            // moving goal it is closer to this tick's optimum than `q₁`.
-            let [q1, q2, _] = &self.history;
-            let ratio = dt / self.previous_dt;
-            for (j, x) in u[..n].iter_mut().enumerate() {
-                let predicted = if ratio == 1.0 {
-                    2.0 * q1[j] - q2[j]
-                } else {
-                    q1[j] + (q1[j] - q2[j]) * ratio
-                };
-                *x = self.active.clamp(j, predicted);
-            }
-        }
-        let (status, iterations) = self.solve(&mut u, start);
+        let (status, iterations, target) = self.solve_target(dt, start);
+        let (mut u, stay) = self.approach(&target, dt);
         if status == Status::NumericalFailure {
-            u = self.history[0];
-        }
-        // The target's velocity, from the last tick's target (a jump counts at most v̄).
-        let smoothness = self.objective.smoothness();
-        let (velocity, acceleration) = (
-            smoothness.velocity_limits(),
-            smoothness.acceleration_limits(),
-        );
-        let mut target_velocity = [0.0; MAX_DOF];
-        for (j, v) in target_velocity[..n].iter_mut().enumerate() {
-            let limit = velocity[j];
-            *v = ((u[j] - self.target[j]) / dt).clamp(-limit, limit);
-        }
-        self.target = u;
-        // The box of this tick: the motion bounds, and each joint's approach to the target
-        // capped so it can brake there. A target outside it is clamped into it joint by joint:
-        // each joint heads for its target as a trapezoid profile would (re-solving the objective
-        // inside the box instead is greedy again, and overshot: joints pushed to their bounds to
-        // make up for others that were held).
-        self.motion = self.motion.towards(
-            &self.history[0][..n],
-            &u[..n],
-            &target_velocity[..n],
-            dt,
-            acceleration,
-        );
-        self.transit = !self.motion.contains(&u[..n]);
-        // Staying put, as near as the bounds allow (braking at ā where the robot moves).
-        let mut stay = self.history[0];
-        for (j, x) in stay[..n].iter_mut().enumerate() {
-            *x = self.motion.clamp(j, *x);
-        }
-        let status = if u[..n].iter().all(|v| v.is_finite()) {
-            status
-        } else {
             u = stay;
-            Status::NumericalFailure
-        };
-        // The solvers return projected (feasible) points; clamp anyway so no rounding leaks out.
-        for (j, x) in u[..n].iter_mut().enumerate() {
-            *x = self.motion.clamp(j, *x);
         }
         // Cut short, the answer is the best trial found from the start point; if that is worse
         // than staying where the robot is, stay. Without this a starved solver (one or two
@@ -470,6 +409,70 @@ impl MotionGenerator {
             limited: self.motion.limited(&u[..n]),
             paused,
         })
+    }
+
+    /// This tick's target: the objective's optimum in the joint limits, from the target's last
+    /// position while the robot is on its way to it, else (Newton) from the constant-velocity
+    /// prediction. A numerical failure leaves the target where the robot is.
+    fn solve_target(&mut self, dt: f64, start: Instant) -> (Status, usize, [f64; MAX_DOF]) {
+        let n = self.dof();
+        self.active = self.joint_box;
+        let mut u = self.history[0];
+        if self.transit {
+            // From where the robot is, the solve may land on another optimum each tick, and
+            // the robot would wander between them: the target's own basin is the start.
+            u = self.target;
+        } else if self.settings.method == SolverMethod::Newton {
+            // On a smoothly moving goal the prediction is closer to this tick's optimum than q₁.
+            let [q1, q2, _] = &self.history;
+            let ratio = dt / self.previous_dt;
+            for (j, x) in u[..n].iter_mut().enumerate() {
+                let predicted = if ratio == 1.0 {
+                    2.0 * q1[j] - q2[j]
+                } else {
+                    q1[j] + (q1[j] - q2[j]) * ratio
+                };
+                *x = self.active.clamp(j, predicted);
+            }
+        }
+        let (mut status, iterations) = self.solve(&mut u, start);
+        if status == Status::NumericalFailure || !u[..n].iter().all(|v| v.is_finite()) {
+            status = Status::NumericalFailure;
+            u = self.history[0];
+        }
+        (status, iterations, u)
+    }
+
+    /// The answer towards `target` within this tick's box, and staying put as near as the box
+    /// allows (braking at ā where the robot moves). The box gets each joint's approach to the
+    /// target capped so it can brake there; a target outside it is clamped into it joint by
+    /// joint, each joint heading for its target as a trapezoid profile would (re-solving the
+    /// objective inside the box instead is greedy again, and overshot: joints pushed to their
+    /// bounds to make up for others that were held).
+    fn approach(&mut self, target: &[f64; MAX_DOF], dt: f64) -> ([f64; MAX_DOF], [f64; MAX_DOF]) {
+        let n = self.dof();
+        let (velocity, acceleration) = self.motion_limits();
+        // The target's velocity, from the last tick's target (a jump counts at most v̄).
+        let mut target_velocity = [0.0; MAX_DOF];
+        for (j, v) in target_velocity[..n].iter_mut().enumerate() {
+            let limit = velocity[j];
+            *v = ((target[j] - self.target[j]) / dt).clamp(-limit, limit);
+        }
+        self.motion = self.motion.towards(
+            &self.history[0][..n],
+            &target[..n],
+            &target_velocity[..n],
+            dt,
+            acceleration,
+        );
+        self.target = *target;
+        self.transit = !self.motion.contains(&target[..n]);
+        let (mut u, mut stay) = (*target, self.history[0]);
+        for j in 0..n {
+            u[j] = self.motion.clamp(j, u[j]);
+            stay[j] = self.motion.clamp(j, stay[j]);
+        }
+        (u, stay)
     }
 
     /// One solve from `u`, in place, in the active box, with the tick's budget from `start`.
