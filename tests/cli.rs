@@ -118,6 +118,26 @@ fn fk_with_a_robot_config_and_clear_errors() {
     assert!(String::from_utf8_lossy(&out.stderr).contains("`nope`"));
 }
 
+/// `rangedik track --json` of the UR5 over `goals` into `out`: its summary.
+fn track_ur5(goals: &str, out: &str) -> serde_json::Value {
+    let run = rangedik(&[
+        "track",
+        "--robot",
+        "config/robots/ur5.toml",
+        "--goals",
+        goals,
+        "--out",
+        out,
+        "--json",
+    ]);
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    serde_json::from_slice(&run.stdout).unwrap()
+}
+
 #[test]
 fn track_holds_the_motion_bounds_through_a_30_cm_goal_step_at_1_khz() {
     // The stream: the UR5's start pose, stepping 30 cm sideways at t = 1 s, at 1 kHz.
@@ -133,22 +153,7 @@ fn track_holds_the_motion_bounds_through_a_30_cm_goal_step_at_1_khz() {
     }
     let (goals_csv, out_csv) = (dir.join("step.csv"), dir.join("out.csv"));
     std::fs::write(&goals_csv, goals).unwrap();
-    let out = rangedik(&[
-        "track",
-        "--robot",
-        "config/robots/ur5.toml",
-        "--goals",
-        goals_csv.to_str().unwrap(),
-        "--out",
-        out_csv.to_str().unwrap(),
-        "--json",
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let summary = track_ur5(goals_csv.to_str().unwrap(), out_csv.to_str().unwrap());
     let ratio = |key: &str| summary[key].as_f64().unwrap();
     assert!(ratio("max_velocity_ratio") <= 1.0 + 1e-9, "{summary}");
     assert!(ratio("max_acceleration_ratio") <= 1.0 + 1e-9, "{summary}");
@@ -190,22 +195,7 @@ fn track_writes_the_documented_csv() {
     let dir = std::env::temp_dir().join(format!("rangedik-cli-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let out_csv = dir.join("out.csv");
-    let out = rangedik(&[
-        "track",
-        "--robot",
-        "config/robots/ur5.toml",
-        "--goals",
-        "config/examples/ur5_circle.csv",
-        "--out",
-        out_csv.to_str().unwrap(),
-        "--json",
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let summary: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let summary = track_ur5("config/examples/ur5_circle.csv", out_csv.to_str().unwrap());
     assert_eq!(summary["rows"], 300);
     assert_eq!(summary["exceedances"], 0);
     let csv = std::fs::read_to_string(&out_csv).unwrap();

@@ -100,6 +100,13 @@ fn check_limits(
     (worst_v, worst_a)
 }
 
+/// `ticks` steps of `dt` towards one goal.
+fn stream(generator: &mut MotionGenerator, goal: &Goals, ticks: usize, dt: f64) -> Vec<Answer> {
+    (0..ticks)
+        .map(|_| generator.step(goal, dt).unwrap())
+        .collect()
+}
+
 /// Time for a joint-space trapezoid (rest to rest) over `d` at `v`, `a`.
 fn trapezoid_time(d: f64, v: f64, a: f64) -> f64 {
     if d * a <= v * v {
@@ -309,9 +316,7 @@ fn a_starved_solver_keeps_the_bounds() {
         let (velocity, acceleration) = file_limits("panda", &r);
         let mut generator = r.motion_generator();
         let far = pose_goal(&r, &r.q0, [-0.1, 0.2, -0.2]);
-        let answers: Vec<Answer> = (0..2000)
-            .map(|_| generator.step(&far, 0.001).unwrap())
-            .collect();
+        let answers = stream(&mut generator, &far, 2000, 0.001);
         let label = format!("panda 1 µs budget {method:?}");
         check_limits(
             &label,
@@ -357,9 +362,7 @@ fn a_goal_out_of_reach_is_approached_within_the_limits_and_reported() {
         let mut generator = r.motion_generator();
         // 1 m beyond the start, straight out: out of every shipped arm's reach.
         let far = pose_goal(&r, &r.q0, [1.5, 0.0, 0.0]);
-        let answers: Vec<Answer> = (0..3000)
-            .map(|_| generator.step(&far, 0.001).unwrap())
-            .collect();
+        let answers = stream(&mut generator, &far, 3000, 0.001);
         let label = format!("{name} out of reach");
         check_limits(
             &label,
