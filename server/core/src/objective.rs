@@ -37,8 +37,6 @@ pub struct Objective {
     memo_grad: [f64; MAX_DOF],
     memo: Memo,
     evaluations: u64,
-    /// Whether the smoothness tasks (velocity, acceleration, jerk from the history) count.
-    smoothness_on: bool,
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -62,10 +60,12 @@ impl Objective {
         let velocity_limits: Vec<f64> = model.vars.iter().map(|v| v.velocity).collect();
         let mut history = [0.0; MAX_DOF];
         history[..q0.len()].copy_from_slice(q0);
-        let mut smoothness =
-            Smoothness::new(&velocity_limits, acceleration_limits, settings.nominal_dt);
-        smoothness.set_velocity_scale(settings.velocity_scale);
-        smoothness.set_time_step(settings.nominal_dt);
+        let smoothness = Smoothness::new(
+            &velocity_limits,
+            acceleration_limits,
+            settings.velocity_scale,
+            settings.nominal_dt,
+        );
         Self {
             kin: KinematicState::new(&model),
             jacobian: Jacobian::zeros(),
@@ -83,7 +83,6 @@ impl Objective {
             memo_grad: [0.0; MAX_DOF],
             memo: Memo::Empty,
             evaluations: 0,
-            smoothness_on: true,
             model,
         }
     }
@@ -123,15 +122,6 @@ impl Objective {
         self.dt = dt;
         self.smoothness.set_time_step(dt);
         self.memo = Memo::Empty;
-    }
-
-    /// Counts the smoothness tasks or not (a target beyond the motion bounds is solved without
-    /// them: they tie it to the robot's last step, and it would move along with the robot).
-    pub fn set_smoothness(&mut self, on: bool) {
-        if on != self.smoothness_on {
-            self.smoothness_on = on;
-            self.memo = Memo::Empty;
-        }
     }
 
     /// How many full evaluations have run (for benchmarks and tests).
@@ -217,7 +207,6 @@ impl Objective {
             goals,
             history,
             memo_grad,
-            smoothness_on,
             ..
         } = self;
         let model: &RobotModel = model;
@@ -241,9 +230,7 @@ impl Objective {
                 manipulability::add_terms(&mut terms, kin, chain, jacobian, settings, scratch);
             }
         }
-        if *smoothness_on {
-            smoothness.add_terms(&mut terms, q, history, settings);
-        }
+        smoothness.add_terms(&mut terms, q, history, settings);
         joint_range::add_terms(&mut terms, q, &goals.joints, settings);
         self_collision.add_terms(&mut terms, kin, model, settings, placed);
         if let (Some(camera), Some(target)) = (camera.as_ref(), goals.look_at.as_ref()) {

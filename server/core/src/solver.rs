@@ -202,9 +202,6 @@ pub struct MotionGenerator {
     motion: MotionBox,
     /// The joint limits as a box.
     joint_box: MotionBox,
-    /// The box the solver works in: the joint limits, then (where the target is outside the
-    /// motion bounds) `motion`.
-    active: MotionBox,
     /// The last tick's target (the optimum in the joint limits).
     target: [f64; MAX_DOF],
     /// Whether the last answer fell short of its target (held by the motion bounds).
@@ -252,7 +249,6 @@ impl MotionGenerator {
             upper: model.upper_limits(),
             motion: MotionBox::joint_limits(&model.lower_limits(), &model.upper_limits()),
             joint_box: MotionBox::joint_limits(&model.lower_limits(), &model.upper_limits()),
-            active: MotionBox::joint_limits(&model.lower_limits(), &model.upper_limits()),
             target: q,
             transit: false,
             previous_dt: objective.settings().nominal_dt,
@@ -416,7 +412,6 @@ impl MotionGenerator {
     /// prediction. A numerical failure leaves the target where the robot is.
     fn solve_target(&mut self, dt: f64, start: Instant) -> (Status, usize, [f64; MAX_DOF]) {
         let n = self.dof();
-        self.active = self.joint_box;
         let mut u = self.history[0];
         if self.transit {
             // From where the robot is, the solve may land on another optimum each tick, and
@@ -432,7 +427,7 @@ impl MotionGenerator {
                 } else {
                     q1[j] + (q1[j] - q2[j]) * ratio
                 };
-                *x = self.active.clamp(j, predicted);
+                *x = self.joint_box.clamp(j, predicted);
             }
         }
         let (mut status, iterations) = self.solve(&mut u, start);
@@ -475,7 +470,7 @@ impl MotionGenerator {
         (u, stay)
     }
 
-    /// One solve from `u`, in place, in the active box, with the tick's budget from `start`.
+    /// One solve from `u`, in place, in the joint limits, with the tick's budget from `start`.
     fn solve(&mut self, u: &mut [f64; MAX_DOF], start: Instant) -> (Status, usize) {
         let n = self.dof();
         match self.settings.method {
@@ -522,8 +517,8 @@ impl MotionGenerator {
             }
             let mut free = [false; MAX_DOF];
             for j in 0..n {
-                let held = (u[j] <= self.active.lower[j] && grad[j] > 0.0)
-                    || (u[j] >= self.active.upper[j] && grad[j] < 0.0);
+                let held = (u[j] <= self.joint_box.lower[j] && grad[j] > 0.0)
+                    || (u[j] >= self.joint_box.upper[j] && grad[j] < 0.0);
                 free[j] = !held;
             }
             let Some(step) = newton_direction(hess, &grad[..n], &free[..n], factor) else {
@@ -553,7 +548,7 @@ impl MotionGenerator {
                 }
                 let mut decrease = 0.0;
                 for j in 0..n {
-                    trial[j] = self.active.clamp(j, u[j] + alpha * step[j]);
+                    trial[j] = self.joint_box.clamp(j, u[j] + alpha * step[j]);
                     decrease += grad[j] * (trial[j] - u[j]);
                 }
                 let ft =
@@ -655,7 +650,10 @@ impl MotionGenerator {
             Ok(())
         };
         let n = u.len();
-        let bounds = Rectangle::new(Some(&self.active.lower[..n]), Some(&self.active.upper[..n]));
+        let bounds = Rectangle::new(
+            Some(&self.joint_box.lower[..n]),
+            Some(&self.joint_box.upper[..n]),
+        );
         let problem = Problem::new(&bounds, gradient, cost);
         let mut panoc = PANOCOptimizer::new(problem, &mut self.cache)
             .with_tolerance(self.settings.tolerance)
@@ -676,7 +674,7 @@ impl MotionGenerator {
     fn projected_gradient_norm(&self, u: &[f64], grad: &[f64]) -> f64 {
         u.iter()
             .zip(grad)
-            .zip(self.active.lower.iter().zip(&self.active.upper))
+            .zip(self.joint_box.lower.iter().zip(&self.joint_box.upper))
             .map(|((&x, &g), (&l, &h))| {
                 let d = x - (x - g).clamp(l, h);
                 d * d

@@ -46,9 +46,14 @@ pub struct Smoothness {
 }
 
 impl Smoothness {
-    /// The tasks for joints with these velocity and acceleration limits (∞ where unknown), at
-    /// time step `dt`.
-    pub fn new(velocity_limits: &[f64], acceleration_limits: &[f64], dt: f64) -> Self {
+    /// The tasks for joints with these URDF velocity limits (used at `velocity_scale` of them)
+    /// and acceleration limits (∞ where unknown), at time step `dt`.
+    pub fn new(
+        velocity_limits: &[f64],
+        acceleration_limits: &[f64],
+        velocity_scale: f64,
+        dt: f64,
+    ) -> Self {
         let mut s = Self {
             dof: velocity_limits.len(),
             velocity_limits: [f64::INFINITY; MAX_DOF],
@@ -58,8 +63,8 @@ impl Smoothness {
             acceleration_goals: [Goal::Free; MAX_DOF],
         };
         s.urdf_velocity_limits[..velocity_limits.len()].copy_from_slice(velocity_limits);
-        s.velocity_limits = s.urdf_velocity_limits;
         s.acceleration_limits[..acceleration_limits.len()].copy_from_slice(acceleration_limits);
+        s.set_velocity_scale(velocity_scale);
         s.set_time_step(dt);
         s
     }
