@@ -195,8 +195,8 @@ fn cholesky(hess: &Hessian, idx: &[usize], mu: f64, l: &mut [[f64; MAX_DOF]; MAX
 pub struct MotionGenerator {
     objective: Objective,
     cache: PANOCCache,
-    lower: Vec<f64>,
-    upper: Vec<f64>,
+    /// Number of joints.
+    dof: usize,
     /// This tick's box: the joint limits, the hard velocity and acceleration bounds, and the
     /// braking caps towards the target.
     motion: MotionBox,
@@ -245,8 +245,7 @@ impl MotionGenerator {
         q[..n].copy_from_slice(q0);
         Ok(Self {
             cache: PANOCCache::new(n, settings.tolerance, settings.lbfgs_memory),
-            lower: model.lower_limits(),
-            upper: model.upper_limits(),
+            dof: n,
             motion: MotionBox::joint_limits(&model.lower_limits(), &model.upper_limits()),
             joint_box: MotionBox::joint_limits(&model.lower_limits(), &model.upper_limits()),
             target: q,
@@ -268,7 +267,7 @@ impl MotionGenerator {
 
     /// The number of joints.
     pub fn dof(&self) -> usize {
-        self.lower.len()
+        self.dof
     }
 
     /// The current configuration (the last solution).
@@ -360,8 +359,8 @@ impl MotionGenerator {
             q2: &self.history[1][..n],
             previous_dt: self.previous_dt,
             dt,
-            lower: &self.lower,
-            upper: &self.upper,
+            lower: &self.joint_box.lower[..n],
+            upper: &self.joint_box.upper[..n],
             velocity: smoothness.velocity_limits(),
             acceleration: smoothness.acceleration_limits(),
         });
