@@ -39,6 +39,11 @@ fn file_limits(name: &str, robot: &Robot) -> (Vec<f64>, Vec<f64>) {
 
 /// The hand's pose at `q` as an exact goal, moved by `offset` (m, base frame).
 fn pose_goal(robot: &Robot, q: &[f64], offset: [f64; 3]) -> Goals {
+    pose_goal_within(robot, q, offset, [0.0; 6])
+}
+
+/// [`pose_goal`] with ± tolerances per DoF.
+fn pose_goal_within(robot: &Robot, q: &[f64], offset: [f64; 3], tolerances: [f64; 6]) -> Goals {
     let mut kin = KinematicState::new(&robot.model);
     kin.update(&robot.model, q);
     let pose = kin.pose(robot.model.chains[0].ee_link);
@@ -48,7 +53,7 @@ fn pose_goal(robot: &Robot, q: &[f64], offset: [f64; 3]) -> Goals {
         0,
         [p.x + offset[0], p.y + offset[1], p.z + offset[2]],
         [r.i, r.j, r.k, r.w],
-        [0.0; 6],
+        tolerances,
     )
     .unwrap();
     Goals::pose(goal)
@@ -178,13 +183,8 @@ fn a_30_cm_goal_step_moves_within_the_limits_and_settles() {
                  trapezoid {trapezoid:.3} s, under 1 mm after {settled:?} s"
             );
             let settled = settled.unwrap_or_else(|| panic!("{label}: never back under 1 mm"));
-            // PANOC, the paper's solver, answers ~1e-5 rad from the optimum tick to tick (README's
-            // design notes), and takes longer for the last millimetre: 2.15× on the Sawyer at
-            // 30 Hz when this was written; it is held to 2.5×, Newton (the default) to 2×.
-            let factor = match method {
-                SolverMethod::Newton => 2.0,
-                SolverMethod::Panoc => 2.5,
-            };
+            // Both solvers within twice the trapezoid's time (plus two ticks of sampling).
+            let factor = 2.0;
             if settled > factor * trapezoid + 2.0 * dt {
                 slow.push(format!(
                     "{label}: {settled:.3} s, trapezoid {trapezoid:.3} s"
@@ -308,25 +308,60 @@ fn lowering_the_velocity_scale_while_moving_brakes_at_the_acceleration_limit() {
 
 #[test]
 fn a_starved_solver_keeps_the_bounds() {
-    for method in [SolverMethod::Newton, SolverMethod::Panoc] {
-        let mut r = robot("panda");
+    // The UR5 case: a position goal 5 cm up, any orientation, at 30 Hz — where the joint-by-joint
+    // way to the target strays across the narrow position Groove, so that the whole move is
+    // worse than staying and only a shorter one improves.
+    let free = f64::INFINITY;
+    for (name, rate, offset, rotation, method) in [
+        (
+            "panda",
+            1000.0,
+            [-0.1, 0.2, -0.2],
+            0.0,
+            SolverMethod::Newton,
+        ),
+        ("panda", 1000.0, [-0.1, 0.2, -0.2], 0.0, SolverMethod::Panoc),
+        ("ur5", 30.0, [0.0, 0.0, 0.05], free, SolverMethod::Newton),
+        ("ur5", 30.0, [0.0, 0.0, 0.05], free, SolverMethod::Panoc),
+    ] {
+        let mut r = robot(name);
         r.solver.method = method;
         r.solver.time_budget_us = 1.0;
-        r.tasks.nominal_dt = 0.001;
-        let (velocity, acceleration) = file_limits("panda", &r);
+        r.tasks.nominal_dt = 1.0 / rate;
+        let (velocity, acceleration) = file_limits(name, &r);
         let mut generator = r.motion_generator();
-        let far = pose_goal(&r, &r.q0, [-0.1, 0.2, -0.2]);
-        let answers = stream(&mut generator, &far, 2000, 0.001);
-        let label = format!("panda 1 µs budget {method:?}");
+        let tolerances = [0.0, 0.0, 0.0, rotation, rotation, rotation];
+        let far = pose_goal_within(&r, &r.q0, offset, tolerances);
+        let answers = stream(&mut generator, &far, 2000, 1.0 / rate);
+        let label = format!("{name} {rate} Hz 1 µs budget {method:?}");
         check_limits(
             &label,
             &r.q0,
             &answers,
-            &vec![0.001; 2000],
+            &vec![1.0 / rate; 2000],
             &velocity,
             &acceleration,
             |_| 1.0,
         );
+        // Starved, it still makes its way towards the goal (one improving trial a tick), from
+        // the first tick on.
+        assert_ne!(
+            answers[0].joints(),
+            &r.q0[..],
+            "{label}: the first tick stayed"
+        );
+        let error = |a: &Answer| {
+            a.pose_errors[0][..3]
+                .iter()
+                .map(|e| e * e)
+                .sum::<f64>()
+                .sqrt()
+        };
+        let (first, last) = (error(&answers[0]), error(&answers[1999]));
+        eprintln!(
+            "{label}: position error {first:.3} m at the first tick, {last:.4} m at the last"
+        );
+        assert!(last < 0.5 * first, "{label}: {first} m → {last} m");
     }
 }
 

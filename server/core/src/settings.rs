@@ -129,6 +129,14 @@ pub fn wall_location(n: i32) -> f64 {
     (1.0 / 20f64.ln()).powf(1.0 / f64::from(n))
 }
 
+/// The pose tasks' Groove: the authors' with a spread `c` of 0.01 (m or rad) instead of 0.1 and a
+/// polynomial severity `a2` of 30 instead of 10.
+const POSE_GROOVE: LossParams = LossParams {
+    c: 0.01,
+    a2: 30.0,
+    ..LossParams::GROOVE
+};
+
 /// Declares [`TaskKind`] from one table: variant, config name, default weight, default loss
 /// parameters, documentation.
 macro_rules! task_table {
@@ -171,11 +179,15 @@ macro_rules! task_table {
 }
 
 // The authors' starting weights (README's tuning section has ours); Groove loss parameters
-// except where a task's scale differs.
+// except where a task's scale differs. The pose Grooves are ten times narrower than the authors'
+// (c = 0.01 m and 0.01 rad): near the goal that makes them 100× stiffer against the smoothness
+// terms, so a moving goal is followed within micrometres. Beyond a few c the narrow Gaussian no
+// longer pulls, so the polynomial is made 3× steeper to keep a goal centimetres away drawing the
+// robot in as fast as before (README's tuning section has the trade-off measured).
 task_table! {
-    Position, "position", 50.0, LossParams::GROOVE,
+    Position, "position", 50.0, POSE_GROOVE,
         "End-effector position, per DoF in the goal frame (m).";
-    Rotation, "rotation", 10.0, LossParams::GROOVE,
+    Rotation, "rotation", 10.0, POSE_GROOVE,
         "End-effector rotation, per DoF in the goal frame (rad).";
     Velocity, "velocity", 0.7, LossParams::GROOVE,
         "Joint velocity, per joint, scored as the per-tick difference `v·dt` (rad or m).";
@@ -487,7 +499,7 @@ impl Default for SolverSettings {
         Self {
             method: SolverMethod::Newton,
             step_tolerance: 1e-7,
-            tolerance: 1e-4,
+            tolerance: 1e-6,
             max_iterations: 100,
             time_budget_us: 0.0,
             lbfgs_memory: 5,

@@ -225,6 +225,9 @@ struct NewtonScratch {
     factor: [[f64; MAX_DOF]; MAX_DOF],
 }
 
+/// How often a budget-cut answer worse than staying put is halved towards staying.
+const STAY_HALVINGS: usize = 3;
+
 /// Tolerance for "an exact goal holds" in the answer's `goals_held`, position (m).
 pub const EXACT_POSITION_HOLDS: f64 = 1e-3;
 /// Tolerance for "an exact goal holds" in the answer's `goals_held`, rotation (rad).
@@ -370,20 +373,40 @@ impl MotionGenerator {
         if status == Status::NumericalFailure {
             u = stay;
         }
-        // Cut short, the answer is the best trial found from the start point; if that is worse
-        // than staying where the robot is, stay. Without this a starved solver (one or two
-        // evaluations a tick) whose prediction crosses a steep Swamp wall (a position box,
-        // n = 20) returns one improving trial from beyond it — still far worse than staying put
-        // — and the velocity that step adds carries the next prediction further out: the robot
-        // runs to its joint limits (`a_starved_solver_slows_down_rather_than_drifting` in
-        // tests/motion.rs). Staying is evaluated first so that the kinematics end at the answer.
-        let stay_loss =
-            (status == Status::TimeBudget).then(|| self.objective.eval(&stay[..n], None));
-        let mut loss = self.objective.eval(&u[..n], None);
-        if let Some(stay_loss) = stay_loss.filter(|&stay_loss| stay_loss < loss) {
-            u = stay;
+        // Cut short, the answer is the best trial found from the start point, or its way there;
+        // if that is worse than staying where the robot is, it is pulled back towards staying,
+        // and is the stay point itself if no halving of the move does better. Without this a
+        // starved solver (one or two evaluations a tick) whose prediction crosses a steep Swamp
+        // wall (a position box, n = 20) returns one improving trial from beyond it — still far
+        // worse than staying put — and the velocity that step adds carries the next prediction
+        // further out: the robot runs to its joint limits
+        // (`a_starved_solver_slows_down_rather_than_drifting` in tests/motion.rs). The halvings
+        // keep a starved robot moving when the joint-by-joint approach to a far target strays
+        // across a narrow pose Groove (the full move worse than staying, a shorter one better).
+        // Every point between the two is in the motion box, which is convex. Staying is
+        // evaluated first so that the kinematics end at the answer.
+        let mut loss;
+        if status == Status::TimeBudget {
+            let stay_loss = self.objective.eval(&stay[..n], None);
+            let mut moved = u;
+            loss = self.objective.eval(&moved[..n], None);
+            for _ in 0..STAY_HALVINGS {
+                if loss <= stay_loss {
+                    break;
+                }
+                for j in 0..n {
+                    moved[j] = 0.5 * (moved[j] + stay[j]);
+                }
+                loss = self.objective.eval(&moved[..n], None);
+            }
+            u = moved;
+            if loss > stay_loss {
+                u = stay;
+                loss = self.objective.eval(&u[..n], None);
+                debug_assert_eq!(loss, stay_loss);
+            }
+        } else {
             loss = self.objective.eval(&u[..n], None);
-            debug_assert_eq!(loss, stay_loss);
         }
 
         self.history = [u, self.history[0], self.history[1]];

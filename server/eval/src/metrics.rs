@@ -63,6 +63,19 @@ pub struct Bounds<'a> {
     pub acceleration: &'a [f64],
 }
 
+impl Bounds<'_> {
+    /// Joint `j`'s `|v|/v̄` and `|a|/ā` (the latter 0 where `ā` is unknown).
+    pub fn ratios(&self, j: usize, v: f64, a: f64) -> (f64, f64) {
+        let acceleration = self.acceleration[j];
+        let a_ratio = if acceleration.is_finite() {
+            a.abs() / acceleration
+        } else {
+            0.0
+        };
+        (v.abs() / self.velocity[j], a_ratio)
+    }
+}
+
 /// Computes the metrics of trajectory `qs` (one configuration per goal row, started at rest at
 /// `q_start`) with per-tick solve times `solve_us`, and the per-tick joint-jerk norm (rad/s³;
 /// NaN at a non-finite tick).
@@ -106,11 +119,9 @@ pub fn measure(
         let mut jerk_sq = 0.0;
         for j in 0..n {
             let (v, a, jk) = derivatives(q[j], history[0][j], history[1][j], history[2][j], dt);
-            m.max_velocity_ratio = m.max_velocity_ratio.max(v.abs() / bounds.velocity[j]);
-            if bounds.acceleration[j].is_finite() {
-                let ratio = a.abs() / bounds.acceleration[j];
-                m.max_acceleration_ratio = m.max_acceleration_ratio.max(ratio);
-            }
+            let (v_ratio, a_ratio) = bounds.ratios(j, v, a);
+            m.max_velocity_ratio = m.max_velocity_ratio.max(v_ratio);
+            m.max_acceleration_ratio = m.max_acceleration_ratio.max(a_ratio);
             v_sum += v.abs();
             a_sum += a.abs();
             j_sum += jk.abs();

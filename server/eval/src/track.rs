@@ -8,6 +8,7 @@ use std::fmt::Write as _;
 
 use thiserror::Error;
 
+use crate::metrics::Bounds;
 use rangedik_core::goals::{GoalError, Goals, PoseGoal, MAX_CHAINS};
 use rangedik_core::settings::TaskSettings;
 use rangedik_core::solver::{Answer, MotionGenerator, Status};
@@ -284,6 +285,10 @@ impl MotionLimits {
         let n = self.q_start.len();
         let (mut q, mut v) = (self.q_start.clone(), vec![0.0; n]);
         let (mut t_prev, mut worst_v, mut worst_a) = (None::<f64>, 0.0_f64, 0.0_f64);
+        let bounds = Bounds {
+            velocity: &self.velocity,
+            acceleration: &self.acceleration,
+        };
         for r in rows.iter().filter(|r| r.rejection.is_none()) {
             let dt = match (t_prev, r.answer.paused) {
                 (Some(t), false) => r.t - t,
@@ -294,10 +299,8 @@ impl MotionLimits {
             }
             for (j, &x) in r.answer.joints().iter().enumerate() {
                 let vj = (x - q[j]) / dt;
-                worst_v = worst_v.max(vj.abs() / self.velocity[j]);
-                if self.acceleration[j].is_finite() {
-                    worst_a = worst_a.max(((vj - v[j]) / dt).abs() / self.acceleration[j]);
-                }
+                let (v_ratio, a_ratio) = bounds.ratios(j, vj, (vj - v[j]) / dt);
+                (worst_v, worst_a) = (worst_v.max(v_ratio), worst_a.max(a_ratio));
                 (q[j], v[j]) = (x, vj);
             }
             t_prev = Some(r.t);
