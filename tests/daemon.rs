@@ -709,7 +709,7 @@ fn session_workers_are_pinned_to_the_configured_cpus() {
     for entry in std::fs::read_dir(&tasks).unwrap() {
         let dir = entry.unwrap().path();
         let comm = std::fs::read_to_string(dir.join("comm")).unwrap_or_default();
-        if comm.trim().starts_with("session-") {
+        if comm.trim().starts_with("worker-") {
             let status = std::fs::read_to_string(dir.join("status")).unwrap();
             workers.push((comm.trim().to_owned(), allowed_cpus(&status)));
         }
@@ -717,7 +717,7 @@ fn session_workers_are_pinned_to_the_configured_cpus() {
     assert_eq!(
         workers.len(),
         1,
-        "one worker thread per session: {workers:?}"
+        "one worker thread (the default pool): {workers:?}"
     );
     assert_eq!(workers[0].1, vec![cpu], "{workers:?}");
     // The control thread is not pinned: it keeps the affinity it inherited from us.
@@ -745,9 +745,9 @@ fn a_spinning_worker_never_blocks_while_it_streams() {
         .map(|e| e.unwrap().path())
         .find(|dir| {
             let comm = std::fs::read_to_string(dir.join("comm")).unwrap_or_default();
-            comm.starts_with("session-")
+            comm.starts_with("worker-")
         })
-        .expect("the session's worker thread");
+        .expect("the pool's worker thread");
     let status = worker.join("status").to_string_lossy().into_owned();
     let before = voluntary_switches(&status);
     let updates = 2000;
@@ -974,4 +974,88 @@ fn shutdown_answers_or_drops_what_is_in_flight() {
     assert!(status.success(), "daemon exited with {status}");
     let answered = streamer.join().unwrap();
     assert!(answered >= 20);
+}
+
+#[test]
+fn a_flooding_session_does_not_starve_the_others_on_its_worker() {
+    // One worker serves both sessions. The flooder keeps 24 requests in flight all the time,
+    // through six raw iceoryx2 ports on its session's service with four each (the SDK allows
+    // one); the other client streams as usual and must get every answer, while the worker
+    // takes at most two of the flooder's requests per pass.
+    let daemon = Daemon::start(&unique_prefix(), &["--wait", "spin"]);
+    let client = Client::connect(&daemon.prefix).unwrap();
+    let flooded = client.open_session("ur5", None).unwrap();
+    let mut steady = client.open_session("ur5", None).unwrap();
+    let node = iceoryx2::prelude::NodeBuilder::new()
+        .config(rangedik_client::load_ipc_config())
+        .signal_handling_mode(iceoryx2::prelude::SignalHandlingMode::Disabled)
+        .create::<iceoryx2::prelude::ipc::Service>()
+        .unwrap();
+    let name: iceoryx2::prelude::ServiceName = flooded.info().service.as_str().try_into().unwrap();
+    let service = node
+        .service_builder(&name)
+        .request_response::<GoalUpdate, Answer>()
+        .open()
+        .unwrap();
+    let ports: Vec<_> = (0..6)
+        .map(|_| service.client_builder().create().unwrap())
+        .collect();
+    let mut sequence = 0u64;
+    let mut flood = |pending: &mut Vec<_>| {
+        while pending.len() < 4 * ports.len() {
+            sequence += 1;
+            let mut goal = circle_goal(&flooded, sequence as usize);
+            goal.sequence = sequence;
+            goal.timestamp_ns = sequence * 1_000_000;
+            let port = &ports[pending.len() % ports.len()];
+            match port.send_copy(goal) {
+                Ok(p) => pending.push(p),
+                // That port has its four in flight: the others take the next ones.
+                Err(_) => break,
+            }
+        }
+    };
+    let mut pending = Vec::new();
+    let mut flooded_answers = 0;
+    let mut worst = Duration::ZERO;
+    let start = Instant::now();
+    for k in 0..300 {
+        flood(&mut pending);
+        pending.retain(|p| match p.receive().unwrap() {
+            Some(_) => {
+                flooded_answers += 1;
+                false
+            }
+            None => true,
+        });
+        steady.send(&circle_goal(&steady, k)).unwrap();
+        let sent = Instant::now();
+        loop {
+            if let Some(answer) = steady.poll().unwrap() {
+                assert_valid(&steady, &answer);
+                worst = worst.max(sent.elapsed());
+                break;
+            }
+            flood(&mut pending);
+            pending.retain(|p| match p.receive().unwrap() {
+                Some(_) => {
+                    flooded_answers += 1;
+                    false
+                }
+                None => true,
+            });
+            assert!(sent.elapsed() < TIMEOUT, "update {k} starved");
+        }
+    }
+    let elapsed = start.elapsed();
+    eprintln!(
+        "300 steady answers in {elapsed:?} (worst {worst:?}) beside {flooded_answers} flooded ones"
+    );
+    // The flooder got its share too, but no more than about two per pass against the steady
+    // one's one: answering all 24 of its requests in a pass would give it ~24 per steady answer.
+    assert!(flooded_answers >= 300, "{flooded_answers} flooded answers");
+    assert!(
+        flooded_answers <= 300 * 6,
+        "{flooded_answers} flooded answers beside 300 steady ones: the flooder is not bounded per pass"
+    );
 }

@@ -6,10 +6,11 @@
 //! (`ChunkMutSharedState::new`, behind `send_copy`). The Sawyer (n = 7, 56 bytes) keeps the
 //! three sizes apart. Anything else fails the test.
 //!
-//! The worker runs in-process (the same `daemon::session::run` the daemon uses) on a thread whose
-//! allocations a counting global allocator records while the test switches counting on, after a
-//! warm-up; a client port streams to it over iceoryx2, busy-polling (spin mode) and signalling
-//! each update on the session's event (block mode: the worker waits on the event every tick).
+//! The worker runs in-process (the same `daemon::pool::serve` the daemon's pool threads run) on
+//! a thread whose allocations a counting global allocator records while the test switches
+//! counting on, after a warm-up; a client port streams to it over iceoryx2, busy-polling (spin
+//! mode) and signalling each update on the worker's wake-up event (block mode: the worker waits
+//! on the event every tick). The worker notifies the session's answer event after each answer.
 
 mod common;
 
@@ -21,6 +22,7 @@ use std::time::Duration;
 use common::alloc::Recording;
 use rangedik_client::protocol::{ChainGoal, WaitStrategy};
 use rangedik_core::robot::Robot;
+use rangedik_daemon::pool::{self, Assignment, WorkerSpec};
 use rangedik_daemon::session::{self, SessionSpec};
 
 static ON: AtomicBool = AtomicBool::new(false);
@@ -89,21 +91,43 @@ fn session_ticks_allocate_nothing_of_ours(wait: WaitStrategy) {
         id: 1,
         service: service.clone(),
         telemetry_service: format!("{service}/telemetry"),
+        answer_service: format!("{service}/answer"),
         q0: robot.q0.clone(),
         robot,
         budget_us: 100_000.0,
-        wait,
-        spin_us: 0.0,
         echo: false,
     };
+    let worker_spec = WorkerSpec {
+        index: 0,
+        wake_service: format!("{prefix}/worker/0/wake"),
+        wait,
+        spin_us: 0.0,
+        max_sessions: 4,
+    };
+    let wake_service = worker_spec.wake_service.clone();
     let shutdown = Arc::new(AtomicBool::new(false));
     let (commands_tx, commands_rx) = mpsc::channel();
-    let (ready_tx, ready_rx) = mpsc::sync_channel(1);
+    let (assign, assignments) = mpsc::channel();
+    let (worker_ready, worker_started) = mpsc::sync_channel(1);
     let stop = shutdown.clone();
     let worker = std::thread::spawn(move || {
         WORKER.with(|w| w.set(true));
-        session::run(spec, stop, commands_rx, ready_tx);
+        let load = AtomicUsize::new(1);
+        pool::serve(&worker_spec, &stop, &assignments, &load, worker_ready);
     });
+    worker_started
+        .recv_timeout(Duration::from_secs(10))
+        .unwrap()
+        .unwrap();
+    let (ready_tx, ready_rx) = mpsc::sync_channel(1);
+    assign
+        .send(Assignment {
+            spec,
+            commands: commands_rx,
+            ready: ready_tx,
+            finished: Arc::new(AtomicBool::new(false)),
+        })
+        .unwrap();
     ready_rx
         .recv_timeout(Duration::from_secs(10))
         .unwrap()
@@ -124,9 +148,10 @@ fn session_ticks_allocate_nothing_of_ours(wait: WaitStrategy) {
         .client_builder()
         .create()
         .unwrap();
-    // As the SDK does in hybrid and block mode: signal each update on the session's event.
+    // As the SDK does in hybrid and block mode: signal each update on the worker's event.
+    let wake_name: iceoryx2::prelude::ServiceName = wake_service.as_str().try_into().unwrap();
     let wake = (wait != WaitStrategy::Spin).then(|| {
-        node.service_builder(&name)
+        node.service_builder(&wake_name)
             .event()
             .open()
             .unwrap()

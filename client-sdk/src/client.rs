@@ -1,11 +1,18 @@
 //! The session API over iceoryx2: [`Client::connect`], [`Client::open_session`],
 //! [`Session::solve`] (blocking, with a timeout), [`Session::send`] / [`Session::poll`] for
 //! streaming, [`Session::configure`], [`Session::reset`], [`Session::close`].
+//!
+//! Waiting for an answer ([`Session::wait`], [`Session::solve`]) follows the session's
+//! [`WaitStrategy`] ([`Client::set_wait`], [`Session::set_wait`]): `Spin` busy-polls, `Block`
+//! sleeps on the session's answer event (the daemon's worker notifies it after each answer), and
+//! `Hybrid` (the default) busy-polls for [`DEFAULT_SPIN`] and then sleeps, so a client waiting
+//! for its answer does not take a core.
 
 use std::time::{Duration, Instant};
 
 use iceoryx2::pending_response::PendingResponse;
 use iceoryx2::port::client::Client as IpcClient;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::*;
 use thiserror::Error;
@@ -90,6 +97,13 @@ pub fn load_ipc_config() -> &'static iceoryx2::config::Config {
     Config::global_config()
 }
 
+/// How long a hybrid wait busy-polls before it sleeps on the answer event.
+pub const DEFAULT_SPIN: Duration = Duration::from_micros(50);
+
+/// The longest one sleep of a blocking wait: between two sleeps the wait checks that the daemon
+/// is still there, so a client learns it is gone within this.
+pub const BLOCK_SLICE: Duration = Duration::from_millis(10);
+
 /// A notifier on the event service `name`, if it exists.
 fn open_notifier(node: &Node<ipc::Service>, name: &ServiceName) -> Option<Notifier<ipc::Service>> {
     let events = node.service_builder(name).event().open().ok()?;
@@ -114,6 +128,8 @@ pub struct Client {
     control_name: ServiceName,
     prefix: String,
     timeout: Duration,
+    wait: WaitStrategy,
+    spin: Duration,
 }
 
 impl Client {
@@ -148,7 +164,15 @@ impl Client {
             control_name: service_name,
             prefix: prefix.to_owned(),
             timeout: Duration::from_secs(5),
+            wait: WaitStrategy::Hybrid,
+            spin: DEFAULT_SPIN,
         })
+    }
+
+    /// How sessions opened from now on wait for their answers (default: hybrid, spinning for
+    /// [`DEFAULT_SPIN`]); `spin` is the busy-polling of a hybrid wait.
+    pub fn set_wait(&mut self, wait: WaitStrategy, spin: Duration) {
+        (self.wait, self.spin) = (wait, spin);
     }
 
     /// The service prefix.
@@ -218,7 +242,7 @@ impl Client {
             q0: q0.map(<[f64]>::to_vec),
         };
         let info = match self.control(&request)? {
-            ControlResponse::SessionOpened(info) => info,
+            ControlResponse::SessionOpened(info) => *info,
             other => return Err(Error::Protocol(format!("{other:?}"))),
         };
         let name: ServiceName = info
@@ -236,25 +260,51 @@ impl Client {
         let notifier = match info.wait {
             WaitStrategy::Spin => None,
             WaitStrategy::Hybrid | WaitStrategy::Block => {
-                let events = self
-                    .node
-                    .service_builder(&name)
-                    .event()
-                    .open()
-                    .map_err(ipc)?;
-                Some(events.notifier_builder().create().map_err(ipc)?)
+                let wake: ServiceName = info
+                    .wake_service
+                    .as_str()
+                    .try_into()
+                    .map_err(|e| Error::Ipc(format!("{e:?}")))?;
+                let events = self.node.service_builder(&wake).event().open();
+                Some(
+                    events
+                        .map_err(ipc)?
+                        .notifier_builder()
+                        .create()
+                        .map_err(ipc)?,
+                )
             }
         };
-        Ok(Session {
+        let mut session = Session {
             client: self,
             info,
             port,
             notifier,
+            answered: None,
+            wait: WaitStrategy::Spin,
+            spin: self.spin,
             pending: None,
             sequence: 0,
             epoch: Instant::now(),
             closed: false,
-        })
+        };
+        session.set_wait(self.wait)?;
+        Ok(session)
+    }
+
+    /// A listener on a session's answer event.
+    fn answer_listener(&self, info: &SessionInfo) -> Result<Listener<ipc::Service>, Error> {
+        let name: ServiceName = info
+            .answer_service
+            .as_str()
+            .try_into()
+            .map_err(|e| Error::Ipc(format!("{e:?}")))?;
+        let events = self.node.service_builder(&name).event().open();
+        events
+            .map_err(ipc)?
+            .listener_builder()
+            .create()
+            .map_err(ipc)
     }
 }
 
@@ -263,7 +313,12 @@ pub struct Session<'c> {
     client: &'c Client,
     info: SessionInfo,
     port: SessionPort,
+    /// Wakes the daemon's worker after each send (when it blocks between requests).
     notifier: Option<Notifier<ipc::Service>>,
+    /// The answer event, while the session waits by sleeping (hybrid, block).
+    answered: Option<Listener<ipc::Service>>,
+    wait: WaitStrategy,
+    spin: Duration,
     pending: Option<(u64, Pending)>,
     sequence: u64,
     epoch: Instant,
@@ -274,6 +329,25 @@ impl Session<'_> {
     /// What the daemon said about the session (id, robot, limits, budget, wait strategy).
     pub fn info(&self) -> &SessionInfo {
         &self.info
+    }
+
+    /// How [`Self::wait`] waits: busy-polling, sleeping on the answer event, or busy-polling
+    /// for the spin time ([`Client::set_wait`]) and then sleeping.
+    pub fn set_wait(&mut self, wait: WaitStrategy) -> Result<(), Error> {
+        self.answered = match wait {
+            WaitStrategy::Spin => None,
+            WaitStrategy::Hybrid | WaitStrategy::Block => match self.answered.take() {
+                Some(listener) => Some(listener),
+                None => Some(self.client.answer_listener(&self.info)?),
+            },
+        };
+        self.wait = wait;
+        Ok(())
+    }
+
+    /// The wait strategy.
+    pub fn wait_strategy(&self) -> WaitStrategy {
+        self.wait
     }
 
     /// A goal update for this session with no goals set yet; fill `chains`, joint ranges,
@@ -348,15 +422,66 @@ impl Session<'_> {
         self.wait(timeout)
     }
 
-    /// Waits for the answer in flight, at most `timeout`: busy-polling for 200 µs, then yielding
-    /// between polls. On timeout the request is dropped.
+    /// Waits for the answer in flight, at most `timeout`, by the session's [`WaitStrategy`]:
+    /// busy-polling (spin: for 200 µs, then yielding between polls), sleeping on the answer
+    /// event in slices of [`BLOCK_SLICE`] (block), or busy-polling for the spin time and then
+    /// sleeping (hybrid). On timeout the request is dropped; a daemon that went away is
+    /// [`Error::NotServing`] within one slice.
     pub fn wait(&mut self, timeout: Duration) -> Result<Answer, Error> {
+        let start = Instant::now();
+        let spin = match (self.wait, &self.answered) {
+            (WaitStrategy::Hybrid, Some(_)) => self.spin.min(timeout),
+            (WaitStrategy::Block, Some(_)) => Duration::ZERO,
+            _ => timeout,
+        };
+        // A hybrid wait yields between its polls from the start: on cores shared with the
+        // daemon's worker, a spinning client woken on the worker's core would hold the worker
+        // off until the end of its time slice.
+        let yield_after = match self.wait {
+            WaitStrategy::Spin => Duration::from_micros(200),
+            _ => Duration::ZERO,
+        };
+        if let Some(answer) = self.spin_wait(start, spin, timeout, yield_after)? {
+            return Ok(answer);
+        }
+        loop {
+            // Consume the wake-ups of earlier answers first, then look: an answer that comes
+            // after the look wakes the sleep below.
+            if let Some(listener) = &self.answered {
+                listener.try_wait(|_| {}).map_err(ipc)?;
+            }
+            if let Some(answer) = self.poll()? {
+                return Ok(answer);
+            }
+            let left = timeout.saturating_sub(start.elapsed());
+            if left.is_zero() {
+                self.pending = None;
+                return Err(Error::Timeout(timeout));
+            }
+            match &self.answered {
+                Some(listener) => match listener.timed_wait(|_| {}, left.min(BLOCK_SLICE)) {
+                    Ok(_) | Err(ListenerWaitError::InterruptSignal) => {}
+                    Err(e) => return Err(ipc(e)),
+                },
+                None => std::thread::yield_now(),
+            }
+        }
+    }
+
+    /// Busy-polls for the answer until `spin` has passed (yielding between polls after
+    /// `yield_after`); `None` if it has not come. Past `timeout` the request is dropped.
+    fn spin_wait(
+        &mut self,
+        start: Instant,
+        spin: Duration,
+        timeout: Duration,
+        yield_after: Duration,
+    ) -> Result<Option<Answer>, Error> {
         // The connection check and the clock are read every `POLLS_PER_CHECK` polls (and every
         // poll once yielding), so a busy wait notices the answer within one cheap `receive`.
         const POLLS_PER_CHECK: u32 = 32;
-        let start = Instant::now();
         let mut polls = 0u32;
-        let mut yielding = false;
+        let mut yielding = yield_after.is_zero();
         loop {
             let check = yielding || polls.is_multiple_of(POLLS_PER_CHECK);
             let answer = if check {
@@ -364,8 +489,8 @@ impl Session<'_> {
             } else {
                 self.take_answer()?
             };
-            if let Some(a) = answer {
-                return Ok(a);
+            if answer.is_some() {
+                return Ok(answer);
             }
             if check {
                 let waited = start.elapsed();
@@ -373,7 +498,10 @@ impl Session<'_> {
                     self.pending = None;
                     return Err(Error::Timeout(timeout));
                 }
-                yielding = waited > Duration::from_micros(200);
+                if waited >= spin {
+                    return Ok(None);
+                }
+                yielding = waited >= yield_after;
             }
             if yielding {
                 std::thread::yield_now();

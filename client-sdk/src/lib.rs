@@ -18,4 +18,6 @@
 mod client;
 pub mod protocol;
 
-pub use client::{load_ipc_config, Client, Error, Session, TelemetryReader};
+pub use client::{
+    load_ipc_config, Client, Error, Session, TelemetryReader, BLOCK_SLICE, DEFAULT_SPIN,
+};

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// The protocol version; every hot-path message carries it.
-pub const PROTOCOL_VERSION: u32 = 3;
+pub const PROTOCOL_VERSION: u32 = 4;
 /// Joint slots in a message.
 pub const MAX_DOF: usize = 16;
 /// End-effector slots in a message.
@@ -467,7 +467,7 @@ pub enum WaitStrategy {
 pub struct SessionInfo {
     /// Session id.
     pub session: u64,
-    /// The request-response (and event) service name of the session.
+    /// The request-response service name of the session.
     pub service: String,
     /// The telemetry publish-subscribe service name.
     pub telemetry_service: String,
@@ -477,6 +477,13 @@ pub struct SessionInfo {
     pub budget_us: f64,
     /// How the daemon waits; `Hybrid`/`Block` need a notify after each send.
     pub wait: WaitStrategy,
+    /// The event service of the daemon worker serving this session: notify it after each send
+    /// when `wait` is `Hybrid` or `Block` (one worker serves many sessions and waits on this one
+    /// event for all of them).
+    pub wake_service: String,
+    /// The event service the worker notifies after each answer of this session, for a client
+    /// that blocks while it waits (the SDK's hybrid and block waiting).
+    pub answer_service: String,
 }
 
 /// A control response.
@@ -485,7 +492,7 @@ pub enum ControlResponse {
     /// The robots offered.
     Robots(Vec<RobotInfo>),
     /// A session was opened.
-    SessionOpened(SessionInfo),
+    SessionOpened(Box<SessionInfo>),
     /// The request was carried out.
     Done,
     /// The request was refused; nothing changed.
@@ -613,11 +620,11 @@ mod tests {
             [0.0, 0.0, 0.0, 0.1, 0.1, f64::INFINITY],
         );
         let bytes = bytes_of(&update);
-        // Header: version 3, flags 0, session 7, sequence 42, timestamp 1e6 ns, dof 6, mask 0.
+        // Header: version 4, flags 0, session 7, sequence 42, timestamp 1e6 ns, dof 6, mask 0.
         assert_eq!(
             &bytes[..40],
             &[
-                3, 0, 0, 0, 0, 0, 0, 0, 7, 0, 0, 0, 0, 0, 0, 0, 42, 0, 0, 0, 0, 0, 0, 0, 0x40,
+                4, 0, 0, 0, 0, 0, 0, 0, 7, 0, 0, 0, 0, 0, 0, 0, 42, 0, 0, 0, 0, 0, 0, 0, 0x40,
                 0x42, 0x0f, 0, 0, 0, 0, 0, 6, 0, 0, 0, 0, 0, 0, 0
             ]
         );
@@ -627,7 +634,7 @@ mod tests {
         // The whole message, pinned by hash: a change here is a protocol version bump.
         assert_eq!(
             fnv1a(&bytes),
-            0x62d6_aaac_49bd_17e8,
+            0xdce2_c4a9_efd2_143f,
             "GoalUpdate layout changed: bump PROTOCOL_VERSION"
         );
 
@@ -653,13 +660,13 @@ mod tests {
         };
         answer.q[..6].copy_from_slice(&[0.0, -1.5, 1.5, -1.5, -1.5, 0.0]);
         let bytes = bytes_of(&answer);
-        assert_eq!(&bytes[..8], &[3, 0, 0, 0, 2, 0, 0, 0]);
+        assert_eq!(&bytes[..8], &[4, 0, 0, 0, 2, 0, 0, 0]);
         assert_eq!(&bytes[152..160], &[6, 0, 0, 0, 3, 0, 0, 0]);
         assert_eq!(&bytes[384..392], &0.125f64.to_le_bytes());
         assert_eq!(&bytes[392..400], &[0x21, 0, 0, 0, 1, 0, 0, 0]);
         assert_eq!(
             fnv1a(&bytes),
-            0x86fb_460b_0ffe_c491,
+            0x1305_d699_e169_6e32,
             "Answer layout changed: bump PROTOCOL_VERSION"
         );
     }

@@ -25,7 +25,9 @@ pub struct ServerConfig {
     pub spin_us: f64,
     /// The most sessions at once.
     pub max_sessions: usize,
-    /// CPUs to pin session workers to, round-robin (empty: no pinning).
+    /// Worker threads, each serving many sessions (default: one per entry of `cpus`, or 1).
+    pub workers: usize,
+    /// CPUs to pin the workers to, round-robin (empty: no pinning).
     pub cpus: Vec<usize>,
     /// `tracing` env-filter directive (overridden by `RUST_LOG`).
     pub log_level: String,
@@ -50,6 +52,8 @@ struct ServerFile {
     #[serde(default = "default_max_sessions")]
     max_sessions: usize,
     #[serde(default)]
+    workers: Option<usize>,
+    #[serde(default)]
     cpus: Vec<usize>,
     #[serde(default = "default_log_level")]
     log_level: String,
@@ -63,6 +67,9 @@ struct RobotEntry {
     /// A robot TOML, relative to this file, or `builtin:NAME` for a shipped robot.
     config: String,
 }
+
+/// The most worker threads.
+pub const MAX_WORKERS: usize = 64;
 
 /// The latency budgets a session may have (µs): from 50 µs to 1 s.
 pub const BUDGET_US: std::ops::RangeInclusive<f64> = 50.0..=1e6;
@@ -89,7 +96,7 @@ fn default_spin() -> f64 {
     100.0
 }
 fn default_max_sessions() -> usize {
-    16
+    64
 }
 fn default_log_level() -> String {
     "info".into()
@@ -164,6 +171,14 @@ impl ServerConfig {
                 "must be in 1..=256",
             ));
         }
+        let workers = raw.workers.unwrap_or(raw.cpus.len().max(1));
+        if !(1..=MAX_WORKERS).contains(&workers) {
+            return Err(invalid(
+                "workers",
+                workers.to_string(),
+                &format!("must be in 1..={MAX_WORKERS}"),
+            ));
+        }
         let online = crate::cpu::online_cpus();
         for &cpu in &raw.cpus {
             match &online {
@@ -194,6 +209,7 @@ impl ServerConfig {
             wait: raw.wait,
             spin_us: raw.spin_us,
             max_sessions: raw.max_sessions,
+            workers,
             cpus: raw.cpus,
             log_level: raw.log_level,
             echo: raw.echo,
@@ -265,6 +281,8 @@ mod tests {
             ("wait = \"sometimes\"", "unknown variant `sometimes`"),
             ("service_prefix = \"has space\"", "`service_prefix`"),
             ("max_sessions = 0", "`max_sessions` = 0"),
+            ("workers = 0", "`workers` = 0"),
+            ("workers = 65", "`workers` = 65"),
             ("cpus = [5000]", "`cpus` = 5000"),
             ("log_level = \"info,[\"", "`log_level` = \"info,[\""),
             ("colour = 1", "unknown field `colour`"),

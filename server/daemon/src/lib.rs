@@ -4,12 +4,15 @@
 //!   [`ControlResponse`]), served by the main thread: list robots, open/configure/reset/close
 //!   sessions. Requests are validated here; a bad one changes nothing.
 //! - `{prefix}/session/{id}`: each session's zero-copy request-response (`GoalUpdate` →
-//!   `Answer`) and event service, served by the session's own worker thread
-//!   ([`session`]); `{prefix}/session/{id}/telemetry` publishes its telemetry.
+//!   `Answer`), served by one thread of the worker pool ([`pool`]), which owns the session's
+//!   state ([`session`]); `{prefix}/session/{id}/answer` is the event it notifies after each
+//!   answer, `{prefix}/session/{id}/telemetry` publishes its telemetry, and
+//!   `{prefix}/worker/{k}/wake` is the event clients notify to wake worker `k`.
 
 pub mod config;
 pub mod cpu;
 pub mod histogram;
+pub mod pool;
 pub mod session;
 pub mod wire;
 
@@ -17,7 +20,6 @@ use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::{self, Sender};
 use std::sync::Arc;
-use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use iceoryx2::port::listener::ListenerWaitError;
@@ -30,6 +32,7 @@ use rangedik_client::protocol::{
 use tracing::{info, warn};
 
 use self::config::ServerConfig;
+use self::pool::{Assignment, Pool, PoolSpec};
 use self::session::{Command, SessionSpec};
 use rangedik_core::model::ConfigurationError;
 use rangedik_core::robot::Robot;
@@ -49,6 +52,9 @@ pub enum DaemonError {
     /// Another daemon serves this prefix.
     #[error("another rangedik daemon is already serving the prefix {0:?}")]
     AlreadyServing(String),
+    /// The worker pool could not start.
+    #[error("worker pool: {0}")]
+    Pool(#[from] session::SessionError),
 }
 
 /// The control service's server port.
@@ -171,7 +177,10 @@ pub const CONTROL_WAKE_PERIOD: Duration = Duration::from_millis(100);
 struct SessionHandle {
     robot: usize,
     commands: Sender<Command>,
-    thread: JoinHandle<()>,
+    /// The pool worker serving it.
+    worker: usize,
+    /// Set by the worker once the session has ended.
+    finished: Arc<AtomicBool>,
     tasks: TaskSettings,
     solver: SolverSettings,
     budget_us: f64,
@@ -183,6 +192,8 @@ pub struct Daemon {
     shutdown: Arc<AtomicBool>,
     sessions: HashMap<u64, SessionHandle>,
     next_session: u64,
+    /// Started by [`Daemon::run`].
+    pool: Option<Pool>,
 }
 
 fn robot_info(robot: &Robot) -> RobotInfo {
@@ -219,13 +230,26 @@ impl Daemon {
             // Session ids differ across restarts, so a client of a previous run is told its
             // session is unknown rather than talking to someone else's.
             next_session: (std::process::id() as u64) << 20,
+            pool: None,
         }
     }
 
     /// Serves until shutdown; then closes every session and removes the services.
     pub fn run(mut self) -> Result<(), DaemonError> {
         let control = ControlPorts::claim(&self.config.service_prefix)?;
-        info!(prefix = %self.config.service_prefix, robots = self.config.robots.len(), "rangedik daemon serving");
+        let pool = Pool::start(
+            &PoolSpec {
+                prefix: self.config.service_prefix.clone(),
+                workers: self.config.workers,
+                wait: self.config.wait,
+                spin_us: self.config.spin_us,
+                cpus: self.config.cpus.clone(),
+                max_sessions: self.config.max_sessions,
+            },
+            &self.shutdown,
+        )?;
+        self.pool = Some(pool);
+        info!(prefix = %self.config.service_prefix, robots = self.config.robots.len(), workers = self.config.workers, "rangedik daemon serving");
         let mut last_cleanup = Instant::now();
         while !self.shutdown.load(Ordering::Relaxed) {
             let served = self.serve_pending(&control.server);
@@ -241,7 +265,11 @@ impl Daemon {
         info!("shutting down");
         for (_, s) in self.sessions.drain() {
             let _ = s.commands.send(Command::Close);
-            let _ = s.thread.join();
+        }
+        // The workers see the flag, close their sessions and stop.
+        self.shutdown.store(true, Ordering::Relaxed);
+        if let Some(pool) = self.pool.take() {
+            pool.join();
         }
         Ok(())
     }
@@ -273,7 +301,8 @@ impl Daemon {
     }
 
     fn reap_finished(&mut self) {
-        self.sessions.retain(|_, s| !s.thread.is_finished());
+        self.sessions
+            .retain(|_, s| !s.finished.load(Ordering::Acquire));
     }
 
     /// Decodes and handles one control request.
@@ -310,7 +339,8 @@ impl Daemon {
                 if let Err(e) = robot.model.check_configuration(&q0) {
                     return bad_q0(robot, e);
                 }
-                match apply(session, s, |applied| Command::Reset { q0, applied }) {
+                let pool = self.pool.as_ref();
+                match apply(session, s, pool, |applied| Command::Reset { q0, applied }) {
                     Ok(()) => ControlResponse::Done,
                     Err((kind, message)) => error(kind, message),
                 }
@@ -318,7 +348,14 @@ impl Daemon {
             ControlRequest::Close { session } => match self.sessions.remove(&session) {
                 Some(s) => {
                     let _ = s.commands.send(Command::Close);
-                    let _ = s.thread.join();
+                    if let Some(pool) = &self.pool {
+                        pool.wake(s.worker);
+                    }
+                    // Done once the session's services are gone.
+                    let start = Instant::now();
+                    while !s.finished.load(Ordering::Acquire) && start.elapsed() < APPLY_TIMEOUT {
+                        std::thread::sleep(Duration::from_micros(200));
+                    }
                     ControlResponse::Done
                 }
                 None => error(
@@ -360,73 +397,69 @@ impl Daemon {
         if let Err(e) = r.model.check_configuration(&q0) {
             return bad_q0(&r, e);
         }
+        let Some(pool) = &self.pool else {
+            return error(ControlErrorKind::Internal, "the worker pool is not running");
+        };
         let id = self.next_session;
         self.next_session += 1;
         let service = format!("{}/session/{id}", self.config.service_prefix);
         let telemetry_service = format!("{service}/telemetry");
+        let answer_service = format!("{service}/answer");
         let spec = SessionSpec {
             id,
             service: service.clone(),
             telemetry_service: telemetry_service.clone(),
+            answer_service: answer_service.clone(),
             robot: r.clone(),
             q0,
             budget_us: self.config.budget_us,
-            wait: self.config.wait,
-            spin_us: self.config.spin_us,
             echo: self.config.echo,
         };
         let (commands, receiver) = mpsc::channel();
-        let (ready_tx, ready_rx) = mpsc::sync_channel(1);
-        let shutdown = self.shutdown.clone();
-        let cpu = (!self.config.cpus.is_empty())
-            .then(|| self.config.cpus[(id as usize) % self.config.cpus.len()]);
-        let thread = std::thread::Builder::new()
-            .name(format!("session-{id}"))
-            .spawn(move || {
-                if let Some(cpu) = cpu {
-                    if let Err(e) = cpu::pin_current_thread(&[cpu]) {
-                        warn!(cpu, error = %e, "could not pin the session worker");
-                    }
-                }
-                session::run(spec, shutdown, receiver, ready_tx)
-            });
-        let thread = match thread {
-            Ok(t) => t,
-            Err(e) => {
-                return error(
-                    ControlErrorKind::Internal,
-                    format!("cannot start a worker: {e}"),
-                )
-            }
+        let (ready, started) = mpsc::sync_channel(1);
+        let finished = Arc::new(AtomicBool::new(false));
+        let worker = pool.least_loaded();
+        let assignment = Assignment {
+            spec,
+            commands: receiver,
+            ready,
+            finished: finished.clone(),
         };
-        match ready_rx.recv_timeout(Duration::from_secs(5)) {
+        if let Err(e) = pool.assign(worker, assignment) {
+            return error(ControlErrorKind::Internal, e.to_string());
+        }
+        match started.recv_timeout(Duration::from_secs(5)) {
             Ok(Ok(())) => {}
             Ok(Err(e)) => return error(ControlErrorKind::Internal, e.to_string()),
             Err(_) => {
                 // It may still come up: tell it to stop first thing.
                 let _ = commands.send(Command::Close);
-                return error(ControlErrorKind::Internal, "session worker did not start");
+                return error(ControlErrorKind::Internal, "the session did not start");
             }
         }
+        let wake_service = pool.wake_service(worker).to_owned();
         self.sessions.insert(
             id,
             SessionHandle {
                 robot: index,
                 commands,
-                thread,
+                worker,
+                finished,
                 tasks: r.tasks,
                 solver: r.solver,
                 budget_us: self.config.budget_us,
             },
         );
-        ControlResponse::SessionOpened(SessionInfo {
+        ControlResponse::SessionOpened(Box::new(SessionInfo {
             session: id,
             service,
             telemetry_service,
             robot: robot_info(&r),
             budget_us: self.config.budget_us,
             wait: self.config.wait,
-        })
+            wake_service,
+            answer_service,
+        }))
     }
 
     fn configure(&mut self, session: u64, changes: &[Change]) -> ControlResponse {
@@ -473,7 +506,7 @@ impl Daemon {
             budget_us,
             applied,
         };
-        let applied = apply(session, s, command);
+        let applied = apply(session, s, self.pool.as_ref(), command);
         if !matches!(&applied, Err((ControlErrorKind::UnknownSession, _))) {
             // Handed over: the worker applies it, now or (after a timeout) when it resumes.
             s.tasks = tasks;
@@ -493,7 +526,10 @@ fn live_session(
     sessions: &mut HashMap<u64, SessionHandle>,
     id: u64,
 ) -> Result<&mut SessionHandle, Refusal> {
-    if sessions.get(&id).is_some_and(|s| s.thread.is_finished()) {
+    if sessions
+        .get(&id)
+        .is_some_and(|s| s.finished.load(Ordering::Acquire))
+    {
         sessions.remove(&id);
         return Err((
             ControlErrorKind::UnknownSession,
@@ -508,8 +544,7 @@ fn live_session(
 /// A refused control request: its kind and message.
 type Refusal = (ControlErrorKind, String);
 
-/// How long the control thread waits for a worker to apply a change (a blocked worker wakes
-/// within 10 ms).
+/// How long the control thread waits for a worker to apply a change (it wakes the worker).
 const APPLY_TIMEOUT: Duration = Duration::from_secs(2);
 
 /// Hands a validated change to the session's worker and waits until it is applied, so `Done`
@@ -517,6 +552,7 @@ const APPLY_TIMEOUT: Duration = Duration::from_secs(2);
 fn apply(
     id: u64,
     s: &SessionHandle,
+    pool: Option<&Pool>,
     command: impl FnOnce(mpsc::SyncSender<()>) -> Command,
 ) -> Result<(), Refusal> {
     let (applied, done) = mpsc::sync_channel(1);
@@ -527,6 +563,9 @@ fn apply(
         )
     };
     s.commands.send(command(applied)).map_err(|_| closed())?;
+    if let Some(pool) = pool {
+        pool.wake(s.worker);
+    }
     match done.recv_timeout(APPLY_TIMEOUT) {
         Ok(()) => Ok(()),
         Err(mpsc::RecvTimeoutError::Disconnected) => Err(closed()),

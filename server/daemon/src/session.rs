@@ -1,25 +1,21 @@
-//! One session: its worker thread, solver state, history and iceoryx2 services.
+//! One session without IPC: its solver state, history, time steps and answer statistics.
 //!
-//! [`SessionWorker`] is the session without IPC — it applies commands, answers goal updates and
-//! builds telemetry, and is tested as it is; [`run`] drives it from the session's iceoryx2 ports
-//! on the worker thread. The hot path — receive a goal update, solve, answer — takes no lock and
-//! allocates nothing of ours: commands from the control thread arrive on a channel read with
-//! `try_recv` between two ticks, already validated.
+//! [`SessionWorker`] applies commands, answers goal updates and builds telemetry, and is tested
+//! as it is; a pool worker ([`crate::pool`]) drives many of them from their iceoryx2 ports. The
+//! hot path — receive a goal update, solve, answer — takes no lock and allocates nothing of
+//! ours: commands from the control thread arrive on a channel read with `try_recv` between two
+//! ticks, already validated.
 
 use std::fmt::Display;
-use std::sync::atomic::{AtomicBool, Ordering};
-use std::sync::mpsc::{Receiver, SyncSender};
-use std::sync::Arc;
+use std::sync::mpsc::SyncSender;
 use std::time::{Duration, Instant};
 
-use iceoryx2::prelude::*;
 use rangedik_client::protocol::{self as wire, ErrorCode, WaitStrategy, PROTOCOL_VERSION};
 use rangedik_core::goals::GoalError;
 use rangedik_core::robot::Robot;
 use rangedik_core::settings::{SettingsError, SolverSettings, TaskSettings};
 use rangedik_core::solver::{MotionGenerator, Status};
 use thiserror::Error;
-use tracing::{debug, info, warn};
 
 use crate::histogram::Histogram;
 use crate::wire::{answer_to_wire, goals_from_wire, rejection, Rejection};
@@ -55,20 +51,18 @@ pub enum Command {
 pub struct SessionSpec {
     /// Session id.
     pub id: u64,
-    /// Request-response and event service name.
+    /// Request-response service name.
     pub service: String,
     /// Telemetry service name.
     pub telemetry_service: String,
+    /// The event service notified after each answer.
+    pub answer_service: String,
     /// The robot.
     pub robot: Robot,
     /// Start configuration (checked).
     pub q0: Vec<f64>,
     /// Latency budget (µs).
     pub budget_us: f64,
-    /// Wait strategy.
-    pub wait: WaitStrategy,
-    /// Hybrid spin window (µs).
-    pub spin_us: f64,
     /// Answer without solving (IPC measurements).
     pub echo: bool,
 }
@@ -92,7 +86,7 @@ pub enum SessionError {
     Settings(#[from] SettingsError),
 }
 
-fn ipc(what: &'static str, e: impl Display) -> SessionError {
+pub(crate) fn ipc(what: &'static str, e: impl Display) -> SessionError {
     SessionError::Ipc {
         what,
         message: e.to_string(),
@@ -285,11 +279,15 @@ impl SessionWorker {
     }
 }
 
-/// Hybrid waiting follows the client's rhythm: it spins through the expected gap to the next
-/// update (twice the smoothed inter-arrival time, at most 10 ms, at least the configured spin
-/// window) and only then blocks, so a steady stream is served at busy-poll latency and an idle
-/// session costs no CPU.
-struct Pacing {
+/// Hybrid waiting follows the clients' rhythm: a worker polls through the expected gap to the
+/// next update of any of its sessions (twice the longest recent gap between two updates, at most
+/// 10 ms, at least the configured spin window) and only then blocks, so steady streams are
+/// served without an OS wake-up (on this project's VMs a wake-up from idle costs 20–200 µs) and
+/// idle sessions cost no CPU. The longest gap, not the mean: sessions ticking together arrive in
+/// bursts (four within 30 µs, then nothing for a millisecond), whose mean gap is a quarter of
+/// the real one. It decays by 1/64 per update, so a slower rhythm is followed within a few
+/// hundred updates. Between two polls a hybrid worker yields its core ([`crate::pool`]).
+pub(crate) struct Pacing {
     spin: Duration,
     period: Duration,
     last_arrival: Option<Instant>,
@@ -297,7 +295,7 @@ struct Pacing {
 }
 
 impl Pacing {
-    fn new(spin_us: f64) -> Self {
+    pub(crate) fn new(spin_us: f64) -> Self {
         Self {
             spin: Duration::from_secs_f64(spin_us * 1e-6),
             period: Duration::ZERO,
@@ -307,26 +305,22 @@ impl Pacing {
     }
 
     /// An update arrived at `now`.
-    fn arrived(&mut self, now: Instant) {
+    pub(crate) fn arrived(&mut self, now: Instant) {
         if let Some(last) = self.last_arrival {
             let gap = now - last;
-            self.period = if self.period.is_zero() {
-                gap
-            } else {
-                (self.period * 7 + gap) / 8
-            };
+            self.period = gap.max(self.period - self.period / 64);
         }
         self.last_arrival = Some(now);
     }
 
     /// An answer went out: the idle stretch starts.
-    fn answered(&mut self) {
+    pub(crate) fn answered(&mut self) {
         self.idle_since = Instant::now();
     }
 
     /// Whether to block now rather than poll again; `checkpoint` is a poll on which the clock
-    /// may be read (every [`POLLS_PER_CHECK`]).
-    fn block(&self, wait: WaitStrategy, checkpoint: bool) -> bool {
+    /// may be read (every [`crate::pool::POLLS_PER_CHECK`]).
+    pub(crate) fn block(&self, wait: WaitStrategy, checkpoint: bool) -> bool {
         match wait {
             WaitStrategy::Spin => false,
             WaitStrategy::Hybrid => {
@@ -343,7 +337,7 @@ impl Pacing {
 /// A session whose clients are all gone (closed without `close`, or killed: the daemon's
 /// dead-node cleanup removes their ports) is closed after [`ORPHAN_AFTER`]; one whose client
 /// never connected after four times that.
-struct Presence {
+pub(crate) struct Presence {
     had_client: bool,
     clientless_since: Option<Instant>,
     last_check: Instant,
@@ -353,7 +347,7 @@ struct Presence {
 pub const ORPHAN_AFTER: Duration = Duration::from_secs(3);
 
 impl Presence {
-    fn new() -> Self {
+    pub(crate) fn new() -> Self {
         Self {
             had_client: false,
             clientless_since: None,
@@ -362,7 +356,7 @@ impl Presence {
     }
 
     /// Whether the session is orphaned; `clients` is asked for every 250 ms.
-    fn orphaned(&mut self, clients: impl FnOnce() -> usize) -> bool {
+    pub(crate) fn orphaned(&mut self, clients: impl FnOnce() -> usize) -> bool {
         if self.last_check.elapsed() < Duration::from_millis(250) {
             return false;
         }
@@ -379,175 +373,6 @@ impl Presence {
             ORPHAN_AFTER * 4
         };
         since.elapsed() >= limit
-    }
-}
-
-/// Polls without a request between two housekeepings (shutdown flag, commands, client check,
-/// hybrid window): done after every answer and every block, else every this many polls, so a
-/// busy-polling worker spends its loop on `receive`.
-const POLLS_PER_CHECK: u32 = 64;
-
-/// Runs a session until it is closed or the daemon shuts down. Reports readiness (its services
-/// exist) or the reason it could not start on `ready` first.
-pub fn run(
-    spec: SessionSpec,
-    shutdown: Arc<AtomicBool>,
-    commands: Receiver<Command>,
-    ready: SyncSender<Result<(), SessionError>>,
-) {
-    let started = Ports::create(&spec).and_then(|p| Ok((p, SessionWorker::new(&spec)?)));
-    let (ports, mut worker) = match started {
-        Ok(s) => s,
-        Err(e) => {
-            let _ = ready.send(Err(e));
-            return;
-        }
-    };
-    let _ = ready.send(Ok(()));
-    info!(session = spec.id, robot = %spec.robot.name, service = %spec.service, "session open");
-
-    let mut pacing = Pacing::new(spec.spin_us);
-    let mut presence = Presence::new();
-    let mut last_telemetry = Instant::now();
-    let mut idle_polls = 0u32;
-    'serve: loop {
-        let checkpoint = idle_polls.is_multiple_of(POLLS_PER_CHECK);
-        if checkpoint {
-            if shutdown.load(Ordering::Relaxed) {
-                break 'serve;
-            }
-            while let Ok(command) = commands.try_recv() {
-                match worker.apply(command) {
-                    Ok(Flow::Continue) => debug!(session = spec.id, "command applied"),
-                    Ok(Flow::Close) => break 'serve,
-                    Err(e) => warn!(session = spec.id, error = %e, "command not applied"),
-                }
-            }
-            if presence.orphaned(|| ports.service.dynamic_config().number_of_clients()) {
-                info!(session = spec.id, "all clients gone: closing the session");
-                break 'serve;
-            }
-        }
-        let request = match ports.server.receive() {
-            Ok(r) => r,
-            Err(e) => {
-                warn!(session = spec.id, error = %e, "receive failed");
-                std::thread::sleep(Duration::from_millis(1));
-                idle_polls = 0; // keep seeing shutdown and commands
-                continue;
-            }
-        };
-        let Some(active) = request else {
-            if pacing.block(spec.wait, checkpoint) {
-                if let Err(e) = ports.listener.timed_wait(|_| {}, Duration::from_millis(10)) {
-                    if e != iceoryx2::port::listener::ListenerWaitError::InterruptSignal {
-                        warn!(session = spec.id, error = %e, "wait for an update failed");
-                        std::thread::sleep(Duration::from_millis(10));
-                    }
-                }
-                idle_polls = 0;
-            } else {
-                std::hint::spin_loop();
-                idle_polls = idle_polls.wrapping_add(1);
-            }
-            continue;
-        };
-        idle_polls = 0;
-        let received = Instant::now();
-        pacing.arrived(received);
-        let answer = worker.answer(active.payload(), received);
-        if let Err(e) = active.send_copy(answer) {
-            debug!(session = spec.id, error = %e, "answer not delivered");
-        }
-        worker.record(&answer);
-        pacing.answered();
-        if last_telemetry.elapsed() >= Duration::from_millis(100) {
-            last_telemetry = Instant::now();
-            if let Err(e) = ports.telemetry.send_copy(worker.telemetry()) {
-                debug!(session = spec.id, error = %e, "telemetry not published");
-            }
-        }
-    }
-    let (answers, deadline_misses) = worker.answers();
-    info!(
-        session = spec.id,
-        answers, deadline_misses, "session closed"
-    );
-}
-
-/// A session's iceoryx2 ports (not `Send`: created on the worker thread).
-struct Ports {
-    _node: Node<ipc::Service>,
-    service: iceoryx2::service::port_factory::request_response::PortFactory<
-        ipc::Service,
-        wire::GoalUpdate,
-        (),
-        wire::Answer,
-        (),
-    >,
-    server: iceoryx2::port::server::Server<ipc::Service, wire::GoalUpdate, (), wire::Answer, ()>,
-    listener: iceoryx2::port::listener::Listener<ipc::Service>,
-    telemetry: iceoryx2::port::publisher::Publisher<ipc::Service, wire::Telemetry, ()>,
-}
-
-impl Ports {
-    fn create(spec: &SessionSpec) -> Result<Self, SessionError> {
-        let node = NodeBuilder::new()
-            .config(rangedik_client::load_ipc_config())
-            .signal_handling_mode(SignalHandlingMode::Disabled)
-            .create::<ipc::Service>()
-            .map_err(|e| ipc("node", e))?;
-        let name: ServiceName = spec
-            .service
-            .as_str()
-            .try_into()
-            .map_err(|e| ipc("service name", format!("{e:?}")))?;
-        let service = node
-            .service_builder(&name)
-            .request_response::<wire::GoalUpdate, wire::Answer>()
-            .max_clients(8)
-            .max_servers(1)
-            .max_active_requests_per_client(4)
-            .max_nodes(16)
-            .open_or_create()
-            .map_err(|e| ipc("session service", e))?;
-        let server = service
-            .server_builder()
-            .create()
-            .map_err(|e| ipc("server", e))?;
-        let service_factory = service;
-        let events = node
-            .service_builder(&name)
-            .event()
-            .open_or_create()
-            .map_err(|e| ipc("event service", e))?;
-        let listener = events
-            .listener_builder()
-            .create()
-            .map_err(|e| ipc("listener", e))?;
-        let telemetry_name: ServiceName = spec
-            .telemetry_service
-            .as_str()
-            .try_into()
-            .map_err(|e| ipc("telemetry name", format!("{e:?}")))?;
-        let telemetry = node
-            .service_builder(&telemetry_name)
-            .publish_subscribe::<wire::Telemetry>()
-            .history_size(1)
-            .max_subscribers(8)
-            .open_or_create()
-            .map_err(|e| ipc("telemetry service", e))?;
-        let telemetry = telemetry
-            .publisher_builder()
-            .create()
-            .map_err(|e| ipc("publisher", e))?;
-        Ok(Self {
-            _node: node,
-            service: service_factory,
-            server,
-            listener,
-            telemetry,
-        })
     }
 }
 
@@ -570,9 +395,8 @@ mod tests {
             telemetry_service: String::new(),
             q0: robot.q0.clone(),
             robot,
+            answer_service: String::new(),
             budget_us: 1000.0,
-            wait: WaitStrategy::Block,
-            spin_us: 0.0,
             echo,
         }
     }
@@ -725,11 +549,19 @@ mod tests {
     }
 
     #[test]
-    fn hybrid_blocks_after_twice_the_clients_period() {
+    fn hybrid_blocks_after_twice_the_longest_gap() {
         let mut pacing = Pacing::new(0.0);
         let t0 = Instant::now() - Duration::from_millis(50);
         pacing.arrived(t0);
         pacing.arrived(t0 + Duration::from_millis(40));
+        // A burst does not shorten it.
+        pacing.arrived(t0 + Duration::from_millis(40) + Duration::from_micros(10));
+        pacing.arrived(t0 + Duration::from_millis(40) + Duration::from_micros(20));
+        assert!(
+            pacing.period > Duration::from_millis(38),
+            "{:?}",
+            pacing.period
+        );
         pacing.answered();
         // Period 40 ms: the window is capped at 10 ms, not yet passed.
         assert!(!pacing.block(WaitStrategy::Hybrid, true));

@@ -1,0 +1,527 @@
+//! The worker pool: a fixed set of threads (config `workers`), each serving many sessions.
+//!
+//! The control thread assigns each new session to the least-loaded worker ([`Pool::assign`]);
+//! from then on the session's solver state and iceoryx2 ports belong to that worker alone, so
+//! the tick path takes no lock. A worker loops over its sessions in passes: each pass answers at
+//! most [`REQUESTS_PER_PASS`] requests of each session, so a session that floods its service
+//! cannot starve the others on the same worker. Between passes it busy-polls (spin, and hybrid
+//! through the clients' expected gap) or blocks on its one wake-up event, which every client of
+//! every session on the worker notifies after each send, and the control thread after each new
+//! session or command. (One event per worker rather than a WaitSet over one event per session:
+//! the set of sessions changes at run time and a single listener needs no rebuilding, and
+//! iceoryx2 0.10's `WaitSet::wait_and_process_once_with_timeout` allocates on every wait.)
+//!
+//! After each answer the worker notifies the session's answer event, on which a client that
+//! blocks while waiting (the SDK's hybrid and block waiting) sleeps.
+
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::mpsc::{self, Receiver, Sender, SyncSender};
+use std::sync::Arc;
+use std::thread::JoinHandle;
+use std::time::{Duration, Instant};
+
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::prelude::*;
+use rangedik_client::protocol::{self as wire, WaitStrategy};
+use tracing::{debug, info, warn};
+
+use crate::cpu;
+use crate::session::{
+    ipc, Command, Flow, Pacing, Presence, SessionError, SessionSpec, SessionWorker,
+};
+
+/// The most requests of one session a worker answers before it turns to the next session.
+pub const REQUESTS_PER_PASS: usize = 2;
+
+/// Idle polls between two housekeepings (shutdown flag, new sessions, commands, client checks,
+/// hybrid window): done after every pass that answered something and every block, else every
+/// this many polls, so a busy-polling worker spends its loop on `receive`.
+pub const POLLS_PER_CHECK: u32 = 64;
+
+/// The longest a blocked worker sleeps before it looks at its sessions again (commands and new
+/// sessions also wake it at once).
+pub const BLOCK_TIMEOUT: Duration = Duration::from_millis(10);
+
+/// How often a session's telemetry is published while it answers.
+const TELEMETRY_PERIOD: Duration = Duration::from_millis(100);
+
+/// What a worker is: its index, its wake-up event and how it waits.
+#[derive(Clone, Debug)]
+pub struct WorkerSpec {
+    /// Index in the pool (thread name `worker-{index}`).
+    pub index: usize,
+    /// The event service clients and the control thread notify to wake the worker.
+    pub wake_service: String,
+    /// How the worker waits between requests.
+    pub wait: WaitStrategy,
+    /// Hybrid: the least busy-polling after the last answer (µs).
+    pub spin_us: f64,
+    /// The most sessions it may serve (sizes its wake-up event).
+    pub max_sessions: usize,
+}
+
+/// A session handed to a worker.
+pub struct Assignment {
+    /// The session.
+    pub spec: SessionSpec,
+    /// Validated changes from the control thread, applied between two ticks.
+    pub commands: Receiver<Command>,
+    /// Told once the session's services exist, or why they could not be made.
+    pub ready: SyncSender<Result<(), SessionError>>,
+    /// Set by the worker once the session has ended and its services are gone.
+    pub finished: Arc<AtomicBool>,
+}
+
+/// A worker thread as the control thread sees it.
+struct WorkerHandle {
+    inbox: Sender<Assignment>,
+    /// Sessions assigned and not yet finished.
+    load: Arc<AtomicUsize>,
+    wake: Notifier<ipc::Service>,
+    wake_service: String,
+    thread: JoinHandle<()>,
+}
+
+/// The pool, owned by the control thread.
+pub struct Pool {
+    workers: Vec<WorkerHandle>,
+    /// Keeps the control thread's wake-up notifiers' services open.
+    _node: Node<ipc::Service>,
+}
+
+/// The pool's settings.
+#[derive(Clone, Debug)]
+pub struct PoolSpec {
+    /// Service prefix (`{prefix}/worker/{k}/wake`).
+    pub prefix: String,
+    /// Number of workers (at least 1).
+    pub workers: usize,
+    /// How workers wait.
+    pub wait: WaitStrategy,
+    /// Hybrid spin window (µs).
+    pub spin_us: f64,
+    /// CPUs to pin the workers to, round-robin (empty: no pinning).
+    pub cpus: Vec<usize>,
+    /// The most sessions of the daemon.
+    pub max_sessions: usize,
+}
+
+impl Pool {
+    /// Starts the workers; each has made its wake-up event when this returns.
+    pub fn start(spec: &PoolSpec, shutdown: &Arc<AtomicBool>) -> Result<Self, SessionError> {
+        let node = NodeBuilder::new()
+            .config(rangedik_client::load_ipc_config())
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| ipc("pool node", e))?;
+        let mut workers = Vec::with_capacity(spec.workers);
+        for index in 0..spec.workers.max(1) {
+            let worker = WorkerSpec {
+                index,
+                wake_service: format!("{}/worker/{index}/wake", spec.prefix),
+                wait: spec.wait,
+                spin_us: spec.spin_us,
+                max_sessions: spec.max_sessions,
+            };
+            let cpu = (!spec.cpus.is_empty()).then(|| spec.cpus[index % spec.cpus.len()]);
+            let (inbox, assignments) = mpsc::channel();
+            let load = Arc::new(AtomicUsize::new(0));
+            let (ready, started) = mpsc::sync_channel(1);
+            let (stop, worker_load, wake_service) =
+                (shutdown.clone(), load.clone(), worker.wake_service.clone());
+            let thread = std::thread::Builder::new()
+                .name(format!("worker-{index}"))
+                .spawn(move || {
+                    if let Some(cpu) = cpu {
+                        if let Err(e) = cpu::pin_current_thread(&[cpu]) {
+                            warn!(cpu, error = %e, "could not pin the worker");
+                        }
+                    }
+                    serve(&worker, &stop, &assignments, &worker_load, ready);
+                })
+                .map_err(|e| ipc("worker thread", e))?;
+            started
+                .recv_timeout(Duration::from_secs(5))
+                .map_err(|_| ipc("worker", "did not start within 5 s"))??;
+            let wake = wake_notifier(&node, &wake_service)?;
+            workers.push(WorkerHandle {
+                inbox,
+                load,
+                wake,
+                wake_service,
+                thread,
+            });
+        }
+        Ok(Self {
+            workers,
+            _node: node,
+        })
+    }
+
+    /// The worker with the fewest sessions (the lowest index among equals).
+    pub fn least_loaded(&self) -> usize {
+        (0..self.workers.len())
+            .min_by_key(|&k| self.workers[k].load.load(Ordering::Relaxed))
+            .unwrap_or(0)
+    }
+
+    /// The wake-up event of worker `k`, for its sessions' clients.
+    pub fn wake_service(&self, k: usize) -> &str {
+        &self.workers[k].wake_service
+    }
+
+    /// Sessions per worker.
+    pub fn loads(&self) -> Vec<usize> {
+        let load = |w: &WorkerHandle| w.load.load(Ordering::Relaxed);
+        self.workers.iter().map(load).collect()
+    }
+
+    /// Hands a session to worker `k` and wakes it.
+    pub fn assign(&self, k: usize, assignment: Assignment) -> Result<(), SessionError> {
+        let worker = &self.workers[k];
+        worker.load.fetch_add(1, Ordering::Relaxed);
+        if worker.inbox.send(assignment).is_err() {
+            worker.load.fetch_sub(1, Ordering::Relaxed);
+            return Err(ipc("worker", format!("worker {k} has stopped")));
+        }
+        self.wake(k);
+        Ok(())
+    }
+
+    /// Wakes worker `k` (after a command was queued for one of its sessions).
+    pub fn wake(&self, k: usize) {
+        if let Err(e) = self.workers[k].wake.notify() {
+            debug!(worker = k, error = %e, "wake-up not delivered");
+        }
+    }
+
+    /// Wakes every worker and waits until they have stopped (call after setting the shutdown
+    /// flag).
+    pub fn join(self) {
+        for k in 0..self.workers.len() {
+            self.wake(k);
+        }
+        for w in self.workers {
+            let _ = w.thread.join();
+        }
+    }
+}
+
+fn wake_notifier(
+    node: &Node<ipc::Service>,
+    name: &str,
+) -> Result<Notifier<ipc::Service>, SessionError> {
+    let name: ServiceName = name
+        .try_into()
+        .map_err(|e| ipc("wake service name", format!("{name}: {e:?}")))?;
+    node.service_builder(&name)
+        .event()
+        .open()
+        .map_err(|e| ipc("wake event", e))?
+        .notifier_builder()
+        .create()
+        .map_err(|e| ipc("wake notifier", e))
+}
+
+/// Runs a worker on the calling thread until the shutdown flag is set: takes sessions from
+/// `assignments`, serves them in passes, and reports on `ready` first that its wake-up event
+/// exists (or why not).
+pub fn serve(
+    spec: &WorkerSpec,
+    shutdown: &AtomicBool,
+    assignments: &Receiver<Assignment>,
+    load: &AtomicUsize,
+    ready: SyncSender<Result<(), SessionError>>,
+) {
+    let started = WakePorts::create(spec);
+    let wake = match started {
+        Ok(w) => w,
+        Err(e) => {
+            let _ = ready.send(Err(e));
+            return;
+        }
+    };
+    let _ = ready.send(Ok(()));
+    debug!(worker = spec.index, "worker serving");
+
+    let mut slots: Vec<Slot> = Vec::with_capacity(spec.max_sessions);
+    let mut pacing = Pacing::new(spec.spin_us);
+    let mut idle_polls = 0u32;
+    loop {
+        let checkpoint = idle_polls.is_multiple_of(POLLS_PER_CHECK);
+        if checkpoint {
+            if shutdown.load(Ordering::Relaxed) {
+                break;
+            }
+            while let Ok(assignment) = assignments.try_recv() {
+                if let Some(slot) = Slot::open(&wake.node, assignment, load) {
+                    slots.push(slot);
+                }
+            }
+            slots.retain_mut(|slot| {
+                let keep = slot.housekeep();
+                if !keep {
+                    slot.finish(load);
+                }
+                keep
+            });
+        }
+        if pass(&mut slots, &mut pacing) > 0 {
+            idle_polls = 0;
+            continue;
+        }
+        if pacing.block(spec.wait, checkpoint) {
+            // Consume the wake-ups of requests already served, look once more (a request may
+            // have come in between the pass and the drain), then sleep until the next one.
+            let _ = wake.listener.try_wait(|_| {});
+            if pass(&mut slots, &mut pacing) == 0 {
+                wake.wait(spec.index);
+            }
+            idle_polls = 0;
+        } else {
+            if spec.wait == WaitStrategy::Hybrid {
+                // On cores the clients share, a spinning worker would keep a client woken on
+                // its core waiting for the end of its time slice (milliseconds); yielding lets
+                // it run at once and costs the worker ~1 µs of reaction.
+                std::thread::yield_now();
+            } else {
+                std::hint::spin_loop();
+            }
+            idle_polls = idle_polls.wrapping_add(1);
+        }
+    }
+    for slot in &mut slots {
+        slot.finish(load);
+    }
+    debug!(worker = spec.index, "worker stopped");
+}
+
+/// One pass over the sessions; the number of requests answered.
+fn pass(slots: &mut [Slot], pacing: &mut Pacing) -> usize {
+    slots.iter_mut().map(|slot| slot.serve(pacing)).sum()
+}
+
+/// A worker's node and wake-up listener.
+struct WakePorts {
+    node: Node<ipc::Service>,
+    listener: Listener<ipc::Service>,
+}
+
+impl WakePorts {
+    fn create(spec: &WorkerSpec) -> Result<Self, SessionError> {
+        let node = NodeBuilder::new()
+            .config(rangedik_client::load_ipc_config())
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc::Service>()
+            .map_err(|e| ipc("node", e))?;
+        let name: ServiceName = spec
+            .wake_service
+            .as_str()
+            .try_into()
+            .map_err(|e| ipc("wake service name", format!("{e:?}")))?;
+        // One notifier per client port of every session it may serve, and the control thread's.
+        let notifiers = spec.max_sessions * SESSION_CLIENTS + 2;
+        let listener = node
+            .service_builder(&name)
+            .event()
+            .max_notifiers(notifiers)
+            .max_listeners(2)
+            .max_nodes(notifiers + 2)
+            .open_or_create()
+            .map_err(|e| ipc("wake event", e))?
+            .listener_builder()
+            .create()
+            .map_err(|e| ipc("wake listener", e))?;
+        Ok(Self { node, listener })
+    }
+
+    /// Sleeps until a wake-up or [`BLOCK_TIMEOUT`].
+    fn wait(&self, worker: usize) {
+        match self.listener.timed_wait(|_| {}, BLOCK_TIMEOUT) {
+            Ok(_) | Err(ListenerWaitError::InterruptSignal) => {}
+            Err(e) => {
+                warn!(worker, error = %e, "wait for an update failed");
+                std::thread::sleep(BLOCK_TIMEOUT);
+            }
+        }
+    }
+}
+
+/// Client ports one session's services have room for.
+pub const SESSION_CLIENTS: usize = 8;
+
+type SessionService = iceoryx2::service::port_factory::request_response::PortFactory<
+    ipc::Service,
+    wire::GoalUpdate,
+    (),
+    wire::Answer,
+    (),
+>;
+
+/// One session on a worker: its ports, its state and its housekeeping.
+struct Slot {
+    id: u64,
+    service: SessionService,
+    server: iceoryx2::port::server::Server<ipc::Service, wire::GoalUpdate, (), wire::Answer, ()>,
+    answered: Notifier<ipc::Service>,
+    telemetry: iceoryx2::port::publisher::Publisher<ipc::Service, wire::Telemetry, ()>,
+    worker: SessionWorker,
+    commands: Receiver<Command>,
+    presence: Presence,
+    last_telemetry: Instant,
+    receive_failed: bool,
+    finished: Arc<AtomicBool>,
+}
+
+impl Slot {
+    /// Makes the session's services and state; reports on the assignment's `ready` channel. A
+    /// session that cannot start is finished at once.
+    fn open(node: &Node<ipc::Service>, a: Assignment, load: &AtomicUsize) -> Option<Self> {
+        let made = session_ports(node, &a.spec)
+            .and_then(|ports| Ok((ports, SessionWorker::new(&a.spec)?)));
+        match made {
+            Ok(((service, server, answered, telemetry), worker)) => {
+                let _ = a.ready.send(Ok(()));
+                info!(session = a.spec.id, robot = %a.spec.robot.name, service = %a.spec.service, "session open");
+                Some(Self {
+                    id: a.spec.id,
+                    service,
+                    server,
+                    answered,
+                    telemetry,
+                    worker,
+                    commands: a.commands,
+                    presence: Presence::new(),
+                    last_telemetry: Instant::now(),
+                    receive_failed: false,
+                    finished: a.finished,
+                })
+            }
+            Err(e) => {
+                let _ = a.ready.send(Err(e));
+                a.finished.store(true, Ordering::Release);
+                load.fetch_sub(1, Ordering::Relaxed);
+                None
+            }
+        }
+    }
+
+    /// Commands and the client check; whether the session stays open.
+    fn housekeep(&mut self) -> bool {
+        while let Ok(command) = self.commands.try_recv() {
+            match self.worker.apply(command) {
+                Ok(Flow::Continue) => debug!(session = self.id, "command applied"),
+                Ok(Flow::Close) => return false,
+                Err(e) => warn!(session = self.id, error = %e, "command not applied"),
+            }
+        }
+        let service = &self.service;
+        if self
+            .presence
+            .orphaned(|| service.dynamic_config().number_of_clients())
+        {
+            info!(session = self.id, "all clients gone: closing the session");
+            return false;
+        }
+        true
+    }
+
+    /// Answers up to [`REQUESTS_PER_PASS`] requests; how many.
+    fn serve(&mut self, pacing: &mut Pacing) -> usize {
+        for served in 0..REQUESTS_PER_PASS {
+            let request = match self.server.receive() {
+                Ok(Some(r)) => r,
+                Ok(None) => return served,
+                Err(e) => {
+                    if !self.receive_failed {
+                        warn!(session = self.id, error = %e, "receive failed");
+                        self.receive_failed = true;
+                    }
+                    return served;
+                }
+            };
+            let received = Instant::now();
+            pacing.arrived(received);
+            let answer = self.worker.answer(request.payload(), received);
+            if let Err(e) = request.send_copy(answer) {
+                debug!(session = self.id, error = %e, "answer not delivered");
+            }
+            drop(request);
+            // Wakes a client that sleeps while it waits; nobody listens for a spinning one.
+            if let Err(e) = self.answered.notify() {
+                debug!(session = self.id, error = %e, "answer event not delivered");
+            }
+            self.worker.record(&answer);
+            pacing.answered();
+            if self.last_telemetry.elapsed() >= TELEMETRY_PERIOD {
+                self.last_telemetry = Instant::now();
+                if let Err(e) = self.telemetry.send_copy(self.worker.telemetry()) {
+                    debug!(session = self.id, error = %e, "telemetry not published");
+                }
+            }
+        }
+        REQUESTS_PER_PASS
+    }
+
+    /// Marks the session finished (its ports go with the slot) and takes it off the load.
+    fn finish(&mut self, load: &AtomicUsize) {
+        let (answers, deadline_misses) = self.worker.answers();
+        info!(
+            session = self.id,
+            answers, deadline_misses, "session closed"
+        );
+        self.finished.store(true, Ordering::Release);
+        load.fetch_sub(1, Ordering::Relaxed);
+    }
+}
+
+type Ports = (
+    SessionService,
+    iceoryx2::port::server::Server<ipc::Service, wire::GoalUpdate, (), wire::Answer, ()>,
+    Notifier<ipc::Service>,
+    iceoryx2::port::publisher::Publisher<ipc::Service, wire::Telemetry, ()>,
+);
+
+/// A session's request-response server, answer notifier and telemetry publisher.
+fn session_ports(node: &Node<ipc::Service>, spec: &SessionSpec) -> Result<Ports, SessionError> {
+    let service_name = |name: &str, what| -> Result<ServiceName, SessionError> {
+        name.try_into()
+            .map_err(|e| ipc(what, format!("{name}: {e:?}")))
+    };
+    let service = node
+        .service_builder(&service_name(&spec.service, "service name")?)
+        .request_response::<wire::GoalUpdate, wire::Answer>()
+        .max_clients(SESSION_CLIENTS)
+        .max_servers(1)
+        .max_active_requests_per_client(4)
+        .max_nodes(2 * SESSION_CLIENTS)
+        .open_or_create()
+        .map_err(|e| ipc("session service", e))?;
+    let server = service
+        .server_builder()
+        .create()
+        .map_err(|e| ipc("server", e))?;
+    let answered = node
+        .service_builder(&service_name(&spec.answer_service, "answer service name")?)
+        .event()
+        .max_notifiers(1)
+        .max_listeners(SESSION_CLIENTS)
+        .max_nodes(2 * SESSION_CLIENTS)
+        .open_or_create()
+        .map_err(|e| ipc("answer event", e))?
+        .notifier_builder()
+        .create()
+        .map_err(|e| ipc("answer notifier", e))?;
+    let telemetry = node
+        .service_builder(&service_name(&spec.telemetry_service, "telemetry name")?)
+        .publish_subscribe::<wire::Telemetry>()
+        .history_size(1)
+        .max_subscribers(SESSION_CLIENTS)
+        .open_or_create()
+        .map_err(|e| ipc("telemetry service", e))?
+        .publisher_builder()
+        .create()
+        .map_err(|e| ipc("publisher", e))?;
+    Ok((service, server, answered, telemetry))
+}
