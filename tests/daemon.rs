@@ -1059,3 +1059,104 @@ fn a_flooding_session_does_not_starve_the_others_on_its_worker() {
         "{flooded_answers} flooded answers beside 300 steady ones: the flooder is not bounded per pass"
     );
 }
+
+/// utime + stime of process `pid` (s), from `/proc/PID/stat` (clock ticks of 10 ms).
+fn process_cpu_seconds(pid: u32) -> f64 {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).unwrap();
+    let rest = &stat[stat.rfind(')').unwrap() + 2..];
+    let fields: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: u64 = fields[11].parse::<u64>().unwrap() + fields[12].parse::<u64>().unwrap();
+    // SAFETY: sysconf has no preconditions.
+    let per_second = unsafe { libc::sysconf(libc::_SC_CLK_TCK) } as f64;
+    ticks as f64 / per_second
+}
+
+/// CPU time of the calling thread (s), by getrusage(RUSAGE_THREAD).
+fn thread_cpu_seconds() -> f64 {
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    // SAFETY: `usage` is a valid rusage the call fills in.
+    assert_eq!(
+        unsafe { libc::getrusage(libc::RUSAGE_THREAD, &mut usage) },
+        0
+    );
+    let seconds = |t: libc::timeval| t.tv_sec as f64 + t.tv_usec as f64 * 1e-6;
+    seconds(usage.ru_utime) + seconds(usage.ru_stime)
+}
+
+#[test]
+fn an_idle_daemon_with_open_sessions_sleeps() {
+    // Eight sessions, each answered once, then no traffic: the pool's worker blocks after the
+    // hybrid window and wakes every 10 ms to look at its sessions, the control thread every
+    // 100 ms. The target is < 1 % of a core; this debug daemon is held to 5 %.
+    let daemon = Daemon::start(&unique_prefix(), &[]);
+    let client = Client::connect(&daemon.prefix).unwrap();
+    let mut sessions: Vec<_> = (0..8)
+        .map(|_| client.open_session("ur5", None).unwrap())
+        .collect();
+    for s in &mut sessions {
+        let answer = s.solve(&circle_goal(s, 1), TIMEOUT).unwrap();
+        assert_valid(s, &answer);
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    let pid = daemon.child.id();
+    let (before, start) = (process_cpu_seconds(pid), Instant::now());
+    std::thread::sleep(Duration::from_secs(3));
+    let share = (process_cpu_seconds(pid) - before) / start.elapsed().as_secs_f64();
+    eprintln!(
+        "idle daemon with 8 sessions: {:.2} % of a core",
+        100.0 * share
+    );
+    assert!(
+        share < 0.05,
+        "idle daemon uses {:.1} % of a core",
+        100.0 * share
+    );
+}
+
+#[test]
+fn a_client_waiting_in_block_or_hybrid_mode_does_not_take_a_core() {
+    // The daemon blocks too (one OS wake-up per update on each side), and a debug daemon takes
+    // a few hundred µs per solve: a client that sleeps on its answer event spends a fraction of
+    // that waiting on the CPU, one that spins all of it.
+    let daemon = Daemon::start(&unique_prefix(), &["--wait", "block"]);
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    client.set_wait(
+        rangedik_client::protocol::WaitStrategy::Hybrid,
+        rangedik_client::DEFAULT_SPIN,
+    );
+    let mut session = client.open_session("ur5", None).unwrap();
+    use rangedik_client::protocol::WaitStrategy;
+    assert_eq!(session.wait_strategy(), WaitStrategy::Hybrid);
+    let mut shares = Vec::new();
+    for wait in [
+        WaitStrategy::Spin,
+        WaitStrategy::Hybrid,
+        WaitStrategy::Block,
+    ] {
+        session.set_wait(wait).unwrap();
+        let (mut waited, mut cpu) = (0.0, 0.0);
+        for k in 0..300 {
+            session.send(&circle_goal(&session, k)).unwrap();
+            let (t0, c0) = (Instant::now(), thread_cpu_seconds());
+            let answer = session.wait(TIMEOUT).unwrap();
+            (waited, cpu) = (
+                waited + t0.elapsed().as_secs_f64(),
+                cpu + thread_cpu_seconds() - c0,
+            );
+            assert_valid(&session, &answer);
+        }
+        eprintln!(
+            "{wait:?}: waited {:.1} ms, on the CPU {:.1} ms ({:.0} %)",
+            waited * 1e3,
+            cpu * 1e3,
+            100.0 * cpu / waited
+        );
+        shares.push(cpu / waited);
+    }
+    assert!(shares[0] > 0.7, "spinning takes the core: {shares:?}");
+    assert!(shares[2] < 0.3, "a blocking wait sleeps: {shares:?}");
+    assert!(
+        shares[1] < shares[0] * 0.8,
+        "a hybrid wait sleeps after its spin: {shares:?}"
+    );
+}

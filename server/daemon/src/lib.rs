@@ -11,6 +11,7 @@
 
 pub mod config;
 pub mod cpu;
+pub mod fuzzing;
 pub mod histogram;
 pub mod pool;
 pub mod session;
