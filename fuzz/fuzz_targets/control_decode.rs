@@ -3,23 +3,28 @@
 //! encoding (`rangedik_daemon::fuzzing::check_control`).
 #![no_main]
 
+use std::cell::RefCell;
 use std::sync::atomic::AtomicBool;
-use std::sync::{Arc, Mutex, OnceLock};
+use std::sync::Arc;
 
 use libfuzzer_sys::fuzz_target;
 use rangedik_daemon::config::ServerConfig;
 use rangedik_daemon::fuzzing::check_control;
 use rangedik_daemon::Daemon;
 
-static DAEMON: OnceLock<Mutex<Daemon>> = OnceLock::new();
+thread_local! {
+    // The daemon's state is not `Send` (its pool's iceoryx2 ports); libFuzzer runs the target
+    // on one thread.
+    static DAEMON: RefCell<Daemon> = RefCell::new(Daemon::new(
+        ServerConfig::embedded_default(),
+        Arc::new(AtomicBool::new(false)),
+    ));
+}
 
 fuzz_target!(|bytes: &[u8]| {
-    let daemon = DAEMON.get_or_init(|| {
-        let config = ServerConfig::embedded_default();
-        Mutex::new(Daemon::new(config, Arc::new(AtomicBool::new(false))))
+    DAEMON.with_borrow_mut(|daemon| {
+        if let Err(why) = check_control(daemon, bytes) {
+            panic!("{why}");
+        }
     });
-    let mut daemon = daemon.lock().unwrap();
-    if let Err(why) = check_control(&mut daemon, bytes) {
-        panic!("{why}");
-    }
 });

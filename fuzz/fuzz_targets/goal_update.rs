@@ -4,21 +4,23 @@
 //! (`rangedik_daemon::fuzzing::check_answer`).
 #![no_main]
 
-use std::sync::{Mutex, OnceLock};
+use std::cell::RefCell;
 
 use libfuzzer_sys::fuzz_target;
 use rangedik_core::robot::Robot;
 use rangedik_daemon::fuzzing::{check_answer, structured_goal_update, ur5_worker};
 use rangedik_daemon::session::SessionWorker;
 
-static SESSION: OnceLock<Mutex<(SessionWorker, Robot)>> = OnceLock::new();
+thread_local! {
+    // One session across inputs, so its history and time steps carry over.
+    static SESSION: RefCell<(SessionWorker, Robot)> = RefCell::new(ur5_worker(7));
+}
 
 fuzz_target!(|bytes: &[u8]| {
-    let session = SESSION.get_or_init(|| Mutex::new(ur5_worker(7)));
-    let mut guard = session.lock().unwrap();
-    let (worker, robot) = &mut *guard;
-    let update = structured_goal_update(bytes, 7, robot.model.dof());
-    if let Err(why) = check_answer(worker, robot, &update) {
-        panic!("{why}");
-    }
+    SESSION.with_borrow_mut(|(worker, robot)| {
+        let update = structured_goal_update(bytes, 7, robot.model.dof());
+        if let Err(why) = check_answer(worker, robot, &update) {
+            panic!("{why}");
+        }
+    });
 });
