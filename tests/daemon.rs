@@ -552,16 +552,94 @@ fn streaming_child() {
     let Ok(prefix) = std::env::var("RANGEDIK_CHILD_PREFIX") else {
         return;
     };
+    use std::io::Write;
     let client = Client::connect(&prefix).unwrap();
     let mut session = client.open_session("ur5", None).unwrap();
+    // `!` once it streams, `+` every 50 answers; a failed solve (a timeout after a SIGSTOP) is
+    // a missed tick, as in a control loop: `E`, and on with the next one.
+    let mut answers = 0u64;
     for k in 0.. {
-        session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
-        if k == 5 {
-            use std::io::Write;
-            print!("!");
-            std::io::stdout().flush().unwrap();
+        match session.solve(&circle_goal(&session, k), TIMEOUT) {
+            Ok(_) => answers += 1,
+            Err(_) => print!("E"),
         }
+        if answers == 5 {
+            print!("!");
+        }
+        if answers > 0 && answers % 50 == 0 {
+            print!("+");
+        }
+        std::io::stdout().flush().unwrap();
     }
+}
+
+#[test]
+fn a_client_stopped_mid_request_does_not_disturb_the_others_and_carries_on() {
+    let daemon = Daemon::start(&unique_prefix(), &[]);
+    let mut victim = KillOnDrop(
+        Command::new(std::env::current_exe().unwrap())
+            .args(["--exact", "streaming_child", "--nocapture", "--ignored"])
+            .env("RANGEDIK_CHILD_PREFIX", &daemon.prefix)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    );
+    // The victim's output, byte by byte, on a thread (a silent victim cannot block the test).
+    let mut out = victim.0.stdout.take().unwrap();
+    let (tx, bytes) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        use std::io::Read;
+        let mut buf = [0u8; 64];
+        while let Ok(n) = out.read(&mut buf) {
+            if n == 0 || buf[..n].iter().any(|&b| tx.send(b).is_err()) {
+                return;
+            }
+        }
+    });
+    let wait_for = |byte: u8, what: &str| {
+        let start = Instant::now();
+        loop {
+            let left = Duration::from_secs(20).saturating_sub(start.elapsed());
+            match bytes.recv_timeout(left) {
+                Ok(b) if b == byte => return,
+                Ok(_) => {}
+                Err(_) => panic!("the victim never {what}"),
+            }
+        }
+    };
+    wait_for(b'!', "streamed");
+    let client = Client::connect(&daemon.prefix).unwrap();
+    let mut session = client.open_session("ur5", None).unwrap();
+    // Stopped while it streams: almost always with a request in flight.
+    let pid = victim.0.id().to_string();
+    assert!(Command::new("kill")
+        .args(["-STOP", &pid])
+        .status()
+        .unwrap()
+        .success());
+    let start = Instant::now();
+    let mut k = 0;
+    while start.elapsed() < Duration::from_secs(2) {
+        let answer = session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
+        assert_valid(&session, &answer);
+        assert_ne!(answer.status(), Some(Status::Rejected));
+        k += 1;
+    }
+    assert!(Command::new("kill")
+        .args(["-CONT", &pid])
+        .status()
+        .unwrap()
+        .success());
+    eprintln!("{k} answers while the other client was stopped for 2 s");
+    assert!(k >= 20, "only {k} answers in 2 s");
+    // Drain what it printed before the stop, then see it answer 100 more after it (two `+`: a
+    // stale one printed just before the stop may still be on its way through the pipe).
+    while bytes.try_recv().is_ok() {}
+    wait_for(b'+', "carried on after SIGCONT");
+    wait_for(b'+', "carried on after SIGCONT");
+    let answer = session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
+    assert_ne!(answer.status(), Some(Status::Rejected));
 }
 
 #[test]
@@ -1117,7 +1195,7 @@ fn an_idle_daemon_with_open_sessions_sleeps() {
 fn a_client_waiting_in_block_or_hybrid_mode_does_not_take_a_core() {
     // The daemon blocks too (one OS wake-up per update on each side), and a debug daemon takes
     // a few hundred µs per solve: a client that sleeps on its answer event spends a fraction of
-    // that waiting on the CPU, one that spins all of it.
+    // that waiting on the CPU, one that spins most of it.
     let daemon = Daemon::start(&unique_prefix(), &["--wait", "block"]);
     let mut client = Client::connect(&daemon.prefix).unwrap();
     client.set_wait(
@@ -1153,10 +1231,14 @@ fn a_client_waiting_in_block_or_hybrid_mode_does_not_take_a_core() {
         );
         shares.push(cpu / waited);
     }
-    assert!(shares[0] > 0.7, "spinning takes the core: {shares:?}");
-    assert!(shares[2] < 0.3, "a blocking wait sleeps: {shares:?}");
+    // Against the spinning wait of the same run (on an idle machine ~80 % of the wait; less
+    // when other work takes the other core, since it yields after 200 µs): a wait that polled
+    // all along would be as busy as it.
+    let spin = shares[0];
+    assert!(spin > 0.0, "the spinning wait took no CPU time: {shares:?}");
+    assert!(shares[2] < 0.5 * spin, "a blocking wait sleeps: {shares:?}");
     assert!(
-        shares[1] < shares[0] * 0.8,
+        shares[1] < 0.5 * spin,
         "a hybrid wait sleeps after its spin: {shares:?}"
     );
 }
