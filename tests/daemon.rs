@@ -566,7 +566,7 @@ fn streaming_child() {
         if answers == 5 {
             print!("!");
         }
-        if answers > 0 && answers % 50 == 0 {
+        if answers > 0 && answers.is_multiple_of(50) {
             print!("+");
         }
         std::io::stdout().flush().unwrap();
