@@ -7,11 +7,14 @@
 #[path = "../client-sdk/examples/common/mod.rs"]
 mod circle;
 mod common;
+#[path = "common/daemon.rs"]
+mod daemon_process;
 
 use circle::{DOWN, UR5_START};
 use common::output_within;
+use daemon_process::{unique_prefix, Daemon, KillOnDrop};
 
-use std::process::{Child, Command, Stdio};
+use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{Duration, Instant};
 
@@ -21,97 +24,6 @@ use rangedik_client::protocol::{
     PROTOCOL_VERSION,
 };
 use rangedik_client::{Client, Error, Session};
-
-static COUNTER: AtomicU32 = AtomicU32::new(0);
-
-fn unique_prefix() -> String {
-    format!(
-        "rdk_test_{}_{}",
-        std::process::id(),
-        COUNTER.fetch_add(1, Ordering::Relaxed)
-    )
-}
-
-/// A daemon process, killed on drop.
-struct Daemon {
-    child: Child,
-    prefix: String,
-}
-
-impl Daemon {
-    fn start(prefix: &str, extra: &[&str]) -> Self {
-        Self::start_with_stderr(prefix, extra, Stdio::inherit())
-    }
-
-    fn start_with_stderr(prefix: &str, extra: &[&str], stderr: Stdio) -> Self {
-        let child = Command::new(env!("CARGO_BIN_EXE_rangedik"))
-            .args(["serve", "--prefix", prefix])
-            .args(extra)
-            .env("RUST_LOG", "warn")
-            .stdout(Stdio::null())
-            .stderr(stderr)
-            .spawn()
-            .expect("daemon starts");
-        let daemon = Self {
-            child,
-            prefix: prefix.to_owned(),
-        };
-        daemon.wait_until_serving();
-        daemon
-    }
-
-    fn wait_until_serving(&self) {
-        let start = Instant::now();
-        loop {
-            if let Ok(c) = Client::connect(&self.prefix) {
-                if c.list_robots().is_ok() {
-                    return;
-                }
-            }
-            assert!(
-                start.elapsed() < Duration::from_secs(20),
-                "daemon did not come up"
-            );
-            std::thread::sleep(Duration::from_millis(20));
-        }
-    }
-
-    fn signal(&self, signal: &str) {
-        let status = Command::new("kill")
-            .args([signal, &self.child.id().to_string()])
-            .status()
-            .unwrap();
-        assert!(status.success());
-    }
-
-    fn wait_exit(&mut self, timeout: Duration) -> std::process::ExitStatus {
-        let start = Instant::now();
-        loop {
-            if let Some(status) = self.child.try_wait().unwrap() {
-                return status;
-            }
-            assert!(start.elapsed() < timeout, "daemon did not exit");
-            std::thread::sleep(Duration::from_millis(10));
-        }
-    }
-}
-
-/// A child process killed when the test is done with it, or panics.
-struct KillOnDrop(Child);
-
-impl Drop for KillOnDrop {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
-impl Drop for Daemon {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
 
 const TIMEOUT: Duration = Duration::from_secs(2);
 

@@ -10,6 +10,7 @@
 
 use std::time::{Duration, Instant};
 
+use iceoryx2::node::NodeState;
 use iceoryx2::pending_response::PendingResponse;
 use iceoryx2::port::client::Client as IpcClient;
 use iceoryx2::port::listener::{Listener, ListenerWaitError};
@@ -101,8 +102,14 @@ pub fn load_ipc_config() -> &'static iceoryx2::config::Config {
 pub const DEFAULT_SPIN: Duration = Duration::from_micros(50);
 
 /// The longest one sleep of a blocking wait: between two sleeps the wait checks that the daemon
-/// is still there, so a client learns it is gone within this.
+/// is still there.
 pub const BLOCK_SLICE: Duration = Duration::from_millis(10);
+
+/// How often a wait (or [`Session::poll`]) whose answer is late checks that the daemon's process
+/// is alive: a daemon killed with SIGKILL leaves its ports connected in shared memory, so only
+/// its node's liveness (iceoryx2's node monitoring) tells. A client learns the daemon is gone
+/// within about this much, plus the answer's normal time.
+pub const LIVENESS_PERIOD: Duration = Duration::from_millis(25);
 
 /// A notifier on the event service `name`, if it exists.
 fn open_notifier(node: &Node<ipc::Service>, name: &ServiceName) -> Option<Notifier<ipc::Service>> {
@@ -257,6 +264,11 @@ impl Client {
             .open()
             .map_err(ipc)?;
         let port = service.client_builder().create().map_err(ipc)?;
+        let mut daemon_node = None;
+        service.dynamic_config().list_servers(|server| {
+            daemon_node = Some(server.node_id);
+            CallbackProgression::Stop
+        });
         let notifier = match info.wait {
             WaitStrategy::Spin => None,
             WaitStrategy::Hybrid | WaitStrategy::Block => {
@@ -283,6 +295,8 @@ impl Client {
             answered: None,
             wait: WaitStrategy::Spin,
             spin: self.spin,
+            daemon_node,
+            last_liveness_check: Instant::now(),
             pending: None,
             sequence: 0,
             epoch: Instant::now(),
@@ -319,7 +333,10 @@ pub struct Session<'c> {
     answered: Option<Listener<ipc::Service>>,
     wait: WaitStrategy,
     spin: Duration,
-    pending: Option<(u64, Pending)>,
+    /// The node of the daemon's worker serving this session, watched while an answer is late.
+    daemon_node: Option<iceoryx2::identifiers::UniqueNodeId>,
+    last_liveness_check: Instant,
+    pending: Option<(u64, Pending, Instant)>,
     sequence: u64,
     epoch: Instant,
     closed: bool,
@@ -378,19 +395,27 @@ impl Session<'_> {
         if let Some(n) = &self.notifier {
             n.notify().map_err(ipc)?;
         }
-        self.pending = Some((update.sequence, pending));
+        self.pending = Some((update.sequence, pending, Instant::now()));
         Ok(update.sequence)
     }
 
-    /// The answer to the update in flight, if it has arrived.
+    /// The answer to the update in flight, if it has arrived. An answer late by more than
+    /// [`LIVENESS_PERIOD`] makes it check, once per period, that the daemon is alive; a daemon
+    /// that went away (closed its ports, or was killed) is [`Error::NotServing`].
     pub fn poll(&mut self) -> Result<Option<Answer>, Error> {
         if let Some(a) = self.take_answer()? {
             return Ok(Some(a));
         }
-        let Some((_, pending)) = &self.pending else {
+        let Some((_, pending, sent)) = &self.pending else {
             return Ok(None);
         };
-        if !pending.is_connected() {
+        let late = sent.elapsed() >= LIVENESS_PERIOD
+            && self.last_liveness_check.elapsed() >= LIVENESS_PERIOD;
+        let killed = late && {
+            self.last_liveness_check = Instant::now();
+            !self.daemon_alive()
+        };
+        if killed || !pending.is_connected() {
             // The daemon may have answered just before it went away.
             let last = self.take_answer()?;
             self.pending = None;
@@ -402,9 +427,23 @@ impl Session<'_> {
         Ok(None)
     }
 
+    /// Whether the daemon's process (the node of the worker serving this session) is alive:
+    /// `false` once iceoryx2's node monitoring finds it dead or gone.
+    pub fn daemon_alive(&self) -> bool {
+        let Some(id) = self.daemon_node else {
+            return true;
+        };
+        match Node::<ipc::Service>::state_of(self.client.node.config(), id) {
+            Ok(Some(NodeState::Alive(_))) => true,
+            Ok(Some(NodeState::Dead(_)) | None) => false,
+            // Cannot tell (permissions, a half-made node): assume it lives.
+            Ok(Some(_)) | Err(_) => true,
+        }
+    }
+
     /// The answer in flight if it has arrived, without the connection check of [`Self::poll`].
     fn take_answer(&mut self) -> Result<Option<Answer>, Error> {
-        let Some((_, pending)) = &self.pending else {
+        let Some((_, pending, _)) = &self.pending else {
             return Ok(None);
         };
         let Some(response) = pending.receive().map_err(ipc)? else {

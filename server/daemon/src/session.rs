@@ -336,7 +336,7 @@ impl Pacing {
 
 /// A session whose clients are all gone (closed without `close`, or killed: the daemon's
 /// dead-node cleanup removes their ports) is closed after [`ORPHAN_AFTER`]; one whose client
-/// never connected after four times that.
+/// never connected (killed between the open and its first connection) after twice that.
 pub(crate) struct Presence {
     had_client: bool,
     clientless_since: Option<Instant>,
@@ -344,7 +344,7 @@ pub(crate) struct Presence {
 }
 
 /// How long a session without clients stays open.
-pub const ORPHAN_AFTER: Duration = Duration::from_secs(3);
+pub const ORPHAN_AFTER: Duration = Duration::from_secs(2);
 
 impl Presence {
     pub(crate) fn new() -> Self {
@@ -370,7 +370,7 @@ impl Presence {
         let limit = if self.had_client {
             ORPHAN_AFTER
         } else {
-            ORPHAN_AFTER * 4
+            ORPHAN_AFTER * 2
         };
         since.elapsed() >= limit
     }
@@ -586,11 +586,11 @@ mod tests {
         presence.last_check = Instant::now() - Duration::from_secs(1);
         assert!(presence.orphaned(|| 0));
         let mut never = Presence::new();
-        never.clientless_since = Some(Instant::now() - ORPHAN_AFTER * 2);
+        never.clientless_since = Some(Instant::now() - ORPHAN_AFTER * 3 / 2);
         never.last_check = Instant::now() - Duration::from_secs(1);
         assert!(
             !never.orphaned(|| 0),
-            "a client that never came gets four times as long"
+            "a client that never came gets twice as long"
         );
     }
 }

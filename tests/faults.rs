@@ -1,0 +1,344 @@
+//! Faults, with the real daemon binary and real client processes: streaming clients SIGKILLed
+//! at random moments, the daemon SIGKILLed and restarted, a client that takes every session
+//! slot and dies. One test runs them in turn, so that the daemon's threads, file descriptors
+//! and the files in /dev/shm can be compared with a baseline (cargo runs test binaries one at a
+//! time; no other test of this binary runs beside it). Every wait has a watchdog. Times are
+//! printed; the bounds asserted are loose (a debug build on a loaded 2-core machine), the issue's
+//! targets are in the note and benches/README.
+
+#[path = "../client-sdk/examples/common/mod.rs"]
+mod circle;
+#[path = "common/daemon.rs"]
+mod daemon_process;
+
+use std::io::{Read, Write};
+use std::process::{Command, Stdio};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{mpsc, Arc};
+use std::time::{Duration, Instant};
+
+use daemon_process::{unique_prefix, Daemon, KillOnDrop};
+use rangedik_client::protocol::{ControlErrorKind, Status};
+use rangedik_client::{Client, Error, Session};
+
+const TIMEOUT: Duration = Duration::from_secs(2);
+
+fn goal(session: &Session, k: usize) -> rangedik_client::protocol::GoalUpdate {
+    circle::ur5_circle_goal(session, 0.02 * k as f64)
+}
+
+/// A small deterministic generator for the random moments.
+struct XorShift(u64);
+
+impl XorShift {
+    fn below(&mut self, n: u64) -> u64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        self.0 % n
+    }
+}
+
+/// What the daemon holds: threads, open file descriptors, and iceoryx2's files in /dev/shm.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Resources {
+    threads: usize,
+    fds: usize,
+    shm: usize,
+}
+
+fn resources(pid: u32) -> Resources {
+    let count = |dir: String| std::fs::read_dir(dir).map_or(0, Iterator::count);
+    Resources {
+        threads: count(format!("/proc/{pid}/task")),
+        fds: count(format!("/proc/{pid}/fd")),
+        shm: count("/dev/shm".into()),
+    }
+}
+
+/// Spawns this test binary as a client process: `streaming_child` (streams, prints `!` once it
+/// has answers) or `hoarding_child` (opens sessions until refused, prints `!`, sleeps).
+fn child(test: &str, prefix: &str) -> KillOnDrop {
+    KillOnDrop(
+        Command::new(std::env::current_exe().unwrap())
+            .args(["--exact", test, "--nocapture", "--ignored"])
+            .env("RANGEDIK_CHILD_PREFIX", prefix)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    )
+}
+
+/// Whether the child printed `!` within `timeout` (read on a thread: a silent child cannot
+/// block the test).
+fn printed_mark(victim: &mut KillOnDrop, timeout: Duration) -> bool {
+    let mut out = victim.0.stdout.take().unwrap();
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        let mut buf = [0u8; 64];
+        while let Ok(n) = out.read(&mut buf) {
+            if n == 0 || buf[..n].contains(&b'!') {
+                let _ = tx.send(n > 0);
+                return;
+            }
+        }
+    });
+    rx.recv_timeout(timeout) == Ok(true)
+}
+
+/// A steady client streaming on its own thread until `stop`; counts its answers and fails on
+/// any error or rejection.
+fn steady(
+    prefix: String,
+    stop: Arc<AtomicBool>,
+    answers: Arc<AtomicU64>,
+) -> std::thread::JoinHandle<()> {
+    std::thread::spawn(move || {
+        let client = Client::connect(&prefix).unwrap();
+        let mut session = client.open_session("ur5", None).unwrap();
+        let mut k = 0;
+        while !stop.load(Ordering::Relaxed) {
+            let answer = session.solve(&goal(&session, k), TIMEOUT).unwrap();
+            assert_ne!(answer.status(), Some(Status::Rejected));
+            answers.fetch_add(1, Ordering::Relaxed);
+            k += 1;
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        session.close().unwrap();
+    })
+}
+
+#[test]
+fn faults_in_turn() {
+    killed_clients_leave_nothing_behind();
+    a_killed_daemon_is_noticed_and_a_restarted_one_serves_again();
+    a_client_hoarding_every_session_is_refused_and_reclaimed_when_it_dies();
+}
+
+fn killed_clients_leave_nothing_behind() {
+    let daemon = Daemon::start(&unique_prefix(), &[]);
+    let pid = daemon.child.id();
+    let (stop, answers) = (
+        Arc::new(AtomicBool::new(false)),
+        Arc::new(AtomicU64::new(0)),
+    );
+    let streamer = steady(daemon.prefix.clone(), stop.clone(), answers.clone());
+    // The baseline: the daemon serving the steady session, after a first victim came and went
+    // (its first connection makes iceoryx2 create the files every client process shares).
+    let mut first = child("streaming_child", &daemon.prefix);
+    assert!(
+        printed_mark(&mut first, Duration::from_secs(20)),
+        "a victim never streamed"
+    );
+    drop(first);
+    // Settled: unchanged for 3 s, longer than the orphan timeout (2 s) and the once-a-second
+    // dead-node cleanup that reclaim the first victim's session.
+    let settle = Instant::now();
+    let (mut baseline, mut since) = (resources(pid), Instant::now());
+    while since.elapsed() < Duration::from_secs(3) {
+        assert!(
+            settle.elapsed() < Duration::from_secs(30),
+            "never settled: {baseline:?}"
+        );
+        std::thread::sleep(Duration::from_millis(100));
+        let now = resources(pid);
+        if now != baseline {
+            (baseline, since) = (now, Instant::now());
+        }
+    }
+    // 100 victims, four at a time, each SIGKILLed 0–150 ms after it started streaming or
+    // 0–100 ms after its start (before it connected, while it opens its session, mid-stream).
+    let mut random = XorShift(0x9e37_79b9_7f4a_7c15);
+    let mut killed = 0;
+    while killed < 100 {
+        let mut batch: Vec<_> = (0..4)
+            .map(|_| child("streaming_child", &daemon.prefix))
+            .collect();
+        for victim in &mut batch {
+            if random.below(2) == 0 {
+                let _ = printed_mark(victim, Duration::from_secs(20));
+                std::thread::sleep(Duration::from_millis(random.below(150)));
+            } else {
+                std::thread::sleep(Duration::from_millis(random.below(100)));
+            }
+            victim.0.kill().unwrap();
+            victim.0.wait().unwrap();
+            killed += 1;
+        }
+    }
+    let last_kill = Instant::now();
+    let before = answers.load(Ordering::Relaxed);
+    let back = loop {
+        let now = resources(pid);
+        if now == baseline {
+            break last_kill.elapsed();
+        }
+        assert!(
+            last_kill.elapsed() < Duration::from_secs(20),
+            "the daemon holds {now:?} 20 s after the last kill, against {baseline:?} before"
+        );
+        std::thread::sleep(Duration::from_millis(50));
+    };
+    eprintln!(
+        "100 clients SIGKILLed: the daemon was back at its baseline {baseline:?} {:.2} s after the last kill",
+        back.as_secs_f64()
+    );
+    assert!(
+        back < Duration::from_secs(8),
+        "resources back only after {back:?}"
+    );
+    std::thread::sleep(Duration::from_millis(200));
+    assert!(
+        answers.load(Ordering::Relaxed) > before,
+        "the steady client stalled"
+    );
+    stop.store(true, Ordering::Relaxed);
+    streamer.join().expect("the steady client saw no error");
+}
+
+fn a_killed_daemon_is_noticed_and_a_restarted_one_serves_again() {
+    let prefix = unique_prefix();
+    let mut random = XorShift(0x2545_f491_4f6c_dd1d);
+    let (mut worst_notice, mut worst_restart) = (Duration::ZERO, Duration::ZERO);
+    let mut daemon = Daemon::start(&prefix, &[]);
+    for round in 0..20 {
+        let client = Client::connect(&prefix).unwrap();
+        let mut session = client.open_session("ur5", None).unwrap();
+        session
+            .set_wait(rangedik_client::protocol::WaitStrategy::Hybrid)
+            .unwrap();
+        // Stream, and SIGKILL the daemon 20–100 ms in, from another thread.
+        let pid = daemon.child.id();
+        let delay = Duration::from_millis(20 + random.below(80));
+        let killer = std::thread::spawn(move || {
+            std::thread::sleep(delay);
+            let status = Command::new("kill").args(["-9", &pid.to_string()]).status();
+            assert!(status.unwrap().success());
+            Instant::now()
+        });
+        let mut k = 0;
+        let failed = loop {
+            match session.solve(&goal(&session, k), Duration::from_secs(5)) {
+                Ok(_) => k += 1,
+                Err(e) => break (Instant::now(), e),
+            }
+        };
+        let killed_at = killer.join().unwrap();
+        let notice = failed.0.saturating_duration_since(killed_at);
+        assert!(
+            matches!(failed.1, Error::NotServing(_)),
+            "round {round}: {:?} instead of 'not serving'",
+            failed.1
+        );
+        worst_notice = worst_notice.max(notice);
+        drop(session);
+        drop(client);
+        daemon.child.wait().unwrap();
+        // Restart on the same prefix; a client connects anew (`Client::connect`) and opens a
+        // session: the time from the restart to its first answer.
+        let restart = Instant::now();
+        daemon = Daemon::start(&prefix, &[]);
+        let client = Client::connect(&prefix).unwrap();
+        let mut session = client.open_session("ur5", None).unwrap();
+        let answer = session.solve(&goal(&session, 0), TIMEOUT).unwrap();
+        assert_ne!(answer.status(), Some(Status::Rejected));
+        worst_restart = worst_restart.max(restart.elapsed());
+    }
+    eprintln!(
+        "20 daemon SIGKILLs: noticed within {:.1} ms at worst, first answer {:.0} ms after a restart at worst",
+        worst_notice.as_secs_f64() * 1e3,
+        worst_restart.as_secs_f64() * 1e3
+    );
+    assert!(worst_notice < Duration::from_secs(1), "{worst_notice:?}");
+    assert!(worst_restart < Duration::from_secs(10), "{worst_restart:?}");
+}
+
+fn a_client_hoarding_every_session_is_refused_and_reclaimed_when_it_dies() {
+    let dir = std::env::temp_dir().join(format!("rdk-hoard-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = dir.join("server.toml");
+    std::fs::write(
+        &config,
+        "max_sessions = 4\n[[robot]]\nconfig = \"builtin:ur5\"\n",
+    )
+    .unwrap();
+    let daemon = Daemon::start(&unique_prefix(), &["--config", config.to_str().unwrap()]);
+    let mut hoarder = child("hoarding_child", &daemon.prefix);
+    assert!(
+        printed_mark(&mut hoarder, Duration::from_secs(20)),
+        "the hoarder never filled up"
+    );
+    let client = Client::connect(&daemon.prefix).unwrap();
+    match client.open_session("ur5", None) {
+        Err(Error::Refused {
+            kind: ControlErrorKind::Capacity,
+            message,
+        }) => assert!(message.contains("4 sessions open"), "{message}"),
+        Err(e) => panic!("expected a capacity refusal, got {e}"),
+        Ok(_) => panic!("expected a capacity refusal, got a session"),
+    }
+    hoarder.0.kill().unwrap();
+    hoarder.0.wait().unwrap();
+    let killed = Instant::now();
+    let mut session = loop {
+        match client.open_session("ur5", None) {
+            Ok(s) => break s,
+            Err(Error::Refused {
+                kind: ControlErrorKind::Capacity,
+                ..
+            }) => {
+                assert!(
+                    killed.elapsed() < Duration::from_secs(20),
+                    "never reclaimed"
+                );
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            Err(e) => panic!("{e}"),
+        }
+    };
+    eprintln!(
+        "a dead hoarder's 4 sessions: a new one opens {:.2} s after the kill",
+        killed.elapsed().as_secs_f64()
+    );
+    let answer = session.solve(&goal(&session, 0), TIMEOUT).unwrap();
+    assert_ne!(answer.status(), Some(Status::Rejected));
+    session.close().unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Not a test on its own: a streaming victim.
+#[test]
+#[ignore]
+fn streaming_child() {
+    let Ok(prefix) = std::env::var("RANGEDIK_CHILD_PREFIX") else {
+        return;
+    };
+    let client = Client::connect(&prefix).unwrap();
+    let mut session = client.open_session("ur5", None).unwrap();
+    for k in 0.. {
+        if session.solve(&goal(&session, k), TIMEOUT).is_ok() && k == 5 {
+            print!("!");
+            std::io::stdout().flush().unwrap();
+        }
+    }
+}
+
+/// Not a test on its own: opens sessions until the daemon refuses, then holds them.
+#[test]
+#[ignore]
+fn hoarding_child() {
+    let Ok(prefix) = std::env::var("RANGEDIK_CHILD_PREFIX") else {
+        return;
+    };
+    let client = Client::connect(&prefix).unwrap();
+    let mut sessions = Vec::new();
+    while let Ok(s) = client.open_session("ur5", None) {
+        sessions.push(s);
+    }
+    print!("!");
+    std::io::stdout().flush().unwrap();
+    loop {
+        std::thread::sleep(Duration::from_secs(1));
+    }
+}
