@@ -1154,3 +1154,64 @@ fn a_client_waiting_in_block_or_hybrid_mode_does_not_take_a_core() {
         "a hybrid wait sleeps after its spin: {shares:?}"
     );
 }
+
+#[test]
+fn the_daemon_serves_without_network_or_new_privileges_and_with_locked_memory() {
+    // What the systemd unit's sandbox takes away that can be tried without systemd: the
+    // network (a network namespace of its own, as PrivateNetwork=yes) and new privileges
+    // (no_new_privs, as NoNewPrivileges=yes), with `lock_memory = true` (mlockall) where the
+    // memory-lock limit allows it (root here). The filesystem and system-call settings need
+    // systemd itself; CI checks the unit with `systemd-analyze verify`.
+    let can_unshare = Command::new("unshare")
+        .args(["--net", "true"])
+        .stderr(Stdio::null())
+        .status()
+        .is_ok_and(|s| s.success());
+    if !can_unshare {
+        eprintln!("skipped: `unshare --net` is not permitted here (it needs CAP_SYS_ADMIN)");
+        return;
+    }
+    // SAFETY: geteuid has no preconditions.
+    let root = unsafe { libc::geteuid() } == 0;
+    let dir = std::env::temp_dir().join(format!("rdk-sandbox-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let config = dir.join("server.toml");
+    std::fs::write(
+        &config,
+        format!("lock_memory = {root}\n[[robot]]\nconfig = \"builtin:ur5\"\n"),
+    )
+    .unwrap();
+    let prefix = unique_prefix();
+    let _daemon = KillOnDrop(
+        Command::new("unshare")
+            .args(["--net", "--", "setpriv", "--no-new-privs"])
+            .arg(env!("CARGO_BIN_EXE_rangedik"))
+            .args(["serve", "--prefix", &prefix, "--config"])
+            .arg(&config)
+            .env("RUST_LOG", "warn")
+            .stdout(Stdio::null())
+            .spawn()
+            .expect("unshare and setpriv (util-linux) run the daemon"),
+    );
+    let start = Instant::now();
+    let client = loop {
+        if let Ok(c) = Client::connect(&prefix) {
+            if c.list_robots().is_ok() {
+                break c;
+            }
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "the sandboxed daemon did not come up"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    };
+    let mut session = client.open_session("ur5", None).unwrap();
+    for k in 0..20 {
+        let answer = session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
+        assert_valid(&session, &answer);
+        assert_ne!(answer.status(), Some(Status::Rejected));
+    }
+    session.close().unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -34,6 +34,9 @@ pub struct ServerConfig {
     /// Answer every update with the current configuration without solving (measures the IPC
     /// path; never for a real robot).
     pub echo: bool,
+    /// Lock the daemon's memory at start (`mlockall(MCL_CURRENT | MCL_FUTURE)`): no page faults
+    /// on the hot path. Needs `LimitMEMLOCK` (systemd) or `ulimit -l` to allow it.
+    pub lock_memory: bool,
 }
 
 #[derive(Debug, Deserialize)]
@@ -59,6 +62,8 @@ struct ServerFile {
     log_level: String,
     #[serde(default)]
     echo: bool,
+    #[serde(default)]
+    lock_memory: bool,
 }
 
 #[derive(Debug, Deserialize)]
@@ -213,6 +218,7 @@ impl ServerConfig {
             cpus: raw.cpus,
             log_level: raw.log_level,
             echo: raw.echo,
+            lock_memory: raw.lock_memory,
         })
     }
 }

@@ -44,6 +44,26 @@ pub fn pin_current_thread(cpus: &[usize]) -> std::io::Result<()> {
     }
 }
 
+/// Locks the process's memory, present and future (mlockall(2)).
+#[cfg(target_os = "linux")]
+pub fn lock_memory() -> std::io::Result<()> {
+    // SAFETY: mlockall takes flags only.
+    if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
+}
+
+/// Locks the process's memory: unsupported off Linux.
+#[cfg(not(target_os = "linux"))]
+pub fn lock_memory() -> std::io::Result<()> {
+    Err(std::io::Error::new(
+        std::io::ErrorKind::Unsupported,
+        "mlockall is Linux-only here",
+    ))
+}
+
 /// Pins the calling thread to `cpus`: unsupported off Linux.
 #[cfg(not(target_os = "linux"))]
 pub fn pin_current_thread(_cpus: &[usize]) -> std::io::Result<()> {

@@ -53,6 +53,9 @@ pub enum DaemonError {
     /// Another daemon serves this prefix.
     #[error("another rangedik daemon is already serving the prefix {0:?}")]
     AlreadyServing(String),
+    /// `lock_memory` is set and `mlockall` failed.
+    #[error("lock_memory: mlockall failed: {0} (allow it: LimitMEMLOCK=infinity in the unit, or ulimit -l)")]
+    LockMemory(std::io::Error),
     /// The worker pool could not start.
     #[error("worker pool: {0}")]
     Pool(#[from] session::SessionError),
@@ -237,6 +240,10 @@ impl Daemon {
 
     /// Serves until shutdown; then closes every session and removes the services.
     pub fn run(mut self) -> Result<(), DaemonError> {
+        if self.config.lock_memory {
+            cpu::lock_memory().map_err(DaemonError::LockMemory)?;
+            info!("memory locked (mlockall)");
+        }
         let control = ControlPorts::claim(&self.config.service_prefix)?;
         let pool = Pool::start(
             &PoolSpec {
