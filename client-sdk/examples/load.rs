@@ -11,7 +11,8 @@
 //! daemon's answers); and the daemon's CPU use over the run from `/proc/PID/stat` (PID:
 //! `--daemon-pid`, else the `rangedik` process running `serve` with this prefix). The last line
 //! is one JSON object: `clients`, `rate_hz`, `seconds`, `p50_us`, `p99_us`, `p999_us`, `max_us`,
-//! `deadline_misses`, `lost`, `late`, `skipped`, `daemon_cpu_percent`, `wait`.
+//! `deadline_misses`, `lost`, `late`, `skipped`, `daemon_cpu_percent`, `wait` (and with
+//! `--soak`: `rss_growth_kib`, `threads_growth`, `fds_growth`, `shm_growth`).
 
 mod common;
 
@@ -50,6 +51,12 @@ struct Args {
     /// The daemon's process id (default: found in /proc).
     #[arg(long)]
     daemon_pid: Option<u32>,
+    /// Soak mode: sample the daemon's RSS, threads, file descriptors and /dev/shm files every
+    /// second, and report their growth from the end of the warm-up (the first minute, or the
+    /// first third of a shorter run) to the end; exit with an error if any answer was lost, the
+    /// RSS grew by 1 MiB or more, or a count grew.
+    #[arg(long)]
+    soak: bool,
     /// Internal: run as client number K (spawned by the parent).
     #[arg(long, hide = true)]
     child: Option<usize>,
@@ -196,6 +203,20 @@ fn run_parent(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let pid = args.daemon_pid.or_else(|| find_daemon(&args.prefix));
     let cpu_before = pid.and_then(cpu_ticks);
     let started = Instant::now();
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let sampler = (args.soak && pid.is_some()).then(|| {
+        let (pid, stop) = (pid.unwrap_or(0), stop.clone());
+        std::thread::spawn(move || {
+            let mut samples = Vec::new();
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+                if let Some(s) = Footprint::of(pid) {
+                    samples.push((started.elapsed().as_secs_f64(), s));
+                }
+                std::thread::sleep(Duration::from_secs(1));
+            }
+            samples
+        })
+    });
     for child in &mut children {
         let stdin = child.stdin.as_mut().expect("piped");
         writeln!(stdin, "go")?;
@@ -209,6 +230,8 @@ fn run_parent(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     }
     let wall = started.elapsed().as_secs_f64();
     let cpu_after = pid.and_then(cpu_ticks);
+    stop.store(true, std::sync::atomic::Ordering::Relaxed);
+    let samples = sampler.map(|s| s.join().unwrap_or_default());
     for mut child in children {
         child.wait()?;
     }
@@ -238,11 +261,25 @@ fn run_parent(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         ),
         None => println!("  daemon CPU: unknown (no daemon process found; pass --daemon-pid)"),
     }
+    let soak = samples.as_deref().map(|s| soak_growth(s, args.seconds));
+    if let Some(Some((warm, growth))) = &soak {
+        println!(
+            "  soak, after the first {warm:.0} s: RSS {:+} KiB, threads {:+}, fds {:+}, /dev/shm files {:+}",
+            growth.rss_kib, growth.threads, growth.fds, growth.shm
+        );
+    }
     let v = &mut pooled.round_trips_ns;
     v.sort_unstable();
     let us = |p: f64| percentile(v, p) as f64 * 1e-3;
+    let soak_json = match &soak {
+        Some(Some((_, g))) => format!(
+            ", \"rss_growth_kib\": {}, \"threads_growth\": {}, \"fds_growth\": {}, \"shm_growth\": {}",
+            g.rss_kib, g.threads, g.fds, g.shm
+        ),
+        _ => String::new(),
+    };
     println!(
-        "{{\"clients\": {}, \"rate_hz\": {}, \"seconds\": {}, \"p50_us\": {:.1}, \"p99_us\": {:.1}, \"p999_us\": {:.1}, \"max_us\": {:.1}, \"deadline_misses\": {}, \"lost\": {}, \"late\": {}, \"skipped\": {}, \"daemon_cpu_percent\": {}, \"wait\": \"{wait}\"}}",
+        "{{\"clients\": {}, \"rate_hz\": {}, \"seconds\": {}, \"p50_us\": {:.1}, \"p99_us\": {:.1}, \"p999_us\": {:.1}, \"max_us\": {:.1}, \"deadline_misses\": {}, \"lost\": {}, \"late\": {}, \"skipped\": {}, \"daemon_cpu_percent\": {}, \"wait\": \"{wait}\"{soak_json}}}",
         args.clients,
         args.rate,
         args.seconds,
@@ -256,7 +293,56 @@ fn run_parent(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         pooled.skipped,
         daemon_cpu.map_or("null".to_owned(), |c| format!("{c:.1}")),
     );
+    if args.soak {
+        let Some(Some((_, g))) = soak else {
+            return Err("soak: no daemon process to sample (pass --daemon-pid)".into());
+        };
+        if pooled.lost > 0 || g.rss_kib >= 1024 || g.threads > 0 || g.fds > 0 || g.shm > 0 {
+            return Err(format!("soak failed: {} lost, growth {g:?}", pooled.lost).into());
+        }
+    }
     Ok(())
+}
+
+/// What the daemon holds: resident memory, threads, file descriptors, files in /dev/shm.
+#[derive(Clone, Copy, Debug, Default)]
+struct Footprint {
+    rss_kib: i64,
+    threads: i64,
+    fds: i64,
+    shm: i64,
+}
+
+impl Footprint {
+    fn of(pid: u32) -> Option<Self> {
+        let status = std::fs::read_to_string(format!("/proc/{pid}/status")).ok()?;
+        let field = |name: &str| -> Option<i64> {
+            let line = status.lines().find(|l| l.starts_with(name))?;
+            line.split_whitespace().nth(1)?.parse().ok()
+        };
+        let count = |dir: String| std::fs::read_dir(dir).map_or(0, |d| d.count() as i64);
+        Some(Self {
+            rss_kib: field("VmRSS:")?,
+            threads: field("Threads:")?,
+            fds: count(format!("/proc/{pid}/fd")),
+            shm: count("/dev/shm".into()),
+        })
+    }
+}
+
+/// The warm-up (the first minute, or the first third of a shorter run) and the largest growth
+/// of each figure after it, against its value at the end of the warm-up.
+fn soak_growth(samples: &[(f64, Footprint)], seconds: f64) -> Option<(f64, Footprint)> {
+    let warm = 60.0_f64.min(seconds / 3.0);
+    let base = samples.iter().find(|(t, _)| *t >= warm)?.1;
+    let mut growth = Footprint::default();
+    for (_, s) in samples.iter().filter(|(t, _)| *t >= warm) {
+        growth.rss_kib = growth.rss_kib.max(s.rss_kib - base.rss_kib);
+        growth.threads = growth.threads.max(s.threads - base.threads);
+        growth.fds = growth.fds.max(s.fds - base.fds);
+        growth.shm = growth.shm.max(s.shm - base.shm);
+    }
+    Some((warm, growth))
 }
 
 fn summary(r: &mut ClientResult) -> String {
