@@ -143,6 +143,8 @@ fn daemon_run(run: &Run, seconds: f64) -> (Vec<f64>, Vec<f64>, usize) {
         std::thread::sleep(Duration::from_millis(20));
     };
     let mut session = client.open_session("ur5", None).expect("session");
+    // The client waits as the daemon does (a spinning pair is the lowest-latency setup).
+    session.set_wait(wait).expect("the session's wait strategy");
     let ticks = (seconds * 1000.0) as usize;
     let (mut rt, mut ipc, mut misses) = (Vec::with_capacity(ticks), Vec::with_capacity(ticks), 0);
     let start = Instant::now();

@@ -330,18 +330,30 @@ impl Footprint {
     }
 }
 
-/// The warm-up (the first minute, or the first third of a shorter run) and the largest growth
-/// of each figure after it, against its value at the end of the warm-up.
+/// The warm-up (the first minute, or the first third of a shorter run) and the growth after it:
+/// for the RSS the largest rise over its value at the end of the warm-up; for the counts the
+/// rise of the smallest of the last five samples (a descriptor the daemon holds for a moment —
+/// its once-a-second dead-node cleanup opens some — is not growth; one it keeps is).
 fn soak_growth(samples: &[(f64, Footprint)], seconds: f64) -> Option<(f64, Footprint)> {
     let warm = 60.0_f64.min(seconds / 3.0);
-    let base = samples.iter().find(|(t, _)| *t >= warm)?.1;
-    let mut growth = Footprint::default();
-    for (_, s) in samples.iter().filter(|(t, _)| *t >= warm) {
-        growth.rss_kib = growth.rss_kib.max(s.rss_kib - base.rss_kib);
-        growth.threads = growth.threads.max(s.threads - base.threads);
-        growth.fds = growth.fds.max(s.fds - base.fds);
-        growth.shm = growth.shm.max(s.shm - base.shm);
-    }
+    let after: Vec<Footprint> = samples
+        .iter()
+        .filter(|(t, _)| *t >= warm)
+        .map(|(_, s)| *s)
+        .collect();
+    let base = *after.first()?;
+    let tail = &after[after.len().saturating_sub(5)..];
+    let settled = |f: fn(&Footprint) -> i64| tail.iter().map(f).min().unwrap_or(0);
+    let growth = Footprint {
+        rss_kib: after
+            .iter()
+            .map(|s| s.rss_kib - base.rss_kib)
+            .max()
+            .unwrap_or(0),
+        threads: settled(|s| s.threads) - base.threads,
+        fds: settled(|s| s.fds) - base.fds,
+        shm: settled(|s| s.shm) - base.shm,
+    };
     Some((warm, growth))
 }
 
