@@ -206,9 +206,12 @@ fn run_parent(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let sampler = (args.soak && pid.is_some()).then(|| {
         let (pid, stop) = (pid.unwrap_or(0), stop.clone());
+        let run = Duration::from_secs_f64(args.seconds);
         std::thread::spawn(move || {
             let mut samples = Vec::new();
-            while !stop.load(std::sync::atomic::Ordering::Relaxed) {
+            // Until the run's end: after it the clients close their sessions, and the daemon
+            // gives back what they held.
+            while !stop.load(std::sync::atomic::Ordering::Relaxed) && started.elapsed() < run {
                 if let Some(s) = Footprint::of(pid) {
                     samples.push((started.elapsed().as_secs_f64(), s));
                 }
