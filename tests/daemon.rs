@@ -12,7 +12,7 @@ mod daemon_process;
 
 use circle::{DOWN, UR5_START};
 use common::output_within;
-use daemon_process::{unique_prefix, Daemon, KillOnDrop};
+use daemon_process::{connect_when_serving, open_when_room, unique_prefix, Daemon, KillOnDrop};
 
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -425,23 +425,7 @@ fn a_client_killed_mid_stream_does_not_disturb_the_others() {
         Ok(_) => panic!("expected a capacity refusal, got a session"),
     }
     // ...until the daemon's dead-node cleanup and the orphan timeout reclaim it.
-    let start = Instant::now();
-    let mut s2 = loop {
-        match other.open_session("ur5", None) {
-            Ok(s) => break s,
-            Err(Error::Refused {
-                kind: ControlErrorKind::Capacity,
-                ..
-            }) => {
-                assert!(
-                    start.elapsed() < Duration::from_secs(20),
-                    "the dead client's session was never reclaimed"
-                );
-                std::thread::sleep(Duration::from_millis(100));
-            }
-            Err(e) => panic!("{e}"),
-        }
-    };
+    let mut s2 = open_when_room(&other, "ur5");
     assert_ne!(
         s2.solve(&circle_goal(&s2, 0), TIMEOUT).unwrap().status(),
         Some(Status::Rejected)
@@ -1193,19 +1177,7 @@ fn the_daemon_serves_without_network_or_new_privileges_and_with_locked_memory() 
             .spawn()
             .expect("unshare and setpriv (util-linux) run the daemon"),
     );
-    let start = Instant::now();
-    let client = loop {
-        if let Ok(c) = Client::connect(&prefix) {
-            if c.list_robots().is_ok() {
-                break c;
-            }
-        }
-        assert!(
-            start.elapsed() < Duration::from_secs(20),
-            "the sandboxed daemon did not come up"
-        );
-        std::thread::sleep(Duration::from_millis(20));
-    };
+    let client = connect_when_serving(&prefix);
     let mut session = client.open_session("ur5", None).unwrap();
     for k in 0..20 {
         let answer = session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();

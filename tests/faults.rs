@@ -17,7 +17,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
 
-use daemon_process::{unique_prefix, Daemon, KillOnDrop};
+use daemon_process::{open_when_room, unique_prefix, Daemon, KillOnDrop};
 use rangedik_client::protocol::{ControlErrorKind, Status};
 use rangedik_client::{Client, Error, Session};
 
@@ -281,22 +281,7 @@ fn a_client_hoarding_every_session_is_refused_and_reclaimed_when_it_dies() {
     hoarder.0.kill().unwrap();
     hoarder.0.wait().unwrap();
     let killed = Instant::now();
-    let mut session = loop {
-        match client.open_session("ur5", None) {
-            Ok(s) => break s,
-            Err(Error::Refused {
-                kind: ControlErrorKind::Capacity,
-                ..
-            }) => {
-                assert!(
-                    killed.elapsed() < Duration::from_secs(20),
-                    "never reclaimed"
-                );
-                std::thread::sleep(Duration::from_millis(50));
-            }
-            Err(e) => panic!("{e}"),
-        }
-    };
+    let mut session = open_when_room(&client, "ur5");
     eprintln!(
         "a dead hoarder's 4 sessions: a new one opens {:.2} s after the kill",
         killed.elapsed().as_secs_f64()

@@ -6,7 +6,8 @@ use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{Duration, Instant};
 
-use rangedik_client::Client;
+use rangedik_client::protocol::ControlErrorKind;
+use rangedik_client::{Client, Error, Session};
 
 static COUNTER: AtomicU32 = AtomicU32::new(0);
 
@@ -47,19 +48,7 @@ impl Daemon {
     }
 
     pub fn wait_until_serving(&self) {
-        let start = Instant::now();
-        loop {
-            if let Ok(c) = Client::connect(&self.prefix) {
-                if c.list_robots().is_ok() {
-                    return;
-                }
-            }
-            assert!(
-                start.elapsed() < Duration::from_secs(20),
-                "daemon did not come up"
-            );
-            std::thread::sleep(Duration::from_millis(20));
-        }
+        connect_when_serving(&self.prefix);
     }
 
     pub fn signal(&self, signal: &str) {
@@ -96,5 +85,44 @@ impl Drop for Daemon {
     fn drop(&mut self) {
         let _ = self.child.kill();
         let _ = self.child.wait();
+    }
+}
+
+/// A client of the daemon serving `prefix`, once it answers (at most 20 s).
+pub fn connect_when_serving(prefix: &str) -> Client {
+    let start = Instant::now();
+    loop {
+        if let Ok(c) = Client::connect(prefix) {
+            if c.list_robots().is_ok() {
+                return c;
+            }
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "daemon on {prefix} did not come up"
+        );
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// A session on `robot`, once the daemon has room for it again (its capacity refusals retried
+/// every 50 ms, at most 20 s).
+pub fn open_when_room<'c>(client: &'c Client, robot: &str) -> Session<'c> {
+    let start = Instant::now();
+    loop {
+        match client.open_session(robot, None) {
+            Ok(s) => return s,
+            Err(Error::Refused {
+                kind: ControlErrorKind::Capacity,
+                ..
+            }) => {
+                assert!(
+                    start.elapsed() < Duration::from_secs(20),
+                    "no session slot came free in 20 s"
+                );
+                std::thread::sleep(Duration::from_millis(50));
+            }
+            Err(e) => panic!("{e}"),
+        }
     }
 }
