@@ -12,7 +12,10 @@ mod daemon_process;
 
 use circle::{DOWN, UR5_START};
 use common::output_within;
-use daemon_process::{connect_when_serving, open_when_room, unique_prefix, Daemon, KillOnDrop};
+use daemon_process::{
+    child, connect_when_serving, open_when_room, printed_mark, unique_prefix, ConfigFile, Daemon,
+    KillOnDrop,
+};
 
 use std::process::{Command, Stdio};
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -368,44 +371,17 @@ fn reconfiguration_mid_stream_applies_between_ticks() {
 #[test]
 fn a_client_killed_mid_stream_does_not_disturb_the_others() {
     // Room for two sessions: the victim's and ours.
-    let dir = std::env::temp_dir().join(format!("rdk-kill-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let config = dir.join("server.toml");
-    std::fs::write(
-        &config,
+    let config = ConfigFile::new(
+        "kill",
         "max_sessions = 2\n[[robot]]\nconfig = \"builtin:ur5\"\n",
-    )
-    .unwrap();
-    let daemon = Daemon::start(&unique_prefix(), &["--config", config.to_str().unwrap()]);
-    // The victim: this test binary re-run as a streaming client, SIGKILLed mid-stream.
-    let mut victim = KillOnDrop(
-        Command::new(std::env::current_exe().unwrap())
-            .args(["--exact", "streaming_child", "--nocapture", "--ignored"])
-            .env("RANGEDIK_CHILD_PREFIX", &daemon.prefix)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap(),
     );
+    let daemon = Daemon::start(&unique_prefix(), &["--config", config.arg()]);
+    // The victim: this test binary re-run as a streaming client, SIGKILLed mid-stream.
+    let mut victim = child("streaming_child", &daemon.prefix);
     let client = Client::connect(&daemon.prefix).unwrap();
     let mut session = client.open_session("ur5", None).unwrap();
-    // Wait until the victim streams (it prints once it has answers), reading its output on a
-    // thread so that a victim that never prints cannot block the test.
-    let mut out = victim.0.stdout.take().unwrap();
-    let (streaming, streams) = std::sync::mpsc::channel();
-    std::thread::spawn(move || {
-        use std::io::Read;
-        let mut buf = [0u8; 64];
-        while let Ok(n) = out.read(&mut buf) {
-            if n == 0 || buf[..n].contains(&b'!') {
-                let _ = streaming.send(n > 0);
-                return;
-            }
-        }
-    });
-    assert_eq!(
-        streams.recv_timeout(Duration::from_secs(20)),
-        Ok(true),
+    assert!(
+        printed_mark(&mut victim, Duration::from_secs(20)),
         "victim never streamed"
     );
     victim.0.kill().unwrap();
@@ -438,7 +414,6 @@ fn a_client_killed_mid_stream_does_not_disturb_the_others() {
             .status(),
         Some(Status::Rejected)
     );
-    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 /// Not a test on its own: the victim process of the test above.
@@ -472,15 +447,7 @@ fn streaming_child() {
 #[test]
 fn a_client_stopped_mid_request_does_not_disturb_the_others_and_carries_on() {
     let daemon = Daemon::start(&unique_prefix(), &[]);
-    let mut victim = KillOnDrop(
-        Command::new(std::env::current_exe().unwrap())
-            .args(["--exact", "streaming_child", "--nocapture", "--ignored"])
-            .env("RANGEDIK_CHILD_PREFIX", &daemon.prefix)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap(),
-    );
+    let mut victim = child("streaming_child", &daemon.prefix);
     // The victim's output, byte by byte, on a thread (a silent victim cannot block the test).
     let mut out = victim.0.stdout.take().unwrap();
     let (tx, bytes) = std::sync::mpsc::channel();
@@ -664,15 +631,11 @@ fn session_workers_are_pinned_to_the_configured_cpus() {
     // Pin to the last CPU this test may use; the worker thread's own affinity must be exactly it.
     let ours = allowed_cpus(&std::fs::read_to_string("/proc/self/status").unwrap());
     let cpu = *ours.last().unwrap();
-    let dir = std::env::temp_dir().join(format!("rdk-pin-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let config = dir.join("server.toml");
-    std::fs::write(
-        &config,
-        format!("cpus = [{cpu}]\n[[robot]]\nconfig = \"builtin:ur5\"\n"),
-    )
-    .unwrap();
-    let daemon = Daemon::start(&unique_prefix(), &["--config", config.to_str().unwrap()]);
+    let config = ConfigFile::new(
+        "pin",
+        &format!("cpus = [{cpu}]\n[[robot]]\nconfig = \"builtin:ur5\"\n"),
+    );
+    let daemon = Daemon::start(&unique_prefix(), &["--config", config.arg()]);
     let client = Client::connect(&daemon.prefix).unwrap();
     let mut session = client.open_session("ur5", None).unwrap();
     let answer = session.solve(&circle_goal(&session, 1), TIMEOUT).unwrap();
@@ -699,7 +662,6 @@ fn session_workers_are_pinned_to_the_configured_cpus() {
         std::fs::read_to_string(format!("/proc/{}/status", daemon.child.id())).unwrap();
     assert_eq!(allowed_cpus(&main_status), ours);
     session.close().unwrap();
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
@@ -1157,21 +1119,16 @@ fn the_daemon_serves_without_network_or_new_privileges_and_with_locked_memory() 
     }
     // SAFETY: geteuid has no preconditions.
     let root = unsafe { libc::geteuid() } == 0;
-    let dir = std::env::temp_dir().join(format!("rdk-sandbox-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let config = dir.join("server.toml");
-    std::fs::write(
-        &config,
-        format!("lock_memory = {root}\n[[robot]]\nconfig = \"builtin:ur5\"\n"),
-    )
-    .unwrap();
+    let config = ConfigFile::new(
+        "sandbox",
+        &format!("lock_memory = {root}\n[[robot]]\nconfig = \"builtin:ur5\"\n"),
+    );
     let prefix = unique_prefix();
     let _daemon = KillOnDrop(
         Command::new("unshare")
             .args(["--net", "--", "setpriv", "--no-new-privs"])
             .arg(env!("CARGO_BIN_EXE_rangedik"))
-            .args(["serve", "--prefix", &prefix, "--config"])
-            .arg(&config)
+            .args(["serve", "--prefix", &prefix, "--config", config.arg()])
             .env("RUST_LOG", "warn")
             .stdout(Stdio::null())
             .spawn()
@@ -1185,5 +1142,4 @@ fn the_daemon_serves_without_network_or_new_privileges_and_with_locked_memory() 
         assert_ne!(answer.status(), Some(Status::Rejected));
     }
     session.close().unwrap();
-    let _ = std::fs::remove_dir_all(&dir);
 }

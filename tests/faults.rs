@@ -11,13 +11,13 @@ mod circle;
 #[path = "common/daemon.rs"]
 mod daemon_process;
 
-use std::io::{Read, Write};
-use std::process::{Command, Stdio};
+use std::io::Write;
+use std::process::Command;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
-use std::sync::{mpsc, Arc};
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use daemon_process::{open_when_room, unique_prefix, Daemon, KillOnDrop};
+use daemon_process::{child, open_when_room, printed_mark, unique_prefix, ConfigFile, Daemon};
 use rangedik_client::protocol::{ControlErrorKind, Status};
 use rangedik_client::{Client, Error, Session};
 
@@ -54,37 +54,6 @@ fn resources(pid: u32) -> Resources {
         fds: count(format!("/proc/{pid}/fd")),
         shm: count("/dev/shm".into()),
     }
-}
-
-/// Spawns this test binary as a client process: `streaming_child` (streams, prints `!` once it
-/// has answers) or `hoarding_child` (opens sessions until refused, prints `!`, sleeps).
-fn child(test: &str, prefix: &str) -> KillOnDrop {
-    KillOnDrop(
-        Command::new(std::env::current_exe().unwrap())
-            .args(["--exact", test, "--nocapture", "--ignored"])
-            .env("RANGEDIK_CHILD_PREFIX", prefix)
-            .stdout(Stdio::piped())
-            .stderr(Stdio::null())
-            .spawn()
-            .unwrap(),
-    )
-}
-
-/// Whether the child printed `!` within `timeout` (read on a thread: a silent child cannot
-/// block the test).
-fn printed_mark(victim: &mut KillOnDrop, timeout: Duration) -> bool {
-    let mut out = victim.0.stdout.take().unwrap();
-    let (tx, rx) = mpsc::channel();
-    std::thread::spawn(move || {
-        let mut buf = [0u8; 64];
-        while let Ok(n) = out.read(&mut buf) {
-            if n == 0 || buf[..n].contains(&b'!') {
-                let _ = tx.send(n > 0);
-                return;
-            }
-        }
-    });
-    rx.recv_timeout(timeout) == Ok(true)
 }
 
 /// A steady client streaming on its own thread until `stop`; counts its answers and fails on
@@ -255,15 +224,11 @@ fn a_killed_daemon_is_noticed_and_a_restarted_one_serves_again() {
 }
 
 fn a_client_hoarding_every_session_is_refused_and_reclaimed_when_it_dies() {
-    let dir = std::env::temp_dir().join(format!("rdk-hoard-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let config = dir.join("server.toml");
-    std::fs::write(
-        &config,
+    let config = ConfigFile::new(
+        "hoard",
         "max_sessions = 4\n[[robot]]\nconfig = \"builtin:ur5\"\n",
-    )
-    .unwrap();
-    let daemon = Daemon::start(&unique_prefix(), &["--config", config.to_str().unwrap()]);
+    );
+    let daemon = Daemon::start(&unique_prefix(), &["--config", config.arg()]);
     let mut hoarder = child("hoarding_child", &daemon.prefix);
     assert!(
         printed_mark(&mut hoarder, Duration::from_secs(20)),
@@ -289,7 +254,6 @@ fn a_client_hoarding_every_session_is_refused_and_reclaimed_when_it_dies() {
     let answer = session.solve(&goal(&session, 0), TIMEOUT).unwrap();
     assert_ne!(answer.status(), Some(Status::Rejected));
     session.close().unwrap();
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 /// Not a test on its own: a streaming victim.

@@ -2,8 +2,11 @@
 //! has the binary): a unique service prefix per daemon, readiness, signals, kill on drop.
 #![allow(dead_code)]
 
+use std::io::Read;
+use std::path::PathBuf;
 use std::process::{Child, Command, Stdio};
 use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::mpsc;
 use std::time::{Duration, Instant};
 
 use rangedik_client::protocol::ControlErrorKind;
@@ -124,5 +127,65 @@ pub fn open_when_room<'c>(client: &'c Client, robot: &str) -> Session<'c> {
             }
             Err(e) => panic!("{e}"),
         }
+    }
+}
+
+/// Spawns this test binary as a client process running the ignored test `test` (a child such
+/// as `streaming_child`), which reads the daemon's prefix from `RANGEDIK_CHILD_PREFIX`.
+pub fn child(test: &str, prefix: &str) -> KillOnDrop {
+    KillOnDrop(
+        Command::new(std::env::current_exe().unwrap())
+            .args(["--exact", test, "--nocapture", "--ignored"])
+            .env("RANGEDIK_CHILD_PREFIX", prefix)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap(),
+    )
+}
+
+/// Whether the child printed `!` within `timeout` (read on a thread: a silent child cannot
+/// block the test). Takes the child's stdout.
+pub fn printed_mark(victim: &mut KillOnDrop, timeout: Duration) -> bool {
+    let mut out = victim.0.stdout.take().unwrap();
+    let (tx, rx) = mpsc::channel();
+    std::thread::spawn(move || {
+        let mut buf = [0u8; 64];
+        while let Ok(n) = out.read(&mut buf) {
+            if n == 0 || buf[..n].contains(&b'!') {
+                let _ = tx.send(n > 0);
+                return;
+            }
+        }
+    });
+    rx.recv_timeout(timeout) == Ok(true)
+}
+
+/// A daemon config file in a directory of its own, removed on drop.
+pub struct ConfigFile {
+    dir: PathBuf,
+    /// The file (`server.toml`).
+    pub path: PathBuf,
+}
+
+impl ConfigFile {
+    /// Writes `text` as `server.toml` in a fresh directory named after `name` and this process.
+    pub fn new(name: &str, text: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!("rdk-{name}-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("server.toml");
+        std::fs::write(&path, text).unwrap();
+        Self { dir, path }
+    }
+
+    /// The path as a command-line argument.
+    pub fn arg(&self) -> &str {
+        self.path.to_str().expect("a UTF-8 temp path")
+    }
+}
+
+impl Drop for ConfigFile {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
     }
 }

@@ -171,12 +171,6 @@ impl Pool {
         &self.workers[k].wake_service
     }
 
-    /// Sessions per worker.
-    pub fn loads(&self) -> Vec<usize> {
-        let load = |w: &WorkerHandle| w.load.load(Ordering::Relaxed);
-        self.workers.iter().map(load).collect()
-    }
-
     /// Hands a session to worker `k` and wakes it.
     pub fn assign(&self, k: usize, assignment: Assignment) -> Result<(), SessionError> {
         let worker = &self.workers[k];
