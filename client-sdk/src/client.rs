@@ -376,10 +376,18 @@ impl Session<'_> {
     /// Sends a goal update without waiting; its sequence number and timestamp are set here
     /// (timestamp: now, so the daemon uses the real time step). Returns the sequence number.
     pub fn send(&mut self, goal: &GoalUpdate) -> Result<u64, Error> {
+        let now = (self.epoch.elapsed().as_nanos() as u64).max(1);
+        self.send_stamped(goal, now)
+    }
+
+    /// Sends a goal update stamped with the caller's `timestamp_ns` (any monotonic clock; the
+    /// daemon takes the time step from consecutive stamps), numbered here. Returns the sequence
+    /// number.
+    pub fn send_stamped(&mut self, goal: &GoalUpdate, timestamp_ns: u64) -> Result<u64, Error> {
         let mut update = *goal;
         self.sequence += 1;
         update.sequence = self.sequence;
-        update.timestamp_ns = (self.epoch.elapsed().as_nanos() as u64).max(1);
+        update.timestamp_ns = timestamp_ns;
         self.send_raw(&update)
     }
 
