@@ -18,7 +18,6 @@
 
 use std::ffi::{c_char, CStr};
 use std::fmt::Write as _;
-use std::mem::ManuallyDrop;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::rc::Rc;
 use std::time::Duration;
@@ -296,21 +295,13 @@ pub struct rdk_client {
 
 /// An open session. Opaque.
 pub struct rdk_session {
-    /// Borrows `client`, which this handle keeps alive: dropped first (see `Drop`).
-    session: ManuallyDrop<Session<'static>>,
+    // Dropped in field order: the subscriber and the session before the client they borrow.
     telemetry: Option<TelemetryReader>,
+    session: Session<'static>,
     /// Keeps the client alive while the session is open (read by nobody).
     _client: Rc<Client>,
     in_flight: bool,
     last_error: [c_char; RDK_MESSAGE_LEN],
-}
-
-impl Drop for rdk_session {
-    fn drop(&mut self) {
-        self.telemetry = None;
-        // SAFETY: dropped once, here, while `self._client` (the Rc it borrows from) is alive.
-        unsafe { ManuallyDrop::drop(&mut self.session) };
-    }
 }
 
 /// Writes formatted text into a fixed C buffer, truncating, always NUL-terminated; allocates
@@ -638,12 +629,12 @@ pub unsafe extern "C" fn rdk_session_open(
         let robot = unsafe { str_arg(robot, "robot is NULL") }?;
         let rc = Rc::clone(&client.client);
         // SAFETY: the session borrows the Client inside the Rc, whose heap place does not move;
-        // the handle holds a clone of the Rc and drops the session before it (`Drop`).
+        // the handle holds a clone of the Rc and drops the session before it (field order).
         let borrowed: &'static Client = unsafe { &*Rc::as_ptr(&rc) };
         let session = borrowed.open_session(robot, None)?;
         Ok(Box::new(rdk_session {
-            session: ManuallyDrop::new(session),
             telemetry: None,
+            session,
             _client: rc,
             in_flight: false,
             last_error: [0; RDK_MESSAGE_LEN],

@@ -111,6 +111,21 @@ pub const BLOCK_SLICE: Duration = Duration::from_millis(10);
 /// within about this much, plus the answer's normal time.
 pub const LIVENESS_PERIOD: Duration = Duration::from_millis(25);
 
+/// Whether the node `id` (a daemon's) is alive, as `node`'s config sees it: `false` once
+/// iceoryx2's node monitoring finds it dead or gone; `true` when it cannot tell or `id` is not
+/// known.
+fn node_alive(node: &Node<ipc::Service>, id: Option<iceoryx2::identifiers::UniqueNodeId>) -> bool {
+    let Some(id) = id else {
+        return true;
+    };
+    match Node::<ipc::Service>::state_of(node.config(), id) {
+        Ok(Some(NodeState::Alive(_))) => true,
+        Ok(Some(NodeState::Dead(_)) | None) => false,
+        // Cannot tell (permissions, a half-made node): assume it lives.
+        Ok(Some(_)) | Err(_) => true,
+    }
+}
+
 /// A notifier on the event service `name`, if it exists.
 fn open_notifier(node: &Node<ipc::Service>, name: &ServiceName) -> Option<Notifier<ipc::Service>> {
     let events = node.service_builder(name).event().open().ok()?;
@@ -133,6 +148,8 @@ pub struct Client {
     /// opened again on the next request while missing.
     control_wake: std::cell::RefCell<Option<Notifier<ipc::Service>>>,
     control_name: ServiceName,
+    /// The node of the daemon's control server, watched while a control answer is late.
+    daemon_node: Option<iceoryx2::identifiers::UniqueNodeId>,
     prefix: String,
     timeout: Duration,
     wait: WaitStrategy,
@@ -164,9 +181,15 @@ impl Client {
             .create()
             .map_err(ipc)?;
         let control_wake = std::cell::RefCell::new(open_notifier(&node, &service_name));
+        let mut daemon_node = None;
+        service.dynamic_config().list_servers(|server| {
+            daemon_node = Some(server.node_id);
+            CallbackProgression::Stop
+        });
         Ok(Self {
             node,
             control,
+            daemon_node,
             control_wake,
             control_name: service_name,
             prefix: prefix.to_owned(),
@@ -205,12 +228,22 @@ impl Client {
         }
         drop(wake);
         let start = Instant::now();
+        let mut next_check = LIVENESS_PERIOD;
         loop {
             if let Some(r) = pending.receive().map_err(ipc)? {
                 return Ok(r.payload().to_vec());
             }
-            if start.elapsed() > self.timeout {
+            let waited = start.elapsed();
+            if waited > self.timeout {
                 return Err(Error::Timeout(self.timeout));
+            }
+            // A daemon killed with SIGKILL leaves its ports connected: ask whether its node
+            // lives, so that a client learns within about LIVENESS_PERIOD, not at the timeout.
+            if waited >= next_check {
+                next_check = waited + LIVENESS_PERIOD;
+                if !node_alive(&self.node, self.daemon_node) {
+                    return Err(Error::NotServing(format!("{}/control", self.prefix)));
+                }
             }
             std::thread::sleep(Duration::from_micros(50));
         }
@@ -438,15 +471,7 @@ impl Session<'_> {
     /// Whether the daemon's process (the node of the worker serving this session) is alive:
     /// `false` once iceoryx2's node monitoring finds it dead or gone.
     pub fn daemon_alive(&self) -> bool {
-        let Some(id) = self.daemon_node else {
-            return true;
-        };
-        match Node::<ipc::Service>::state_of(self.client.node.config(), id) {
-            Ok(Some(NodeState::Alive(_))) => true,
-            Ok(Some(NodeState::Dead(_)) | None) => false,
-            // Cannot tell (permissions, a half-made node): assume it lives.
-            Ok(Some(_)) | Err(_) => true,
-        }
+        node_alive(&self.client.node, self.daemon_node)
     }
 
     /// The answer in flight if it has arrived, without the connection check of [`Self::poll`].
