@@ -1,7 +1,8 @@
 // servo_loop: a 1 kHz control loop shaped like a ros2_control hardware interface
 // (on_init / on_activate, then read -> update -> write each period), driving a UR5 along a 5 cm
 // circle through the rangedik daemon. Prints the round trip (send to answer) p50/p99/p99.9/max
-// and the deadline misses, and exits non-zero on any error or rejected goal.
+// and the deadline misses (round trips longer than a period), and exits non-zero on any error or
+// rejected goal.
 //
 //   servo_loop [--prefix P] [--robot R] [--rate HZ] [--seconds S] [--wait spin|hybrid|block]
 #include <algorithm>
@@ -134,7 +135,7 @@ class RangedikSystem {
 double percentile(std::vector<double> v, double p) {
   if (v.empty()) return NAN;
   std::sort(v.begin(), v.end());
-  const std::size_t i = std::min(v.size() - 1, static_cast<std::size_t>(p * (v.size() - 1) + 0.5));
+  const std::size_t i = std::min(v.size() - 1, static_cast<std::size_t>(p * static_cast<double>(v.size() - 1) + 0.5));
   return v[i];
 }
 
@@ -166,10 +167,8 @@ int main(int argc, char** argv) {
     const auto answered = Clock::now();
     system.write();
     round_trips_us.push_back(std::chrono::duration<double, std::micro>(answered - sent).count());
-    if (answered > deadline) {
-      ++misses;
-      deadline = answered;  // no catching up with a burst
-    }
+    if (answered - sent > period) ++misses;  // the answer took longer than a period
+    if (answered > deadline) deadline = answered;  // behind: no catching up with a burst
     std::this_thread::sleep_until(deadline);
   }
   std::printf(

@@ -46,9 +46,8 @@ def main() -> int:
             if answer.status == "rejected":
                 raise SystemExit(f"goal rejected: {answer.error}")
             round_trips[k] = (answered - sent) * 1e6
-            if answered > deadline:
-                misses += 1
-                deadline = answered
+            misses += answered - sent > period  # the answer took longer than a period
+            deadline = max(deadline, answered)  # behind: no catching up with a burst
             pause = deadline - time.perf_counter()
             if pause > 0:
                 time.sleep(pause)
