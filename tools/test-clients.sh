@@ -4,7 +4,8 @@
 #      same test on the shared library, and servo_loop (1 kHz, read/update/write);
 #   2. `cmake --install`, then client-c/examples as a consumer through
 #      find_package(rangedik CONFIG REQUIRED), and again through add_subdirectory;
-#   3. a fresh venv, `pip install ./client-python`, the pytest suite and examples/circle.py.
+#   3. a fresh venv, `pip install ./client-python`, mypy's stubtest of the type stubs, the pytest
+#      suite and examples/circle.py.
 # Needs cmake, g++ and python3 (with venv); as root with apt, missing cmake and g++ are installed.
 #
 #   bash tools/test-clients.sh [debug|release]
@@ -66,7 +67,10 @@ timeout 120 "$work/subdir/servo_loop" --prefix "$prefix" --seconds 1 --wait spin
 echo "== Python: pip install ./client-python into a fresh venv, pytest, circle.py"
 python3 -m venv "$work/venv"
 "$work/venv/bin/pip" install -q --upgrade pip >/dev/null
-"$work/venv/bin/pip" install -q ./client-python pytest
+"$work/venv/bin/pip" install -q ./client-python pytest mypy
+# The stubs against the built module, and the example type-checked against the stubs.
+(cd "$work" && "$work/venv/bin/python" -m mypy.stubtest rangedik._rangedik)
+"$work/venv/bin/python" -m mypy client-python/examples/circle.py
 (cd client-python && RANGEDIK_BIN="$root/target/$profile/rangedik" \
   timeout 600 "$work/venv/bin/python" -m pytest -q tests)
 timeout 120 "$work/venv/bin/python" client-python/examples/circle.py --prefix "$prefix" --seconds 2 \

@@ -20,4 +20,5 @@ pub mod protocol;
 
 pub use client::{
     load_ipc_config, Client, Error, Session, TelemetryReader, BLOCK_SLICE, DEFAULT_SPIN,
+    LIVENESS_PERIOD,
 };

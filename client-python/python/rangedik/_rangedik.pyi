@@ -1,12 +1,25 @@
 """Type stubs of rangedik's native module (src/lib.rs)."""
 
 from types import TracebackType
-from typing import Dict, List, Optional, Sequence, Type, Union
+from typing import Dict, List, Optional, Sequence, Type, Union, final
 
 import numpy as np
 import numpy.typing as npt
 
-Floats = Union[Sequence[float], npt.NDArray[np.float64]]
+_Floats = Union[Sequence[float], npt.NDArray[np.float64]]
+
+__all__ = [
+    "Answer",
+    "Client",
+    "ClosedError",
+    "Error",
+    "Goal",
+    "NotServingError",
+    "RefusedError",
+    "Session",
+    "TASKS",
+    "TimeoutError",
+]
 
 TASKS: List[str]
 """Task names for Session.configure: position, rotation, velocity, acceleration, jerk,
@@ -27,6 +40,7 @@ class RefusedError(Error):
 class ClosedError(Error):
     """The session or client was closed."""
 
+@final
 class Answer:
     """The daemon's answer to one goal."""
 
@@ -64,23 +78,24 @@ class Answer:
     @property
     def look_at_angle(self) -> float: ...
 
+@final
 class Goal:
     """A full goal; setters return the goal so calls chain."""
 
     timestamp_ns: int
-    def __init__(self) -> None: ...
+    def __new__(cls) -> "Goal": ...
     def pose(
         self,
         chain: int,
-        position: Floats,
-        quaternion: Floats,
-        tolerances: Optional[Floats] = None,
+        position: _Floats,
+        quaternion: _Floats,
+        tolerances: Optional[_Floats] = None,
     ) -> "Goal": ...
     def ranges(
         self,
         chain: int,
-        position: Floats,
-        quaternion: Floats,
+        position: _Floats,
+        quaternion: _Floats,
         lower: Sequence[float],
         upper: Sequence[float],
         preferred: Optional[Sequence[float]] = None,
@@ -89,8 +104,9 @@ class Goal:
     def joint_range(
         self, joint: int, lower: float, upper: float, preferred: Optional[float] = None
     ) -> "Goal": ...
-    def look_at(self, target: Optional[Floats]) -> "Goal": ...
+    def look_at(self, target: Optional[_Floats]) -> "Goal": ...
 
+@final
 class Session:
     """An open session on one robot."""
 
@@ -116,9 +132,9 @@ class Session:
     def closed(self) -> bool: ...
     def solve(
         self,
-        position: Floats,
-        quaternion: Floats,
-        tolerances: Optional[Floats] = None,
+        position: _Floats,
+        quaternion: _Floats,
+        tolerances: Optional[_Floats] = None,
         chain: int = 0,
         timeout: float = 0.01,
     ) -> Answer:
@@ -154,10 +170,11 @@ class Session:
         tb: Optional[TracebackType],
     ) -> None: ...
 
+@final
 class Client:
     """A connection to the daemon serving under `prefix`."""
 
-    def __init__(self, prefix: str = "rangedik") -> None: ...
+    def __new__(cls, prefix: str = "rangedik") -> "Client": ...
     @property
     def prefix(self) -> str: ...
     def robots(self) -> List[str]: ...
