@@ -27,3 +27,4 @@ pub mod settings;
 pub mod solver;
 pub mod stats;
 pub mod tasks;
+pub mod world;
