@@ -207,6 +207,7 @@ fn raw_server(name: &str, cpu: Option<usize>) {
         look_at_angle: f64::NAN,
         limited: 0,
         flags: 0,
+        world_distance: f64::NAN,
     };
     while !stop.load(std::sync::atomic::Ordering::Relaxed) {
         if let Some(active) = server.receive().unwrap() {

@@ -96,6 +96,7 @@ fn session_ticks_allocate_nothing_of_ours(wait: WaitStrategy) {
         robot,
         budget_us: 100_000.0,
         echo: false,
+        world: Default::default(),
     };
     let worker_spec = WorkerSpec {
         index: 0,

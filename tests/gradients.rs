@@ -123,8 +123,11 @@ fn history_near(q: &[f64], rng: &mut Rng) -> [[f64; MAX_DOF]; 3] {
 
 #[test]
 fn every_task_gradient_matches_finite_differences_on_every_robot() {
-    // Every kind of the table; look-at needs a camera and a target and has its own test below.
-    let tasks = TaskKind::ALL.into_iter().filter(|k| *k != TaskKind::LookAt);
+    // Every kind of the table; look-at needs a camera and a target and has its own test below,
+    // world collision needs obstacles and has its own in tests/world.rs.
+    let tasks = TaskKind::ALL
+        .into_iter()
+        .filter(|k| !matches!(k, TaskKind::LookAt | TaskKind::WorldCollision));
     for name in ROBOTS {
         let robot = robot(name);
         let mut rng = Rng(0x5EED ^ name.len() as u64);

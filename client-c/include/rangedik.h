@@ -127,8 +127,11 @@
 // Joint-space ranges.
 #define RDK_TASK_JOINT 8
 
+// Collision avoidance with the world's obstacles.
+#define RDK_TASK_WORLD_COLLISION 9
+
 // The number of task kinds.
-#define RDK_TASK_COUNT 9
+#define RDK_TASK_COUNT 10
 
 // Change kinds (`rdk_change.kind`): a task's weight (`task`, `value`; 0 switches it off).
 #define RDK_CHANGE_WEIGHT 0
@@ -250,14 +253,19 @@ typedef struct rdk_answer_info {
   // 1 when the stream had paused (a time step beyond the session's max_dt) and this tick
   // restarted at rest.
   uint8_t paused;
+  // 1 when `world_distance` is below the world's `min_distance`.
+  uint8_t too_close;
   // Zero.
-  uint8_t reserved[2];
+  uint8_t reserved;
   // Bit j set when joint j is held at its velocity or acceleration bound this tick.
   uint32_t limited;
   // The number of joints written to `joints_out`.
   uint32_t dof;
   // The look-at angle (rad) at the answer; NaN without a look-at target.
   double look_at_angle;
+  // The smallest robot–obstacle distance at the answer (m; negative: overlap); NaN when the
+  // daemon's world has no obstacles.
+  double world_distance;
 } rdk_answer_info;
 
 // Loss parameters of a task (the paper's §IV).
@@ -303,7 +311,7 @@ typedef struct rdk_telemetry {
   // Largest (ns).
   uint64_t latency_max_ns;
   // Weighted loss per task at the last answer (index: `RDK_TASK_*`).
-  double task_losses[9];
+  double task_losses[10];
 } rdk_telemetry;
 
 #ifdef __cplusplus

@@ -101,8 +101,10 @@ pub const RDK_TASK_SELF_COLLISION: u32 = 6;
 pub const RDK_TASK_LOOK_AT: u32 = 7;
 /// Joint-space ranges.
 pub const RDK_TASK_JOINT: u32 = 8;
+/// Collision avoidance with the world's obstacles.
+pub const RDK_TASK_WORLD_COLLISION: u32 = 9;
 /// The number of task kinds.
-pub const RDK_TASK_COUNT: u32 = 9;
+pub const RDK_TASK_COUNT: u32 = 10;
 
 /// Change kinds (`rdk_change.kind`): a task's weight (`task`, `value`; 0 switches it off).
 pub const RDK_CHANGE_WEIGHT: u32 = 0;
@@ -179,14 +181,19 @@ pub struct rdk_answer_info {
     /// 1 when the stream had paused (a time step beyond the session's max_dt) and this tick
     /// restarted at rest.
     pub paused: u8,
+    /// 1 when `world_distance` is below the world's `min_distance`.
+    pub too_close: u8,
     /// Zero.
-    pub reserved: [u8; 2],
+    pub reserved: u8,
     /// Bit j set when joint j is held at its velocity or acceleration bound this tick.
     pub limited: u32,
     /// The number of joints written to `joints_out`.
     pub dof: u32,
     /// The look-at angle (rad) at the answer; NaN without a look-at target.
     pub look_at_angle: f64,
+    /// The smallest robot–obstacle distance at the answer (m; negative: overlap); NaN when the
+    /// daemon's world has no obstacles.
+    pub world_distance: f64,
 }
 
 /// The goal for one end effector: a pose and, per DoF in the goal frame (x, y, z in m, then
@@ -285,7 +292,7 @@ pub struct rdk_telemetry {
     /// Largest (ns).
     pub latency_max_ns: u64,
     /// Weighted loss per task at the last answer (index: `RDK_TASK_*`).
-    pub task_losses: [f64; 9],
+    pub task_losses: [f64; 10],
 }
 
 /// A connection to a daemon. Opaque.
@@ -1120,10 +1127,12 @@ unsafe fn deliver(answer: &Answer, joints_out: *mut f64, info: *mut rdk_answer_i
             goals_held: answer.goals_held,
             deadline_missed: answer.deadline_missed,
             paused: u8::from(answer.flags & rangedik_client::protocol::ANSWER_PAUSED != 0),
-            reserved: [0; 2],
+            too_close: u8::from(answer.flags & rangedik_client::protocol::ANSWER_TOO_CLOSE != 0),
+            reserved: 0,
             limited: answer.limited,
             dof: joints.len() as u32,
             look_at_angle: answer.look_at_angle,
+            world_distance: answer.world_distance,
         };
     }
 }
@@ -1478,7 +1487,8 @@ mod tests {
         // SAFETY: static string.
         let got = unsafe { CStr::from_ptr(rdk_reject_name(4)) };
         assert_eq!(got.to_str().unwrap(), "non_unit_quaternion");
-        assert_eq!(RDK_TASK_JOINT as usize, Task::ALL.len() - 1);
+        assert_eq!(RDK_TASK_WORLD_COLLISION as usize, Task::ALL.len() - 1);
+        assert_eq!(Task::ALL[RDK_TASK_JOINT as usize], Task::Joint);
         assert_eq!(Task::ALL[RDK_TASK_LOOK_AT as usize], Task::LookAt);
     }
 
@@ -1583,7 +1593,7 @@ mod tests {
             matches!(change_of(&c(RDK_CHANGE_LOSS, RDK_TASK_POSITION, 0.0)), Ok(Change::Loss(Task::Position, p)) if p.n == 60)
         );
         for bad in [
-            c(RDK_CHANGE_WEIGHT, 9, 1.0),
+            c(RDK_CHANGE_WEIGHT, RDK_TASK_COUNT, 1.0),
             c(99, 0, 0.0),
             c(RDK_CHANGE_SOLVER, 0, 2.0),
             c(RDK_CHANGE_MAX_ITERATIONS, 0, 1.5),

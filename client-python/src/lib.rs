@@ -16,7 +16,8 @@ use pyo3::types::PyDict;
 
 use rangedik_client::protocol::{
     Answer as WireAnswer, ChainGoal, ControlErrorKind, ErrorCode, GoalUpdate, LossParams,
-    SolverChoice, Status, Task, WaitStrategy, ANSWER_PAUSED, FLAG_LOOK_AT, MAX_CHAINS, MAX_DOF,
+    SolverChoice, Status, Task, WaitStrategy, ANSWER_PAUSED, ANSWER_TOO_CLOSE, FLAG_LOOK_AT,
+    MAX_CHAINS, MAX_DOF,
 };
 
 create_exception!(
@@ -105,7 +106,7 @@ fn reject_name(error: u32) -> Option<String> {
     Some(name.into())
 }
 
-const TASK_NAMES: [(&str, Task); 9] = [
+const TASK_NAMES: [(&str, Task); 10] = [
     ("position", Task::Position),
     ("rotation", Task::Rotation),
     ("velocity", Task::Velocity),
@@ -115,6 +116,7 @@ const TASK_NAMES: [(&str, Task); 9] = [
     ("self_collision", Task::SelfCollision),
     ("look_at", Task::LookAt),
     ("joint", Task::Joint),
+    ("world_collision", Task::WorldCollision),
 ];
 
 fn task_of(name: &str) -> PyResult<Task> {
@@ -459,7 +461,7 @@ impl Session {
     /// `weights`: task name -> weight (0 switches it off); `losses`: task name -> dict of
     /// `c`, `a1`, `a2`, `m`, `n`, `one_sided_width`; the rest are single settings. Task names:
     /// position, rotation, velocity, acceleration, jerk, manipulability, self_collision,
-    /// look_at, joint.
+    /// look_at, joint, world_collision.
     #[pyo3(signature = (*, weights = None, losses = None, budget_us = None, solver = None,
         max_iterations = None, nominal_dt = None, max_dt = None, velocity_scale = None,
         look_at_cone = None, manipulability_goal = None))]
@@ -941,6 +943,19 @@ impl Answer {
     #[getter]
     fn look_at_angle(&self) -> f64 {
         self.wire.look_at_angle
+    }
+
+    /// The smallest robot–obstacle distance at the answer (m; negative: overlap); NaN when the
+    /// daemon's world has no obstacles.
+    #[getter]
+    fn world_distance(&self) -> f64 {
+        self.wire.world_distance
+    }
+
+    /// True when `world_distance` is below the world's `min_distance`.
+    #[getter]
+    fn too_close(&self) -> bool {
+        self.wire.flags & ANSWER_TOO_CLOSE != 0
     }
 
     fn __repr__(&self) -> String {

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// The protocol version; every hot-path message carries it.
-pub const PROTOCOL_VERSION: u32 = 4;
+pub const PROTOCOL_VERSION: u32 = 5;
 /// Joint slots in a message.
 pub const MAX_DOF: usize = 16;
 /// End-effector slots in a message.
@@ -209,7 +209,7 @@ impl ErrorCode {
 /// The answer to a [`GoalUpdate`].
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rangedik::Answer.v3")]
+#[type_name("rangedik::Answer.v4")]
 pub struct Answer {
     /// [`PROTOCOL_VERSION`].
     pub protocol_version: u32,
@@ -248,12 +248,18 @@ pub struct Answer {
     /// (the goal asked for more than the robot may do).
     pub limited: u32,
     /// [`ANSWER_PAUSED`] when the time step since the last update was beyond the session's
-    /// `max_dt`: the stream paused, and this tick restarted at rest.
+    /// `max_dt`: the stream paused, and this tick restarted at rest. [`ANSWER_TOO_CLOSE`] when
+    /// `world_distance` is below the world's `min_distance`.
     pub flags: u32,
+    /// The smallest distance from a robot capsule to an obstacle of the daemon's world at `q`
+    /// (m; negative when they overlap); NaN when the world has no obstacles.
+    pub world_distance: f64,
 }
 
 /// [`Answer::flags`]: the stream had paused; this tick restarted at rest at the last answer.
 pub const ANSWER_PAUSED: u32 = 1;
+/// [`Answer::flags`]: the robot is closer to an obstacle than the world's `min_distance`.
+pub const ANSWER_TOO_CLOSE: u32 = 2;
 
 impl Answer {
     /// The status, if the value is known.
@@ -275,7 +281,7 @@ impl Answer {
 /// A session's telemetry, published on its telemetry service about every 100 ms.
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rangedik::Telemetry.v1")]
+#[type_name("rangedik::Telemetry.v2")]
 pub struct Telemetry {
     /// [`PROTOCOL_VERSION`].
     pub protocol_version: u32,
@@ -321,12 +327,14 @@ pub enum Task {
     LookAt,
     /// Joint-space ranges.
     Joint,
+    /// World collision (appended: earlier variants keep their encoding).
+    WorldCollision,
 }
 
 impl Task {
     /// Every task kind, in encoding order (the order of [`Telemetry::task_losses`]). The daemon
     /// checks it against its own table of task kinds.
-    pub const ALL: [Task; 9] = [
+    pub const ALL: [Task; 10] = [
         Task::Position,
         Task::Rotation,
         Task::Velocity,
@@ -336,6 +344,7 @@ impl Task {
         Task::SelfCollision,
         Task::LookAt,
         Task::Joint,
+        Task::WorldCollision,
     ];
 }
 
@@ -577,7 +586,7 @@ mod tests {
         assert_eq!(offset_of!(GoalUpdate, joint_lower), 896);
         assert_eq!(
             size_of::<Answer>(),
-            24 + 128 + 16 + 8 + 192 + 4 + 8 + 4 + 8 + 8
+            24 + 128 + 16 + 8 + 192 + 4 + 8 + 4 + 8 + 8 + 8
         );
         assert_eq!(offset_of!(Answer, q), 24);
         assert_eq!(offset_of!(Answer, dof), 152);
@@ -586,7 +595,8 @@ mod tests {
         assert_eq!(offset_of!(Answer, look_at_angle), 384);
         assert_eq!(offset_of!(Answer, limited), 392);
         assert_eq!(offset_of!(Answer, flags), 396);
-        assert_eq!(size_of::<Telemetry>(), 8 + 8 + 8 + 8 + 40 + 24 + 72);
+        assert_eq!(offset_of!(Answer, world_distance), 400);
+        assert_eq!(size_of::<Telemetry>(), 8 + 8 + 8 + 8 + 40 + 24 + 80);
         assert_eq!(offset_of!(Telemetry, session), 8);
         assert_eq!(offset_of!(Telemetry, status_counts), 32);
         assert_eq!(offset_of!(Telemetry, latency_p50_ns), 72);
@@ -620,11 +630,11 @@ mod tests {
             [0.0, 0.0, 0.0, 0.1, 0.1, f64::INFINITY],
         );
         let bytes = bytes_of(&update);
-        // Header: version 4, flags 0, session 7, sequence 42, timestamp 1e6 ns, dof 6, mask 0.
+        // Header: version 5, flags 0, session 7, sequence 42, timestamp 1e6 ns, dof 6, mask 0.
         assert_eq!(
             &bytes[..40],
             &[
-                4, 0, 0, 0, 0, 0, 0, 0, 7, 0, 0, 0, 0, 0, 0, 0, 42, 0, 0, 0, 0, 0, 0, 0, 0x40,
+                5, 0, 0, 0, 0, 0, 0, 0, 7, 0, 0, 0, 0, 0, 0, 0, 42, 0, 0, 0, 0, 0, 0, 0, 0x40,
                 0x42, 0x0f, 0, 0, 0, 0, 0, 6, 0, 0, 0, 0, 0, 0, 0
             ]
         );
@@ -634,7 +644,7 @@ mod tests {
         // The whole message, pinned by hash: a change here is a protocol version bump.
         assert_eq!(
             fnv1a(&bytes),
-            0xdce2_c4a9_efd2_143f,
+            0x21ab_c7c4_b290_7686,
             "GoalUpdate layout changed: bump PROTOCOL_VERSION"
         );
 
@@ -657,16 +667,18 @@ mod tests {
             look_at_angle: 0.125,
             limited: 0b10_0001,
             flags: ANSWER_PAUSED,
+            world_distance: 0.5,
         };
         answer.q[..6].copy_from_slice(&[0.0, -1.5, 1.5, -1.5, -1.5, 0.0]);
         let bytes = bytes_of(&answer);
-        assert_eq!(&bytes[..8], &[4, 0, 0, 0, 2, 0, 0, 0]);
+        assert_eq!(&bytes[..8], &[5, 0, 0, 0, 2, 0, 0, 0]);
         assert_eq!(&bytes[152..160], &[6, 0, 0, 0, 3, 0, 0, 0]);
         assert_eq!(&bytes[384..392], &0.125f64.to_le_bytes());
         assert_eq!(&bytes[392..400], &[0x21, 0, 0, 0, 1, 0, 0, 0]);
+        assert_eq!(&bytes[400..408], &0.5f64.to_le_bytes());
         assert_eq!(
             fnv1a(&bytes),
-            0x1305_d699_e169_6e32,
+            0x579a_d255_ce5e_683a,
             "Answer layout changed: bump PROTOCOL_VERSION"
         );
     }

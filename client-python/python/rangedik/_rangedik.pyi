@@ -23,7 +23,7 @@ __all__ = [
 
 TASKS: List[str]
 """Task names for Session.configure: position, rotation, velocity, acceleration, jerk,
-manipulability, self_collision, look_at, joint."""
+manipulability, self_collision, look_at, joint, world_collision."""
 
 class Error(Exception):
     """A failure talking to the daemon."""
@@ -77,6 +77,11 @@ class Answer:
     def paused(self) -> bool: ...
     @property
     def look_at_angle(self) -> float: ...
+    @property
+    def world_distance(self) -> float:
+        """Smallest robot–obstacle distance (m); NaN without obstacles."""
+    @property
+    def too_close(self) -> bool: ...
 
 @final
 class Goal:

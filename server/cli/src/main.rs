@@ -77,6 +77,9 @@ enum Command {
         /// Print the summary as JSON on stdout.
         #[arg(long)]
         json: bool,
+        /// A world file (TOML obstacles) to keep clear of.
+        #[arg(long)]
+        world: Option<PathBuf>,
     },
     /// Reproduce the paper's evaluation: four applications × robots × three methods, with
     /// Markdown tables, a CSV of every run and SVG plots in --out.
@@ -189,13 +192,20 @@ fn run_track(
     out: PathBuf,
     q0: Option<String>,
     json: bool,
+    world: Option<PathBuf>,
 ) -> Result<()> {
     let robot = Robot::load(&robot)?;
+    let world = world
+        .map(|w| rangedik_core::world::World::load(&w))
+        .transpose()?;
     let text = std::fs::read_to_string(&goals)
         .with_context(|| format!("cannot read {}", goals.display()))?;
     let rows = track::parse_goals(&text, robot.model.chains.len())
         .with_context(|| goals.display().to_string())?;
     let mut generator = robot.motion_generator();
+    if let Some(world) = &world {
+        generator.set_world(world);
+    }
     if let Some(q0) = q0 {
         generator
             .reset(&parse_q(&q0)?)
@@ -366,7 +376,8 @@ fn main() -> Result<()> {
             out,
             q0,
             json,
-        } => run_track(robot, goals, out, q0, json),
+            world,
+        } => run_track(robot, goals, out, q0, json, world),
         Command::Eval {
             out,
             scene,

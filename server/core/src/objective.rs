@@ -7,6 +7,8 @@
 
 use std::sync::Arc;
 
+use nalgebra::Isometry3;
+
 use crate::goals::{Goals, MAX_CHAINS};
 use crate::kinematics::{Jacobian, KinematicState};
 use crate::model::{RobotModel, MAX_DOF};
@@ -14,7 +16,9 @@ use crate::settings::{TaskLosses, TaskSettings};
 use crate::tasks::look_at::{self, look_at_angle, Camera};
 use crate::tasks::self_collision::{PlacedCapsule, SelfCollision};
 use crate::tasks::smoothness::Smoothness;
+use crate::tasks::world_collision::{Closest, WorldCollision};
 use crate::tasks::{joint_range, manipulability, pose, Hessian, Terms};
+use crate::world::World;
 
 /// The weighted-sum objective of one robot.
 pub struct Objective {
@@ -25,6 +29,7 @@ pub struct Objective {
     settings: TaskSettings,
     self_collision: SelfCollision,
     placed: Vec<PlacedCapsule>,
+    world: WorldCollision,
     camera: Option<Camera>,
     smoothness: Smoothness,
     goals: Goals,
@@ -73,6 +78,7 @@ impl Objective {
             smoothness,
             settings,
             placed: Vec::with_capacity(self_collision.capsules.len()),
+            world: WorldCollision::new(&model, &self_collision.capsules, Isometry3::identity()),
             self_collision,
             camera,
             goals: Goals::default(),
@@ -85,6 +91,29 @@ impl Objective {
             evaluations: 0,
             model,
         }
+    }
+
+    /// Places the robot's base at `base` in the world frame (identity by default); obstacles
+    /// set afterwards are placed relative to it.
+    pub fn set_base(&mut self, base: Isometry3<f64>) {
+        self.world.base = base;
+    }
+
+    /// The obstacles and `min_distance` of the world-collision tasks, from now on.
+    pub fn set_world(&mut self, world: &World) {
+        self.world.set_world(world);
+        self.memo = Memo::Empty;
+    }
+
+    /// The world-collision tasks (the robot's moving capsules and the placed obstacles).
+    pub fn world(&self) -> &WorldCollision {
+        &self.world
+    }
+
+    /// The closest robot capsule and obstacle at the configuration of the last evaluation;
+    /// `None` without obstacles.
+    pub fn closest_obstacle(&mut self) -> Option<Closest> {
+        self.world.closest(&self.kin)
     }
 
     /// The robot model.
@@ -202,6 +231,7 @@ impl Objective {
             settings,
             self_collision,
             placed,
+            world,
             camera,
             smoothness,
             goals,
@@ -233,6 +263,7 @@ impl Objective {
         smoothness.add_terms(&mut terms, q, history, settings);
         joint_range::add_terms(&mut terms, q, &goals.joints, settings);
         self_collision.add_terms(&mut terms, kin, model, settings, placed);
+        world.add_terms(&mut terms, kin, model, settings);
         if let (Some(camera), Some(target)) = (camera.as_ref(), goals.look_at.as_ref()) {
             look_at::add_terms(&mut terms, kin, model, camera, target, settings, scratch);
         }

@@ -92,6 +92,10 @@ struct RobotFile {
     #[serde(default)]
     capsule: Vec<CapsuleFile>,
     camera: Option<CameraFile>,
+    /// The base link's position in the world frame (m), for the world's obstacles.
+    base_position: Option<[f64; 3]>,
+    /// The base link's orientation in the world frame, quaternion x, y, z, w.
+    base_quaternion: Option<[f64; 4]>,
     #[serde(default)]
     tasks: TaskSettings,
     #[serde(default)]
@@ -186,6 +190,9 @@ pub struct Robot {
     pub tasks: TaskSettings,
     /// Solver settings.
     pub solver: SolverSettings,
+    /// The base link's pose in the world frame (identity unless `base_position` or
+    /// `base_quaternion` say otherwise).
+    pub base: nalgebra::Isometry3<f64>,
 }
 
 impl Robot {
@@ -238,6 +245,11 @@ impl Robot {
         let capsules = check.capsules(&raw.capsule)?;
         let self_collision = check.self_collision(capsules, &raw.self_collision)?;
         let camera = raw.camera.as_ref().map(|c| check.camera(c)).transpose()?;
+        let base = crate::world::pose_of(
+            raw.base_position.unwrap_or([0.0; 3]),
+            raw.base_quaternion.unwrap_or([0.0, 0.0, 0.0, 1.0]),
+        )
+        .map_err(|(key, why)| check.invalid(&format!("base_{key}"), why, "invalid base pose"))?;
         let settings = |e: SettingsError| invalid_value(file, &e.key, e.value, &e.why);
         raw.tasks.validate().map_err(settings)?;
         raw.solver.validate().map_err(settings)?;
@@ -250,19 +262,22 @@ impl Robot {
             camera,
             tasks: raw.tasks,
             solver: raw.solver,
+            base,
         })
     }
 
     /// The objective of this robot with its task settings, at rest at `q0`.
     pub fn objective(&self) -> Objective {
-        Objective::new(
+        let mut objective = Objective::new(
             self.model.clone(),
             &self.q0,
             &self.acceleration_limits,
             self.self_collision.clone(),
             self.camera,
             self.tasks,
-        )
+        );
+        objective.set_base(self.base);
+        objective
     }
 
     /// A motion generator for this robot with its task and solver settings, at rest at `q0`.

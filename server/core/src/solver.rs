@@ -96,6 +96,11 @@ pub struct Answer {
     pub goals_held: [u8; MAX_CHAINS],
     /// The look-at angle at `q` (rad), when a camera and a target are set.
     pub look_at_angle: Option<f64>,
+    /// The smallest distance from a robot capsule to an obstacle at `q` (m), when the world has
+    /// obstacles.
+    pub world_distance: Option<f64>,
+    /// Whether that distance is below the world's `min_distance`.
+    pub too_close: bool,
     /// Bit `j` set when joint `j` is held at a velocity or acceleration bound this tick.
     pub limited: u32,
     /// Whether the time step was longer than `max_dt`: the stream paused, and this tick
@@ -413,6 +418,8 @@ impl MotionGenerator {
         self.previous_dt = dt;
         let (pose_errors, goals_held) = self.pose_report();
         let look_at_angle = self.objective.current_look_at_angle();
+        let world_distance = self.objective.closest_obstacle().map(|c| c.distance);
+        let too_close = world_distance.is_some_and(|d| d < self.objective.world().min_distance);
         Ok(Answer {
             q: u,
             dof: n,
@@ -424,6 +431,8 @@ impl MotionGenerator {
             pose_errors,
             goals_held,
             look_at_angle,
+            world_distance,
+            too_close,
             limited: self.motion.limited(&u[..n]),
             paused,
         })
@@ -718,9 +727,21 @@ impl MotionGenerator {
             pose_errors: [[f64::NAN; 6]; MAX_CHAINS],
             goals_held: [0; MAX_CHAINS],
             look_at_angle: None,
+            world_distance: None,
+            too_close: false,
             limited: 0,
             paused: false,
         }
+    }
+
+    /// The obstacles and `min_distance` of the world-collision tasks, from the next tick on.
+    pub fn set_world(&mut self, world: &crate::world::World) {
+        self.objective.set_world(world);
+    }
+
+    /// The objective (its world, its kinematics).
+    pub fn objective(&self) -> &Objective {
+        &self.objective
     }
 
     /// Per-task-kind losses at the current configuration for the last tick's goals.

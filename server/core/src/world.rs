@@ -417,14 +417,18 @@ pub enum PlacedObstacle {
 }
 
 /// The signed distance from a robot capsule to an obstacle, with its witness point on the robot
-/// capsule's axis and the unit normal from the obstacle towards the robot at that point.
+/// capsule's axis and the direction from the obstacle towards the robot at that point.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ObstacleDistance {
-    /// Surface-to-surface distance (negative when they overlap).
+    /// Surface-to-surface distance; when they overlap, minus the depth of the capsule's deepest
+    /// point (for a box: the deepest point of its axis, less its radius; this is not the
+    /// translation that would separate the two, which can be larger).
     pub distance: f64,
     /// Witness point on the robot capsule's segment, base frame.
     pub point: Point3<f64>,
-    /// Unit normal, obstacle to robot: moving `point` along it increases the distance.
+    /// The distance's derivative with respect to moving the capsule rigidly: the unit normal
+    /// from the obstacle to the robot, except where the capsule's axis crosses a box and its
+    /// deepest point sits between two faces (then a combination of the two face normals).
     pub normal: Vector3<f64>,
 }
 
@@ -622,12 +626,54 @@ fn segment_box_distance(
         }
     }
     let local = a + ab * t;
-    let (distance, n) = box_signed_distance(&local, h);
+    let (distance, mut n) = box_signed_distance(&local, h);
+    if distance < 0.0 && t > 0.0 && t < 1.0 {
+        n = inside_kink_direction(&local, h, &ab).unwrap_or(n);
+    }
     ObstacleDistance {
         distance: distance - c.radius,
         point: pose * Point3::from(local),
         normal: pose.rotation * n,
     }
+}
+
+/// Inside a box the signed distance is the largest of the six face distances `±pᵢ − hᵢ`, and
+/// along a segment that crosses the box its minimum usually sits where two faces tie (two axes,
+/// or the two faces of one axis at its middle): a kink, where no single face normal is the
+/// derivative. There the minimum moves with the segment as `λ n₊ + (1 − λ) n₋`, the tied faces'
+/// normals combined so that the slope along the segment vanishes (`λ a₊ + (1 − λ) a₋ = 0`,
+/// `aₖ = nₖ · (b − a)`). `None` away from a kink.
+fn inside_kink_direction(
+    p: &Vector3<f64>,
+    h: &Vector3<f64>,
+    ab: &Vector3<f64>,
+) -> Option<Vector3<f64>> {
+    let faces = (0..6).map(|k| {
+        let (i, s) = (k / 2, if k % 2 == 0 { 1.0 } else { -1.0 });
+        let mut n = Vector3::zeros();
+        n[i] = s;
+        (s * p[i] - h[i], n, s * ab[i])
+    });
+    let top = faces
+        .clone()
+        .map(|(v, _, _)| v)
+        .fold(f64::NEG_INFINITY, f64::max);
+    let eps = 1e-9 * (1.0 + ab.norm());
+    let active = faces.filter(|(v, _, _)| *v >= top - eps);
+    // The tied faces rising and falling fastest along the segment: (normal, slope).
+    type Face = Option<(Vector3<f64>, f64)>;
+    let (mut rising, mut falling): (Face, Face) = (None, None);
+    for (_, n, slope) in active {
+        if slope > 0.0 && rising.is_none_or(|(_, a)| slope > a) {
+            rising = Some((n, slope));
+        }
+        if slope < 0.0 && falling.is_none_or(|(_, a)| slope < a) {
+            falling = Some((n, slope));
+        }
+    }
+    let ((n1, a1), (n2, a2)) = (rising?, falling?);
+    let lambda = -a2 / (a1 - a2);
+    Some(n1 * lambda + n2 * (1.0 - lambda))
 }
 
 #[cfg(test)]

@@ -9,6 +9,7 @@ use serde::Deserialize;
 use rangedik_core::robot::{
     invalid_value, parse_toml, read_text, ConfigError, Robot, BUILTIN_ROBOTS,
 };
+use rangedik_core::world::World;
 
 /// A validated daemon config.
 #[derive(Clone, Debug)]
@@ -37,6 +38,8 @@ pub struct ServerConfig {
     /// Lock the daemon's memory at start (`mlockall(MCL_CURRENT | MCL_FUTURE)`): no page faults
     /// on the hot path. Needs `LimitMEMLOCK` (systemd) or `ulimit -l` to allow it.
     pub lock_memory: bool,
+    /// The collision world every session avoids (from the `world` file; empty by default).
+    pub world: World,
 }
 
 #[derive(Debug, Deserialize)]
@@ -64,6 +67,8 @@ struct ServerFile {
     echo: bool,
     #[serde(default)]
     lock_memory: bool,
+    /// A world file (obstacles), relative to this file.
+    world: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -200,6 +205,10 @@ impl ServerConfig {
                 _ => {}
             }
         }
+        let world = match &raw.world {
+            Some(path) => World::load(&dir.join(path))?,
+            None => World::default(),
+        };
         if let Err(e) = tracing_subscriber::EnvFilter::try_new(&raw.log_level) {
             return Err(invalid(
                 "log_level",
@@ -219,6 +228,7 @@ impl ServerConfig {
             log_level: raw.log_level,
             echo: raw.echo,
             lock_memory: raw.lock_memory,
+            world,
         })
     }
 }

@@ -57,6 +57,7 @@ pub fn ur5_worker(id: u64) -> (SessionWorker, Robot) {
         robot: robot.clone(),
         budget_us: 1000.0,
         echo: false,
+        world: Default::default(),
     };
     (SessionWorker::new(&spec).expect("the UR5 starts"), robot)
 }

@@ -422,6 +422,7 @@ impl Daemon {
             q0,
             budget_us: self.config.budget_us,
             echo: self.config.echo,
+            world: self.config.world.clone(),
         };
         let (commands, receiver) = mpsc::channel();
         let (ready, started) = mpsc::sync_channel(1);

@@ -65,6 +65,8 @@ pub struct SessionSpec {
     pub budget_us: f64,
     /// Answer without solving (IPC measurements).
     pub echo: bool,
+    /// The collision world at the session's start.
+    pub world: rangedik_core::world::World,
 }
 
 /// Why a session could not start, or could not apply a change the control thread validated.
@@ -135,6 +137,7 @@ impl SessionWorker {
         let mut generator = spec.robot.motion_generator();
         generator.set_settings(solver_for_budget(spec.robot.solver, spec.budget_us))?;
         generator.reset(&spec.q0)?;
+        generator.set_world(&spec.world);
         Ok(Self {
             id: spec.id,
             generator,
@@ -398,6 +401,7 @@ mod tests {
             answer_service: String::new(),
             budget_us: 1000.0,
             echo,
+            world: Default::default(),
         }
     }
 

@@ -143,7 +143,13 @@ pub fn answer_to_wire(
         reserved: [0; 3],
         look_at_angle: a.look_at_angle.unwrap_or(f64::NAN),
         limited: a.limited,
-        flags: if a.paused { wire::ANSWER_PAUSED } else { 0 },
+        flags: if a.paused { wire::ANSWER_PAUSED } else { 0 }
+            | if a.too_close {
+                wire::ANSWER_TOO_CLOSE
+            } else {
+                0
+            },
+        world_distance: a.world_distance.unwrap_or(f64::NAN),
     }
 }
 

@@ -224,6 +224,10 @@ pub struct TrackSummary {
     pub max_acceleration_ratio: f64,
     /// Ticks with some joint held at a velocity or acceleration bound.
     pub limited_ticks: usize,
+    /// The smallest robot–obstacle distance over the answered rows (m; NaN without a world).
+    pub world_distance_min: f64,
+    /// Answered rows closer to an obstacle than the world's `min_distance`.
+    pub too_close_ticks: usize,
 }
 
 impl std::fmt::Display for TrackSummary {
@@ -249,7 +253,15 @@ impl std::fmt::Display for TrackSummary {
             self.max_velocity_ratio,
             self.max_acceleration_ratio,
             self.limited_ticks
-        )
+        )?;
+        if self.world_distance_min.is_finite() {
+            write!(
+                f,
+                "; closest obstacle {:.4} m, {} ticks below min_distance",
+                self.world_distance_min, self.too_close_ticks
+            )?;
+        }
+        Ok(())
     }
 }
 
@@ -318,6 +330,11 @@ pub fn summarize(rows: &[TrackedRow], goals: &[GoalRow], motion: &MotionLimits) 
     };
     (s.max_velocity_ratio, s.max_acceleration_ratio) = motion.ratios(rows);
     s.limited_ticks = rows.iter().filter(|r| r.answer.limited != 0).count();
+    s.world_distance_min = rows
+        .iter()
+        .filter_map(|r| r.answer.world_distance)
+        .fold(f64::NAN, f64::min);
+    s.too_close_ticks = rows.iter().filter(|r| r.answer.too_close).count();
     let (mut pos_sum, mut pos_n, mut rot_sum, mut rot_n) = (0.0, 0usize, 0.0, 0usize);
     let mut times = Vec::with_capacity(rows.len());
     for (r, g) in rows.iter().zip(goals) {

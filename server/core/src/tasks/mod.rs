@@ -9,6 +9,7 @@ pub mod manipulability;
 pub mod pose;
 pub mod self_collision;
 pub mod smoothness;
+pub mod world_collision;
 
 use crate::losses::Goal;
 use crate::model::MAX_DOF;

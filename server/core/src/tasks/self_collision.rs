@@ -161,30 +161,33 @@ pub fn add_distance_gradient(
     scale: f64,
     grad: &mut [f64],
 ) {
-    let movers_a = model.links[a.link].movers;
-    let movers_b = model.links[b.link].movers;
+    add_point_gradient(kin, model, a.link, &d.point_a, &d.normal, scale, grad);
+    add_point_gradient(kin, model, b.link, &d.point_b, &d.normal, -scale, grad);
+}
+
+/// Adds `scale · nᵀ J_p` to `grad`: the rate of change along `normal` of the point `point`
+/// fixed in link `link` (both in the base frame, at the configuration `kin` holds).
+pub fn add_point_gradient(
+    kin: &KinematicState,
+    model: &RobotModel,
+    link: usize,
+    point: &Point3<f64>,
+    normal: &Vector3<f64>,
+    scale: f64,
+    grad: &mut [f64],
+) {
+    let movers = model.links[link].movers;
     for (j, g) in grad.iter_mut().enumerate().take(model.dof()) {
-        let bit = 1 << j;
-        let (on_a, on_b) = (movers_a & bit != 0, movers_b & bit != 0);
-        if !on_a && !on_b {
+        if movers & (1 << j) == 0 {
             continue;
         }
         let z = kin.axes[j];
-        let column = |p: &Point3<f64>| {
-            if kin.is_prismatic(j) {
-                z
-            } else {
-                z.cross(&(p - kin.axis_points[j]))
-            }
+        let column = if kin.is_prismatic(j) {
+            z
+        } else {
+            z.cross(&(point - kin.axis_points[j]))
         };
-        let mut dj = Vector3::zeros();
-        if on_a {
-            dj += column(&d.point_a);
-        }
-        if on_b {
-            dj -= column(&d.point_b);
-        }
-        *g += scale * d.normal.dot(&dj);
+        *g += scale * normal.dot(&column);
     }
 }
 
