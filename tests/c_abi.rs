@@ -657,3 +657,113 @@ fn the_tick_path_allocates_nothing_of_ours() {
         rdk_client_free(client);
     }
 }
+
+#[test]
+fn a_c_client_changes_the_collision_world() {
+    let _serial = serial();
+    let prefix = unique_prefix();
+    let _daemon = Daemon::start(&prefix, &[]);
+    let client = connect(&prefix);
+    let session = open(client, "ur5");
+    let identity = [0.0, 0.0, 0.0, 1.0];
+    let above = [START[0], START[1], START[2] + 0.3];
+    let mut err = new_error();
+    // SAFETY: live handles, valid arrays and strings (or NULL on purpose).
+    unsafe {
+        let (_, _, info) = solve_start(session, START);
+        assert!(info.world_distance.is_nan());
+        let size = [0.05, 0.0, 0.0];
+        let code = rdk_world_add(
+            client,
+            c"ball".as_ptr(),
+            RDK_SHAPE_SPHERE,
+            above.as_ptr(),
+            identity.as_ptr(),
+            size.as_ptr(),
+            &mut err,
+        );
+        assert_eq!(code, RDK_OK, "{}", text(err.message.as_ptr()));
+        let (_, _, info) = solve_start(session, START);
+        assert!(
+            info.world_distance > 0.05 && info.world_distance < 0.3,
+            "{}",
+            info.world_distance
+        );
+        assert_eq!(info.too_close, 0);
+        // Refused: a duplicate id, a missing size, an unknown shape, NULLs, an unknown id.
+        let code = rdk_world_add(
+            client,
+            c"ball".as_ptr(),
+            RDK_SHAPE_SPHERE,
+            above.as_ptr(),
+            identity.as_ptr(),
+            size.as_ptr(),
+            &mut err,
+        );
+        assert_eq!(code, RDK_E_REFUSED);
+        assert!(text(rdk_error_message(&err)).contains("ball"));
+        let code = rdk_world_add(
+            client,
+            c"box".as_ptr(),
+            RDK_SHAPE_BOX,
+            above.as_ptr(),
+            identity.as_ptr(),
+            null(),
+            &mut err,
+        );
+        assert_eq!(code, RDK_E_NULL);
+        let code = rdk_world_add(
+            client,
+            c"cone".as_ptr(),
+            9,
+            above.as_ptr(),
+            identity.as_ptr(),
+            size.as_ptr(),
+            &mut err,
+        );
+        assert_eq!(code, RDK_E_ARGUMENT);
+        assert_eq!(
+            rdk_world_move(client, null(), above.as_ptr(), identity.as_ptr(), &mut err),
+            RDK_E_NULL
+        );
+        assert_eq!(
+            rdk_world_remove(client, c"nope".as_ptr(), &mut err),
+            RDK_E_REFUSED
+        );
+        assert_eq!(rdk_world_clear(null_mut(), &mut err), RDK_E_NULL);
+        assert_eq!(
+            rdk_world_set_min_distance(client, -1.0, &mut err),
+            RDK_E_REFUSED
+        );
+        // A floor, moved up, and a larger min_distance: flagged as too close.
+        let code = rdk_world_add(
+            client,
+            c"floor".as_ptr(),
+            RDK_SHAPE_HALFSPACE,
+            [0.0, 0.0, -0.5].as_ptr(),
+            identity.as_ptr(),
+            null(),
+            &mut err,
+        );
+        assert_eq!(code, RDK_OK, "{}", text(err.message.as_ptr()));
+        assert_eq!(
+            rdk_world_move(
+                client,
+                c"floor".as_ptr(),
+                [0.0, 0.0, -0.2].as_ptr(),
+                identity.as_ptr(),
+                &mut err
+            ),
+            RDK_OK
+        );
+        assert_eq!(rdk_world_set_min_distance(client, 1.0, &mut err), RDK_OK);
+        let (_, _, info) = solve_start(session, START);
+        assert_eq!(info.too_close, 1);
+        assert_eq!(rdk_world_remove(client, c"ball".as_ptr(), &mut err), RDK_OK);
+        assert_eq!(rdk_world_clear(client, &mut err), RDK_OK);
+        let (_, _, info) = solve_start(session, START);
+        assert!(info.world_distance.is_nan() && info.too_close == 0);
+        rdk_session_close(session);
+        rdk_client_free(client);
+    }
+}

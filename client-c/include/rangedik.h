@@ -169,6 +169,18 @@
 // `rdk_change.value` for [`RDK_CHANGE_SOLVER`]: PANOC.
 #define RDK_SOLVER_PANOC 1
 
+// Obstacle shapes ([`rdk_world_add`]): a ball, `size[0]` its radius.
+#define RDK_SHAPE_SPHERE 0
+
+// A capsule along the obstacle's local z: `size[0]` radius, `size[1]` half length.
+#define RDK_SHAPE_CAPSULE 1
+
+// A box: `size` its half extents along local x, y, z.
+#define RDK_SHAPE_BOX 2
+
+// A half-space: the free side is local +z of the plane through the position (`size` unused).
+#define RDK_SHAPE_HALFSPACE 3
+
 // A connection to a daemon. Opaque.
 typedef struct rdk_client rdk_client;
 
@@ -362,6 +374,53 @@ int32_t rdk_client_robots(struct rdk_client *client,
                           char *names,
                           uint32_t names_len,
                           struct rdk_error *err);
+
+// Adds obstacle `id` (1 to 63 bytes, new) of `shape` (`RDK_SHAPE_*`) at `position` and
+// `quaternion_xyzw` in the world frame; `size` as the shape says (NULL for a half-space). Every
+// session of the daemon avoids it from its next tick; `RDK_E_REFUSED` (nothing changed) for a
+// duplicate id, a bad size or a non-unit quaternion.
+//
+// # Safety
+// `client` is NULL or a live handle; `id` is NULL or a NUL-terminated string; `position` has 3,
+// `quaternion_xyzw` 4 and `size` (NULL allowed for a half-space) 3 readable doubles; `err` is
+// NULL or writable.
+int32_t rdk_world_add(struct rdk_client *client,
+                      const char *id,
+                      uint32_t shape,
+                      const double *position,
+                      const double *quaternion_xyzw,
+                      const double *size,
+                      struct rdk_error *err);
+
+// Moves obstacle `id` to `position`, `quaternion_xyzw` (world frame).
+//
+// # Safety
+// As [`rdk_world_add`].
+int32_t rdk_world_move(struct rdk_client *client,
+                       const char *id,
+                       const double *position,
+                       const double *quaternion_xyzw,
+                       struct rdk_error *err);
+
+// Removes obstacle `id`.
+//
+// # Safety
+// As [`rdk_world_add`].
+int32_t rdk_world_remove(struct rdk_client *client, const char *id, struct rdk_error *err);
+
+// Removes every obstacle.
+//
+// # Safety
+// `client` is NULL or a live handle; `err` is NULL or writable.
+int32_t rdk_world_clear(struct rdk_client *client, struct rdk_error *err);
+
+// Sets the smallest allowed robot–obstacle distance (m, finite, >= 0).
+//
+// # Safety
+// `client` is NULL or a live handle; `err` is NULL or writable.
+int32_t rdk_world_set_min_distance(struct rdk_client *client,
+                                   double min_distance,
+                                   struct rdk_error *err);
 
 // Opens a session on `robot`, at rest at its configured start. NULL on failure (an unknown
 // robot is `RDK_E_REFUSED`), with the reason in `err`.

@@ -154,6 +154,10 @@ fn floats<const N: usize>(what: &str, values: &Bound<'_, PyAny>) -> PyResult<[f6
     })
 }
 
+fn quaternion_or_identity(q: Option<&Bound<'_, PyAny>>) -> PyResult<[f64; 4]> {
+    q.map_or(Ok([0.0, 0.0, 0.0, 1.0]), |q| floats::<4>("quaternion", q))
+}
+
 fn timeout_of(seconds: f64) -> PyResult<Duration> {
     if seconds.is_finite() && seconds > 0.0 {
         Ok(Duration::from_secs_f64(seconds))
@@ -219,6 +223,90 @@ impl Client {
             }),
             in_flight: false,
         })
+    }
+
+    /// Adds obstacle `id` to the daemon's collision world (world frame): `shape` is "sphere"
+    /// (`radius`), "capsule" (`radius`, `half_length`, along its local z), "box"
+    /// (`half_extents`) or "halfspace" (the free side is local +z). Every session avoids it from
+    /// its next tick on.
+    #[pyo3(signature = (id, shape, position, quaternion = None, *, radius = None,
+        half_length = None, half_extents = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn add_obstacle(
+        &self,
+        id: &str,
+        shape: &str,
+        position: &Bound<'_, PyAny>,
+        quaternion: Option<&Bound<'_, PyAny>>,
+        radius: Option<f64>,
+        half_length: Option<f64>,
+        half_extents: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
+        use rangedik_client::protocol::{ObstacleShape, WorldChange};
+        let need = |what: &str, v: Option<f64>| {
+            v.ok_or_else(|| PyValueError::new_err(format!("a {shape} needs {what}=")))
+        };
+        let shape = match shape {
+            "sphere" => ObstacleShape::Sphere {
+                radius: need("radius", radius)?,
+            },
+            "capsule" => ObstacleShape::Capsule {
+                radius: need("radius", radius)?,
+                half_length: need("half_length", half_length)?,
+            },
+            "box" => ObstacleShape::Box {
+                half_extents: floats::<3>(
+                    "half_extents",
+                    half_extents
+                        .ok_or_else(|| PyValueError::new_err("a box needs half_extents="))?,
+                )?,
+            },
+            "halfspace" => ObstacleShape::HalfSpace,
+            other => {
+                return Err(PyValueError::new_err(format!(
+                    "shape must be \"sphere\", \"capsule\", \"box\" or \"halfspace\", not {other:?}"
+                )))
+            }
+        };
+        let change = WorldChange::Add {
+            id: id.to_owned(),
+            shape,
+            position: floats::<3>("position", position)?,
+            quaternion: quaternion_or_identity(quaternion)?,
+        };
+        self.inner()?.update_world(vec![change]).map_err(to_py)
+    }
+
+    /// Moves obstacle `id` (world frame).
+    #[pyo3(signature = (id, position, quaternion = None))]
+    fn move_obstacle(
+        &self,
+        id: &str,
+        position: &Bound<'_, PyAny>,
+        quaternion: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<()> {
+        let change = rangedik_client::protocol::WorldChange::Move {
+            id: id.to_owned(),
+            position: floats::<3>("position", position)?,
+            quaternion: quaternion_or_identity(quaternion)?,
+        };
+        self.inner()?.update_world(vec![change]).map_err(to_py)
+    }
+
+    /// Removes obstacle `id`.
+    fn remove_obstacle(&self, id: &str) -> PyResult<()> {
+        self.inner()?.remove_obstacle(id).map_err(to_py)
+    }
+
+    /// Removes every obstacle.
+    fn clear_world(&self) -> PyResult<()> {
+        self.inner()?.clear_world().map_err(to_py)
+    }
+
+    /// The smallest allowed robot–obstacle distance (m).
+    fn set_min_distance(&self, min_distance: f64) -> PyResult<()> {
+        let change = rangedik_client::protocol::WorldChange::MinDistance(min_distance);
+        self.inner()?.update_world(vec![change]).map_err(to_py)
     }
 
     /// Releases the connection (sessions still open keep it until they close).

@@ -168,3 +168,28 @@ def test_a_session_outlives_its_client_object(daemon):
     del client
     assert s.solve(START, DOWN, SPIN_FREE, timeout=1.0).status != "rejected"
     s.close()
+
+
+def test_the_collision_world_changes_live(daemon):
+    with rangedik.Client(daemon.prefix) as client, client.open_session("ur5") as s:
+        assert math.isnan(s.solve(START, DOWN, SPIN_FREE, timeout=1.0).world_distance)
+        client.add_obstacle("ball", "sphere", [START[0], START[1], START[2] + 0.3], radius=0.05)
+        answer = s.solve(START, DOWN, SPIN_FREE, timeout=1.0)
+        assert 0.05 < answer.world_distance < 0.3 and not answer.too_close
+        with pytest.raises(rangedik.RefusedError, match="ball"):
+            client.add_obstacle("ball", "sphere", [0, 0, 0], radius=0.05)
+        with pytest.raises(ValueError, match="radius"):
+            client.add_obstacle("pipe", "capsule", [0, 0, 0], half_length=0.1)
+        with pytest.raises(ValueError, match="shape"):
+            client.add_obstacle("cone", "cone", [0, 0, 0])
+        with pytest.raises(rangedik.RefusedError, match="no such obstacle"):
+            client.remove_obstacle("nope")
+        client.add_obstacle("shelf", "box", [1.0, 1.0, 1.0], [0, 0, 0, 1], half_extents=[0.1, 0.2, 0.05])
+        client.add_obstacle("floor", "halfspace", [0.0, 0.0, -0.5])
+        client.move_obstacle("floor", [0.0, 0.0, -0.2])
+        client.set_min_distance(1.0)
+        assert s.solve(START, DOWN, SPIN_FREE, timeout=1.0).too_close
+        client.clear_world()
+        client.set_min_distance(0.02)
+        answer = s.solve(START, DOWN, SPIN_FREE, timeout=1.0)
+        assert math.isnan(answer.world_distance) and not answer.too_close

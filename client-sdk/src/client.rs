@@ -20,7 +20,7 @@ use thiserror::Error;
 
 use crate::protocol::{
     decode, encode, Answer, Change, ControlErrorKind, ControlRequest, ControlResponse, GoalUpdate,
-    RobotInfo, SessionInfo, Telemetry, WaitStrategy, PROTOCOL_VERSION,
+    ObstacleShape, RobotInfo, SessionInfo, Telemetry, WaitStrategy, WorldChange, PROTOCOL_VERSION,
 };
 
 /// What can go wrong talking to the daemon.
@@ -272,6 +272,53 @@ impl Client {
             ControlResponse::Robots(r) => Ok(r),
             other => Err(Error::Protocol(format!("{other:?}"))),
         }
+    }
+
+    /// Changes the daemon's collision world: validated as a whole and applied between two ticks
+    /// of every session, or refused with nothing changed. When it returns, the next tick of every
+    /// session sees the new world.
+    pub fn update_world(&self, changes: Vec<WorldChange>) -> Result<(), Error> {
+        self.expect_done(&ControlRequest::UpdateWorld { changes })
+    }
+
+    /// Adds an obstacle (world frame).
+    pub fn add_obstacle(
+        &self,
+        id: &str,
+        shape: ObstacleShape,
+        position: [f64; 3],
+        quaternion: [f64; 4],
+    ) -> Result<(), Error> {
+        self.update_world(vec![WorldChange::Add {
+            id: id.to_owned(),
+            shape,
+            position,
+            quaternion,
+        }])
+    }
+
+    /// Moves obstacle `id` (world frame).
+    pub fn move_obstacle(
+        &self,
+        id: &str,
+        position: [f64; 3],
+        quaternion: [f64; 4],
+    ) -> Result<(), Error> {
+        self.update_world(vec![WorldChange::Move {
+            id: id.to_owned(),
+            position,
+            quaternion,
+        }])
+    }
+
+    /// Removes obstacle `id`.
+    pub fn remove_obstacle(&self, id: &str) -> Result<(), Error> {
+        self.update_world(vec![WorldChange::Remove { id: id.to_owned() }])
+    }
+
+    /// Removes every obstacle.
+    pub fn clear_world(&self) -> Result<(), Error> {
+        self.update_world(vec![WorldChange::Clear])
     }
 
     /// Opens a session on `robot`, at rest at `q0` (the robot's configured start if `None`).

@@ -435,6 +435,72 @@ pub enum ControlRequest {
         /// Session.
         session: u64,
     },
+    /// Change the daemon's collision world (appended: earlier variants keep their encoding). The
+    /// changes are validated as a whole and applied between two ticks of every session, or not
+    /// at all; when `Done` comes back, every session's next tick sees them.
+    UpdateWorld {
+        /// Changes, in order.
+        changes: Vec<WorldChange>,
+    },
+}
+
+/// An obstacle's shape (sizes in m).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum ObstacleShape {
+    /// A ball about the obstacle's origin.
+    Sphere {
+        /// Radius.
+        radius: f64,
+    },
+    /// The segment ±`half_length` along the obstacle's local z, swept by `radius`.
+    Capsule {
+        /// Radius.
+        radius: f64,
+        /// Half the segment's length.
+        half_length: f64,
+    },
+    /// A box centred on the obstacle's origin.
+    Box {
+        /// Half extents along local x, y, z.
+        half_extents: [f64; 3],
+    },
+    /// Everything below the obstacle's local x–y plane (the free side is local +z).
+    HalfSpace,
+}
+
+/// One change to the collision world. Poses are in the world frame: position (m) and unit
+/// quaternion `[x, y, z, w]`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum WorldChange {
+    /// Add an obstacle with a new id (1 to 63 bytes).
+    Add {
+        /// Unique id.
+        id: String,
+        /// Shape.
+        shape: ObstacleShape,
+        /// Position.
+        position: [f64; 3],
+        /// Orientation.
+        quaternion: [f64; 4],
+    },
+    /// Move obstacle `id`.
+    Move {
+        /// The obstacle.
+        id: String,
+        /// New position.
+        position: [f64; 3],
+        /// New orientation.
+        quaternion: [f64; 4],
+    },
+    /// Remove obstacle `id`.
+    Remove {
+        /// The obstacle.
+        id: String,
+    },
+    /// Remove every obstacle.
+    Clear,
+    /// The smallest allowed robot–obstacle distance (m).
+    MinDistance(f64),
 }
 
 /// A robot the daemon offers.

@@ -28,7 +28,7 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::server::ServerCreateError;
 use rangedik_client::protocol::{
     decode, encode, Change, ControlErrorKind, ControlRequest, ControlResponse, RobotInfo,
-    SessionInfo, SolverChoice, MAX_CONTROL_BYTES, PROTOCOL_VERSION,
+    SessionInfo, SolverChoice, WorldChange, MAX_CONTROL_BYTES, PROTOCOL_VERSION,
 };
 use tracing::{info, warn};
 
@@ -38,6 +38,7 @@ use self::session::{Command, SessionSpec};
 use rangedik_core::model::ConfigurationError;
 use rangedik_core::robot::Robot;
 use rangedik_core::settings::{SolverMethod, SolverSettings, TaskSettings};
+use rangedik_core::world::World;
 
 /// Why the daemon could not run.
 #[derive(Debug, thiserror::Error)]
@@ -198,6 +199,8 @@ pub struct Daemon {
     next_session: u64,
     /// Started by [`Daemon::run`].
     pool: Option<Pool>,
+    /// The collision world every session uses (from the config, then live updates).
+    world: Arc<World>,
 }
 
 fn robot_info(robot: &Robot) -> RobotInfo {
@@ -228,13 +231,14 @@ impl Daemon {
     /// A daemon for `config`; it stops when `shutdown` is set.
     pub fn new(config: ServerConfig, shutdown: Arc<AtomicBool>) -> Self {
         Self {
-            config,
             shutdown,
             sessions: HashMap::new(),
             // Session ids differ across restarts, so a client of a previous run is told its
             // session is unknown rather than talking to someone else's.
             next_session: (std::process::id() as u64) << 20,
             pool: None,
+            world: Arc::new(config.world.clone()),
+            config,
         }
     }
 
@@ -353,6 +357,7 @@ impl Daemon {
                     Err((kind, message)) => error(kind, message),
                 }
             }
+            ControlRequest::UpdateWorld { changes } => self.update_world(&changes),
             ControlRequest::Close { session } => match self.sessions.remove(&session) {
                 Some(s) => {
                     let _ = s.commands.send(Command::Close);
@@ -422,7 +427,7 @@ impl Daemon {
             q0,
             budget_us: self.config.budget_us,
             echo: self.config.echo,
-            world: self.config.world.clone(),
+            world: (*self.world).clone(),
         };
         let (commands, receiver) = mpsc::channel();
         let (ready, started) = mpsc::sync_channel(1);
@@ -525,6 +530,58 @@ impl Daemon {
         match applied {
             Ok(()) => ControlResponse::Done,
             Err((kind, message)) => error(kind, message),
+        }
+    }
+}
+
+impl Daemon {
+    /// Applies world changes to a copy of the world; if all are valid, hands the new world to
+    /// every session's worker and waits until each has applied it between two ticks.
+    fn update_world(&mut self, changes: &[WorldChange]) -> ControlResponse {
+        let mut world = (*self.world).clone();
+        for (i, change) in changes.iter().enumerate() {
+            if let Err(why) = wire::apply_world_change(&mut world, change) {
+                return error(
+                    ControlErrorKind::InvalidValue,
+                    format!("world change {i}: {why}; nothing changed"),
+                );
+            }
+        }
+        let world = Arc::new(world);
+        self.world = Arc::clone(&world);
+        self.reap_finished();
+        let mut pending = Vec::with_capacity(self.sessions.len());
+        for (&id, s) in &self.sessions {
+            let (applied, done) = mpsc::sync_channel(1);
+            let command = Command::World {
+                world: Arc::clone(&world),
+                applied,
+            };
+            if s.commands.send(command).is_ok() {
+                if let Some(pool) = &self.pool {
+                    pool.wake(s.worker);
+                }
+                pending.push((id, done));
+            }
+        }
+        let start = Instant::now();
+        let mut late = Vec::new();
+        for (id, done) in pending {
+            let left = APPLY_TIMEOUT.saturating_sub(start.elapsed());
+            if let Err(mpsc::RecvTimeoutError::Timeout) = done.recv_timeout(left) {
+                late.push(id);
+            }
+        }
+        if late.is_empty() {
+            ControlResponse::Done
+        } else {
+            error(
+                ControlErrorKind::Internal,
+                format!(
+                    "sessions {late:?} did not apply the world within {APPLY_TIMEOUT:?}; it stays \
+                     queued and is applied when their workers resume (the others have it)"
+                ),
+            )
         }
     }
 }

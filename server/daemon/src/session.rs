@@ -43,6 +43,13 @@ pub enum Command {
         /// Signalled once applied.
         applied: SyncSender<()>,
     },
+    /// Use this collision world from the next tick on.
+    World {
+        /// The whole world (shared by every session).
+        world: std::sync::Arc<rangedik_core::world::World>,
+        /// Signalled once applied.
+        applied: SyncSender<()>,
+    },
     /// Stop the session.
     Close,
 }
@@ -171,6 +178,11 @@ impl SessionWorker {
                 self.last_timestamp = 0;
                 let _ = applied.send(());
                 result.map(|()| Flow::Continue).map_err(SessionError::from)
+            }
+            Command::World { world, applied } => {
+                self.generator.set_world(&world);
+                let _ = applied.send(());
+                Ok(Flow::Continue)
             }
             Command::Close => Ok(Flow::Close),
         }

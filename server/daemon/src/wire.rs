@@ -165,3 +165,64 @@ mod tests {
         }
     }
 }
+
+/// Applies one wire world change to `world`; the error says what is wrong.
+pub fn apply_world_change(
+    world: &mut rangedik_core::world::World,
+    change: &wire::WorldChange,
+) -> Result<(), String> {
+    use rangedik_core::world::{pose_of, Obstacle, Shape};
+    let pose = |position: [f64; 3], quaternion: [f64; 4]| {
+        pose_of(position, quaternion).map_err(|(key, why)| format!("`{key}` = {why}"))
+    };
+    match change {
+        wire::WorldChange::Add {
+            id,
+            shape,
+            position,
+            quaternion,
+        } => {
+            let shape = match *shape {
+                wire::ObstacleShape::Sphere { radius } => Shape::Sphere { radius },
+                wire::ObstacleShape::Capsule {
+                    radius,
+                    half_length,
+                } => Shape::Capsule {
+                    radius,
+                    half_length,
+                },
+                wire::ObstacleShape::Box { half_extents } => Shape::Box { half_extents },
+                wire::ObstacleShape::HalfSpace => Shape::HalfSpace,
+            };
+            let pose = pose(*position, *quaternion).map_err(|e| format!("obstacle {id:?}: {e}"))?;
+            world
+                .add(Obstacle {
+                    id: id.clone(),
+                    shape,
+                    pose,
+                })
+                .map_err(|e| e.to_string())
+        }
+        wire::WorldChange::Move {
+            id,
+            position,
+            quaternion,
+        } => {
+            let pose = pose(*position, *quaternion).map_err(|e| format!("obstacle {id:?}: {e}"))?;
+            world.move_to(id, pose).map_err(|e| e.to_string())
+        }
+        wire::WorldChange::Remove { id } => world.remove(id).map(|_| ()).map_err(|e| e.to_string()),
+        wire::WorldChange::Clear => {
+            world.clear();
+            Ok(())
+        }
+        wire::WorldChange::MinDistance(d) => {
+            if d.is_finite() && *d >= 0.0 {
+                world.min_distance = *d;
+                Ok(())
+            } else {
+                Err(format!("min_distance = {d}: must be finite and ≥ 0"))
+            }
+        }
+    }
+}
