@@ -153,19 +153,6 @@ pub fn answer_to_wire(
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_wire_task_kinds_are_the_core_table_in_order() {
-        for (i, task) in wire::Task::ALL.into_iter().enumerate() {
-            assert_eq!(task as usize, i);
-            assert_eq!(format!("{task:?}"), format!("{:?}", task_kind(task)));
-        }
-    }
-}
-
 /// Applies one wire world change to `world`; the error says what is wrong.
 pub fn apply_world_change(
     world: &mut rangedik_core::world::World,
@@ -223,6 +210,19 @@ pub fn apply_world_change(
             } else {
                 Err(format!("min_distance = {d}: must be finite and ≥ 0"))
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_wire_task_kinds_are_the_core_table_in_order() {
+        for (i, task) in wire::Task::ALL.into_iter().enumerate() {
+            assert_eq!(task as usize, i);
+            assert_eq!(format!("{task:?}"), format!("{:?}", task_kind(task)));
         }
     }
 }
