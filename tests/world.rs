@@ -287,7 +287,13 @@ fn world_collision_gradient_matches_finite_differences_near_obstacles() {
                 qm[i] -= h;
                 let numeric = (objective.eval(&qp, None) - objective.eval(&qm, None)) / (2.0 * h);
                 let label = format!("{name}, {:?}: ∂/∂q{i} at {q:?}", world.obstacles[0].shape);
-                assert_nearly_equal(numeric, grad[i], 1e-4, 1e-5, &label);
+                // A box's distance comes from a search along the segment (to 1e-10 of its
+                // length), which the differences divide by 2h.
+                let rel = match world.obstacles[0].shape {
+                    Shape::Box { .. } => 1e-3,
+                    _ => 1e-4,
+                };
+                assert_nearly_equal(numeric, grad[i], rel, 1e-5, &label);
             }
             checked += 1;
             if checked >= 25 {

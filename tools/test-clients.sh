@@ -67,6 +67,9 @@ timeout 120 "$work/subdir/servo_loop" --prefix "$prefix" --seconds 1 --wait spin
 echo "== Python: pip install ./client-python into a fresh venv, pytest, circle.py"
 python3 -m venv "$work/venv"
 "$work/venv/bin/pip" install -q --upgrade pip >/dev/null
+# A debug run builds the extension in cargo's dev profile (maturin's PEP 517 arguments): the
+# release build with LTO takes minutes on two cores; what is tested is the same code.
+if [ "$profile" = debug ]; then export MATURIN_PEP517_ARGS="--profile dev"; fi
 "$work/venv/bin/pip" install -q ./client-python pytest mypy
 # The stubs against the built module, and the example type-checked against the stubs.
 (cd "$work" && "$work/venv/bin/python" -m mypy.stubtest rangedik._rangedik)

@@ -205,15 +205,17 @@ task_table! {
         "Look-at: the angle between the camera axis and the target (rad).";
     Joint, "joint", 1.0, LossParams { one_sided_width: 0.1, ..LossParams::GROOVE },
         "Joint-space ranges, per joint (rad or m).";
-    // Ours (the reference code has it commented out): as self-collision, but a wall strong
-    // enough to hold against the pose Grooves pulling the robot into an obstacle.
+    // Ours (the reference code has it commented out): as self-collision, but with the position
+    // task's weight and a wall 2 cm wide, so that it holds against the pose Grooves pulling the
+    // robot into an obstacle (README's collision-world section has what it does against pose
+    // ranges that run through one).
     WorldCollision, "world_collision", WORLD_COLLISION_WEIGHT,
-        LossParams { one_sided_width: 0.05, ..LossParams::GROOVE },
+        LossParams { one_sided_width: 0.02, ..LossParams::GROOVE },
         "World collision: the distance of each moving robot capsule to each obstacle (m).";
 }
 
 /// The world-collision task's default weight.
-const WORLD_COLLISION_WEIGHT: f64 = 5.0;
+const WORLD_COLLISION_WEIGHT: f64 = 50.0;
 
 impl TaskKind {
     /// The kind of this config name.

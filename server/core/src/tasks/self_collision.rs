@@ -84,6 +84,31 @@ impl Capsule {
 }
 
 impl PlacedCapsule {
+    /// A capsule standing for the bounding sphere of all of `capsules` (a zero-length segment at
+    /// the centre of their bounding spheres' centres, its radius and bound reaching every one of
+    /// them); for bounding-sphere tests only.
+    pub fn enclosing(capsules: &[PlacedCapsule]) -> PlacedCapsule {
+        let n = capsules.len().max(1) as f64;
+        let centre = Point3::from(
+            capsules
+                .iter()
+                .map(|c| c.centre.coords)
+                .sum::<Vector3<f64>>()
+                / n,
+        );
+        let bound = capsules
+            .iter()
+            .map(|c| (c.centre - centre).norm() + c.bound)
+            .fold(0.0, f64::max);
+        PlacedCapsule {
+            start: centre,
+            end: centre,
+            radius: bound,
+            centre,
+            bound,
+        }
+    }
+
     /// A lower bound on the surface distance to `other` (from the bounding spheres).
     #[inline]
     pub fn distance_lower_bound(&self, other: &Self) -> f64 {

@@ -91,8 +91,15 @@ impl WorldCollision {
         // Beyond the one-sided wall region the Swamp is exactly −1 with zero slope.
         let flat_beyond = self.min_distance + loss.one_sided_width;
         let n = terms.dof();
-        for (c, placed) in self.placed.iter().enumerate() {
-            for obstacle in &self.obstacles {
+        // One sphere around the whole arm: an obstacle beyond it is flat for every capsule.
+        let arm = PlacedCapsule::enclosing(&self.placed);
+        let capsules = self.placed.len() as f64;
+        for obstacle in &self.obstacles {
+            if obstacle.distance_lower_bound(&arm) > flat_beyond {
+                terms.add_value(kind, -weight * capsules);
+                continue;
+            }
+            for (c, placed) in self.placed.iter().enumerate() {
                 if obstacle.distance_lower_bound(placed) > flat_beyond {
                     terms.add_value(kind, -weight);
                     continue;
@@ -112,28 +119,47 @@ impl WorldCollision {
     }
 
     /// The closest capsule–obstacle pair at the configuration `kin` holds; `None` without
-    /// obstacles. Pairs whose bounding spheres cannot beat the best so far are skipped.
+    /// obstacles. The pair with the smallest bounding-sphere bound is measured first; after it,
+    /// only pairs whose bound is below the best distance so far.
     pub fn closest(&mut self, kin: &KinematicState) -> Option<Closest> {
         if self.obstacles.is_empty() || self.capsules.is_empty() {
             return None;
         }
         self.place(kin);
-        let mut best: Option<Closest> = None;
-        for (c, placed) in self.placed.iter().enumerate() {
-            for (o, obstacle) in self.obstacles.iter().enumerate() {
-                if best.is_some_and(|b| obstacle.distance_lower_bound(placed) >= b.distance) {
-                    continue;
-                }
-                let distance = obstacle.distance(placed).distance;
-                if best.is_none_or(|b| distance < b.distance) {
-                    best = Some(Closest {
-                        distance,
-                        capsule: c,
-                        obstacle: o,
-                    });
+        let mut first = (f64::INFINITY, 0, 0);
+        for (o, obstacle) in self.obstacles.iter().enumerate() {
+            for (c, placed) in self.placed.iter().enumerate() {
+                let bound = obstacle.distance_lower_bound(placed);
+                if bound < first.0 {
+                    first = (bound, c, o);
                 }
             }
         }
-        best
+        let (_, c0, o0) = first;
+        let mut best = Closest {
+            distance: self.obstacles[o0].distance(&self.placed[c0]).distance,
+            capsule: c0,
+            obstacle: o0,
+        };
+        let arm = PlacedCapsule::enclosing(&self.placed);
+        for (o, obstacle) in self.obstacles.iter().enumerate() {
+            if obstacle.distance_lower_bound(&arm) >= best.distance {
+                continue;
+            }
+            for (c, placed) in self.placed.iter().enumerate() {
+                if (c, o) == (c0, o0) || obstacle.distance_lower_bound(placed) >= best.distance {
+                    continue;
+                }
+                let distance = obstacle.distance(placed).distance;
+                if distance < best.distance {
+                    best = Closest {
+                        distance,
+                        capsule: c,
+                        obstacle: o,
+                    };
+                }
+            }
+        }
+        Some(best)
     }
 }
