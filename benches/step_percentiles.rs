@@ -142,9 +142,8 @@ fn sixteen_obstacles(robot: &Robot, near: f64) -> World {
             })
             .unwrap();
             objective.set_world(&one);
-            objective.eval(&robot.q0, None);
             objective
-                .closest_obstacle()
+                .closest_obstacle(&robot.q0)
                 .map_or(f64::INFINITY, |c| c.distance)
         };
         let (mut lo, mut hi) = (0.0, 1.0);

@@ -92,6 +92,39 @@ fn quick_eval_writes_its_tables_and_plots_and_the_claims_hold() {
             "{robot}: RangedIK mean jerk {ours} is not below the Eq. 13 baseline's {baseline}"
         );
     }
+
+    // Writing among obstacles: the baseline, which ignores them, runs into the sweeping sphere;
+    // RangedIK never touches it, and spends fewer ticks inside min_distance.
+    let md = std::fs::read_to_string(out.join("obstacles.md")).unwrap();
+    assert!(md.contains("| ur5 | RangedIK |"), "{md}");
+    for robot in ["ur5", "sawyer"] {
+        let svg = std::fs::read_to_string(out.join(format!("obstacles_{robot}.svg"))).unwrap();
+        assert!(svg.starts_with("<svg") && svg.len() > 2000);
+    }
+    let csv = std::fs::read_to_string(out.join("obstacles.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 2 * 3, "2 robots × 3 methods");
+    for robot in ["ur5", "sawyer"] {
+        let get = |method: &str, name: &str| -> f64 {
+            let r = rows
+                .iter()
+                .find(|r| r[col("robot")] == robot && r[col("method")] == method)
+                .unwrap();
+            r[col(name)].parse().unwrap()
+        };
+        assert!(
+            get("eq13_dls", "min_distance_m") < 0.0,
+            "{robot}: the scene has no contact to avoid"
+        );
+        assert!(
+            get("rangedik", "min_distance_m") > 0.0,
+            "{robot}: RangedIK touched an obstacle"
+        );
+        assert!(get("rangedik", "ticks_below") < get("eq13_dls", "ticks_below"));
+    }
     let _ = std::fs::remove_dir_all(&out);
 }
 

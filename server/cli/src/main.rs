@@ -304,7 +304,17 @@ fn run_eval(
         rangedik_eval::report::markdown(&runs, &header),
     )?;
     write("runs.csv", rangedik_eval::report::csv(&runs))?;
-    let plots = rangedik_eval::plots::write_all(&runs, &out)?;
+    let mut plots = rangedik_eval::plots::write_all(&runs, &out)?;
+    // Writing among obstacles, whenever writing is evaluated.
+    if settings.apps.contains(&App::Writing) {
+        use rangedik_eval::obstacles;
+        let study = obstacles::run_study(&scenes, &settings.seeds, settings.poses)?;
+        write("obstacles.md", obstacles::markdown(&study))?;
+        write("obstacles.csv", obstacles::csv(&study))?;
+        plots.extend(obstacles::plot(&study, &out)?);
+        plots.push("obstacles.md".into());
+        plots.push("obstacles.csv".into());
+    }
     eprintln!(
         "wrote {}: results.md, runs.csv, {}",
         out.display(),

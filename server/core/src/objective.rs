@@ -110,9 +110,13 @@ impl Objective {
         &self.world
     }
 
-    /// The closest robot capsule and obstacle at the configuration of the last evaluation;
-    /// `None` without obstacles.
-    pub fn closest_obstacle(&mut self) -> Option<Closest> {
+    /// The closest robot capsule and obstacle at `q`; `None` without obstacles.
+    pub fn closest_obstacle(&mut self, q: &[f64]) -> Option<Closest> {
+        if self.world.obstacles.is_empty() {
+            return None;
+        }
+        self.kin.update(&self.model, q);
+        self.memo = Memo::Empty;
         self.world.closest(&self.kin)
     }
 

@@ -418,7 +418,7 @@ impl MotionGenerator {
         self.previous_dt = dt;
         let (pose_errors, goals_held) = self.pose_report();
         let look_at_angle = self.objective.current_look_at_angle();
-        let world_distance = self.objective.closest_obstacle().map(|c| c.distance);
+        let world_distance = self.objective.closest_obstacle(&u[..n]).map(|c| c.distance);
         let too_close = world_distance.is_some_and(|d| d < self.objective.world().min_distance);
         Ok(Answer {
             q: u,

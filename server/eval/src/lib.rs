@@ -13,6 +13,7 @@
 pub mod apps;
 pub mod baseline;
 pub mod metrics;
+pub mod obstacles;
 pub mod plots;
 pub mod report;
 pub mod scene;
