@@ -536,12 +536,22 @@ pub unsafe extern "C" fn rdk_client_connect(
             Ok(Client::connect(prefix)?)
         },
     );
-    match result {
-        Ok(client) => {
-            report(err, Ok(()));
-            Box::into_raw(Box::new(rdk_client {
+    handle_or_null(
+        err,
+        result.map(|client| {
+            Box::new(rdk_client {
                 client: Rc::new(client),
-            }))
+            })
+        }),
+    )
+}
+
+/// The new handle, or NULL with the failure in `err`.
+fn handle_or_null<T>(err: *mut rdk_error, result: Result<Box<T>, Failure>) -> *mut T {
+    match result {
+        Ok(handle) => {
+            report(err, Ok(()));
+            Box::into_raw(handle)
         }
         Err(f) => {
             report(err, Err(f));
@@ -808,16 +818,7 @@ pub unsafe extern "C" fn rdk_session_open(
             last_error: [0; RDK_MESSAGE_LEN],
         }))
     });
-    match result {
-        Ok(session) => {
-            report(err, Ok(()));
-            Box::into_raw(session)
-        }
-        Err(f) => {
-            report(err, Err(f));
-            std::ptr::null_mut()
-        }
-    }
+    handle_or_null(err, result)
 }
 
 /// Closes the session in the daemon and frees the handle (the pointer is invalid afterwards).
