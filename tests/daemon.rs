@@ -1063,35 +1063,43 @@ fn a_client_waiting_in_block_or_hybrid_mode_does_not_take_a_core() {
     let mut session = client.open_session("ur5", None).unwrap();
     use rangedik_client::protocol::WaitStrategy;
     assert_eq!(session.wait_strategy(), WaitStrategy::Hybrid);
+    // Against the spinning wait of the same round (on an idle machine ~80 % of the wait; less
+    // when other tests take the cores, since it yields after 200 µs): a wait that polled all
+    // along would be as busy as it. A round whose spinning wait got under 30 % of the CPU says
+    // too little (the machine is too busy to tell), and is measured again, up to three times;
+    // the last one is judged whatever it is.
     let mut shares = Vec::new();
-    for wait in [
-        WaitStrategy::Spin,
-        WaitStrategy::Hybrid,
-        WaitStrategy::Block,
-    ] {
-        session.set_wait(wait).unwrap();
-        let (mut waited, mut cpu) = (0.0, 0.0);
-        for k in 0..300 {
-            session.send(&circle_goal(&session, k)).unwrap();
-            let (t0, c0) = (Instant::now(), thread_cpu_seconds());
-            let answer = session.wait(TIMEOUT).unwrap();
-            (waited, cpu) = (
-                waited + t0.elapsed().as_secs_f64(),
-                cpu + thread_cpu_seconds() - c0,
+    for round in 0..3 {
+        shares.clear();
+        for wait in [
+            WaitStrategy::Spin,
+            WaitStrategy::Hybrid,
+            WaitStrategy::Block,
+        ] {
+            session.set_wait(wait).unwrap();
+            let (mut waited, mut cpu) = (0.0, 0.0);
+            for k in 0..300 {
+                session.send(&circle_goal(&session, k)).unwrap();
+                let (t0, c0) = (Instant::now(), thread_cpu_seconds());
+                let answer = session.wait(TIMEOUT).unwrap();
+                (waited, cpu) = (
+                    waited + t0.elapsed().as_secs_f64(),
+                    cpu + thread_cpu_seconds() - c0,
+                );
+                assert_valid(&session, &answer);
+            }
+            eprintln!(
+                "round {round}, {wait:?}: waited {:.1} ms, on the CPU {:.1} ms ({:.0} %)",
+                waited * 1e3,
+                cpu * 1e3,
+                100.0 * cpu / waited
             );
-            assert_valid(&session, &answer);
+            shares.push(cpu / waited);
         }
-        eprintln!(
-            "{wait:?}: waited {:.1} ms, on the CPU {:.1} ms ({:.0} %)",
-            waited * 1e3,
-            cpu * 1e3,
-            100.0 * cpu / waited
-        );
-        shares.push(cpu / waited);
+        if shares[0] >= 0.3 {
+            break;
+        }
     }
-    // Against the spinning wait of the same run (on an idle machine ~80 % of the wait; less
-    // when other work takes the other core, since it yields after 200 µs): a wait that polled
-    // all along would be as busy as it.
     let spin = shares[0];
     assert!(spin > 0.0, "the spinning wait took no CPU time: {shares:?}");
     assert!(shares[2] < 0.5 * spin, "a blocking wait sleeps: {shares:?}");
