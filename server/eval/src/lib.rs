@@ -201,7 +201,6 @@ pub fn start_configuration(scene: &Scene, path: &AppPath) -> Result<Vec<f64>, Ev
 /// Runs `method` over `path` from `q_start`.
 pub fn run_method(scene: &Scene, method: Method, path: &AppPath, q_start: &[f64]) -> Run {
     let robot = &scene.robot;
-    let n = robot.model.dof();
     let mut trajectory = Vec::with_capacity(path.rows.len());
     let mut solve_us = Vec::with_capacity(path.rows.len());
     let mut failures = 0;
@@ -236,21 +235,7 @@ pub fn run_method(scene: &Scene, method: Method, path: &AppPath, q_start: &[f64]
             }
         }
         Method::Eq13Dls => {
-            let mut ik = DlsIk::new(robot.model.clone(), 0, DlsSettings::default());
-            let mut q = [0.0; MAX_DOF];
-            q[..n].copy_from_slice(q_start);
-            for row in &path.rows {
-                let (p, quat, tol) = row.chains[0];
-                let start = Instant::now();
-                let goal = PoseGoal::with_tolerances(0, p, quat, [0.0; 6])
-                    .expect("generated goals are valid");
-                let out = ik.solve(&mut q[..n], &goal, &tol);
-                solve_us.push(start.elapsed().as_secs_f64() * 1e6);
-                if !out.converged {
-                    failures += 1;
-                }
-                trajectory.push(q);
-            }
+            (trajectory, solve_us, failures) = dls_trajectory(scene, path, q_start);
         }
     }
     let dt = 1.0 / RATE_HZ;
@@ -288,6 +273,36 @@ pub fn run_method(scene: &Scene, method: Method, path: &AppPath, q_start: &[f64]
         trajectory,
         failures,
     }
+}
+
+/// The Eq. 13 DLS baseline over `path` from `q_start`: the joint trajectory, the solve time per
+/// tick (µs) and the ticks it did not converge.
+pub fn dls_trajectory(
+    scene: &Scene,
+    path: &AppPath,
+    q_start: &[f64],
+) -> (Vec<[f64; MAX_DOF]>, Vec<f64>, usize) {
+    let robot = &scene.robot;
+    let n = robot.model.dof();
+    let mut ik = DlsIk::new(robot.model.clone(), 0, DlsSettings::default());
+    let mut q = [0.0; MAX_DOF];
+    q[..n].copy_from_slice(q_start);
+    let (mut trajectory, mut solve_us, mut failures) = (
+        Vec::with_capacity(path.rows.len()),
+        Vec::with_capacity(path.rows.len()),
+        0,
+    );
+    for row in &path.rows {
+        let (p, quat, tol) = row.chains[0];
+        let start = Instant::now();
+        let goal =
+            PoseGoal::with_tolerances(0, p, quat, [0.0; 6]).expect("generated goals are valid");
+        let out = ik.solve(&mut q[..n], &goal, &tol);
+        solve_us.push(start.elapsed().as_secs_f64() * 1e6);
+        failures += usize::from(!out.converged);
+        trajectory.push(q);
+    }
+    (trajectory, solve_us, failures)
 }
 
 /// Progress of a long evaluation.

@@ -19,8 +19,6 @@ use plotters::prelude::*;
 use super::apps::{generate, App, AppPath, BoardFrame, RATE_HZ};
 use super::scene::Scene;
 use super::{start_configuration, EvalError, Method};
-use crate::baseline::{DlsIk, DlsSettings};
-use rangedik_core::goals::PoseGoal;
 use rangedik_core::kinematics::KinematicState;
 use rangedik_core::model::MAX_DOF;
 use rangedik_core::tasks::world_collision::WorldCollision;
@@ -143,7 +141,6 @@ fn trajectory(
     frame: Option<&BoardFrame>,
 ) -> Vec<[f64; MAX_DOF]> {
     let robot = &scene.robot;
-    let n = robot.model.dof();
     let ticks = path.rows.len();
     let mut out = Vec::with_capacity(ticks);
     match method {
@@ -165,17 +162,7 @@ fn trajectory(
                 out.push(answer.q);
             }
         }
-        Method::Eq13Dls => {
-            let mut ik = DlsIk::new(robot.model.clone(), 0, DlsSettings::default());
-            let mut q = [0.0; MAX_DOF];
-            q[..n].copy_from_slice(q_start);
-            for row in &path.rows {
-                let (p, quat, tol) = row.chains[0];
-                let goal = PoseGoal::with_tolerances(0, p, quat, [0.0; 6]).expect("valid goal");
-                ik.solve(&mut q[..n], &goal, &tol);
-                out.push(q);
-            }
-        }
+        Method::Eq13Dls => out = super::dls_trajectory(scene, path, q_start).0,
     }
     out
 }
