@@ -110,13 +110,17 @@ impl Objective {
         &self.world
     }
 
-    /// The closest robot capsule and obstacle at `q`; `None` without obstacles.
+    /// The closest robot capsule and obstacle at `q`; `None` without obstacles. The kinematics
+    /// are redone only if the last evaluation was elsewhere (after a step they are at its answer:
+    /// the memo's `q` is the last evaluated one, and every other evaluation clears the memo).
     pub fn closest_obstacle(&mut self, q: &[f64]) -> Option<Closest> {
         if self.world.obstacles.is_empty() {
             return None;
         }
-        self.kin.update(&self.model, q);
-        self.memo = Memo::Empty;
+        if self.memo == Memo::Empty || &self.memo_q[..q.len()] != q {
+            self.kin.update(&self.model, q);
+            self.memo = Memo::Empty;
+        }
         self.world.closest(&self.kin)
     }
 
