@@ -45,8 +45,21 @@ fn assert_valid(session: &Session, answer: &Answer) {
     }
 }
 
+/// The tests whose figures depend on the machine being quiet (CPU shares, motion within a time
+/// window) run alone: each takes the lock exclusively, every other test of this file shares it.
+static QUIET: std::sync::RwLock<()> = std::sync::RwLock::new(());
+
+fn alone() -> std::sync::RwLockWriteGuard<'static, ()> {
+    QUIET.write().unwrap_or_else(|e| e.into_inner())
+}
+
+fn shared() -> std::sync::RwLockReadGuard<'static, ()> {
+    QUIET.read().unwrap_or_else(|e| e.into_inner())
+}
+
 #[test]
 fn several_clients_stream_on_their_own_sessions() {
+    let _shared = shared();
     let daemon = Daemon::start(&unique_prefix(), &[]);
     let threads: Vec<_> = (0..3)
         .map(|c| {
@@ -89,6 +102,7 @@ fn several_clients_stream_on_their_own_sessions() {
 
 #[test]
 fn bad_inputs_get_clear_errors_and_others_keep_being_served() {
+    let _shared = shared();
     let daemon = Daemon::start(&unique_prefix(), &[]);
     // A well-behaved client streaming in the background the whole time.
     let prefix = daemon.prefix.clone();
@@ -282,6 +296,7 @@ fn joint_distance(a: &Answer, b: &Answer) -> f64 {
 
 #[test]
 fn reconfiguration_mid_stream_applies_between_ticks() {
+    let _alone = alone();
     let daemon = Daemon::start(&unique_prefix(), &[]);
     let client = Client::connect(&daemon.prefix).unwrap();
     let mut session = client.open_session("ur5", None).unwrap();
@@ -370,6 +385,7 @@ fn reconfiguration_mid_stream_applies_between_ticks() {
 
 #[test]
 fn a_client_killed_mid_stream_does_not_disturb_the_others() {
+    let _shared = shared();
     // Room for two sessions: the victim's and ours.
     let config = ConfigFile::new(
         "kill",
@@ -446,6 +462,7 @@ fn streaming_child() {
 
 #[test]
 fn a_client_stopped_mid_request_does_not_disturb_the_others_and_carries_on() {
+    let _shared = shared();
     let daemon = Daemon::start(&unique_prefix(), &[]);
     let mut victim = child("streaming_child", &daemon.prefix);
     // The victim's output, byte by byte, on a thread (a silent victim cannot block the test).
@@ -507,6 +524,7 @@ fn a_client_stopped_mid_request_does_not_disturb_the_others_and_carries_on() {
 
 #[test]
 fn sigterm_stops_cleanly_and_a_killed_daemon_restarts_on_the_same_names() {
+    let _shared = shared();
     let prefix = unique_prefix();
     let mut daemon = Daemon::start(&prefix, &[]);
     {
@@ -544,6 +562,7 @@ fn sigterm_stops_cleanly_and_a_killed_daemon_restarts_on_the_same_names() {
 
 #[test]
 fn telemetry_reports_answers_and_statuses() {
+    let _shared = shared();
     let daemon = Daemon::start(&unique_prefix(), &[]);
     let client = Client::connect(&daemon.prefix).unwrap();
     let mut session = client.open_session("ur5", None).unwrap();
@@ -628,6 +647,7 @@ fn allowed_cpus(status: &str) -> Vec<usize> {
 
 #[test]
 fn session_workers_are_pinned_to_the_configured_cpus() {
+    let _shared = shared();
     // Pin to the last CPU this test may use; the worker thread's own affinity must be exactly it.
     let ours = allowed_cpus(&std::fs::read_to_string("/proc/self/status").unwrap());
     let cpu = *ours.last().unwrap();
@@ -666,6 +686,7 @@ fn session_workers_are_pinned_to_the_configured_cpus() {
 
 #[test]
 fn a_spinning_worker_never_blocks_while_it_streams() {
+    let _shared = shared();
     // No lock waited on, no sleep, no blocking syscall on the hot path: a thread that blocks
     // makes a voluntary context switch, so a worker taking a lock or waiting once per update
     // would show about one per update.
@@ -702,6 +723,7 @@ fn a_spinning_worker_never_blocks_while_it_streams() {
 
 #[test]
 fn timestamps_that_jump_forward_restart_the_motion_at_rest() {
+    let _shared = shared();
     let daemon = Daemon::start(&unique_prefix(), &[]);
     let client = Client::connect(&daemon.prefix).unwrap();
     let mut session = client.open_session("ur5", None).unwrap();
@@ -778,6 +800,7 @@ fn voluntary_switches(status_path: &str) -> u64 {
 
 #[test]
 fn the_control_thread_sleeps_between_requests() {
+    let _shared = shared();
     // Polling at 500 Hz used to wake it ~500 times a second, each wake-up landing on a core a
     // session worker or a client spins on. Blocked on the control event, it wakes only for a
     // request and for its periodic checks (every 100 ms).
@@ -800,6 +823,7 @@ fn the_control_thread_sleeps_between_requests() {
 
 #[test]
 fn a_clean_start_and_stop_logs_no_warnings() {
+    let _shared = shared();
     // No iceoryx2 config file exists here: the defaults load without iceoryx2's warning, and
     // the signal that stops the daemon is not reported as a failed wait.
     let log = std::env::temp_dir().join(format!("rdk-log-{}.txt", std::process::id()));
@@ -828,6 +852,7 @@ fn a_clean_start_and_stop_logs_no_warnings() {
 
 #[test]
 fn a_second_daemon_on_the_same_prefix_refuses_to_start() {
+    let _shared = shared();
     let first = Daemon::start(&unique_prefix(), &[]);
     let second = Command::new(env!("CARGO_BIN_EXE_rangedik"))
         .args(["serve", "--prefix", &first.prefix])
@@ -849,6 +874,7 @@ fn a_second_daemon_on_the_same_prefix_refuses_to_start() {
 
 #[test]
 fn streaming_with_send_and_poll() {
+    let _shared = shared();
     let daemon = Daemon::start(&unique_prefix(), &[]);
     let client = Client::connect(&daemon.prefix).unwrap();
     let mut session = client.open_session("ur5", None).unwrap();
@@ -878,6 +904,7 @@ fn streaming_with_send_and_poll() {
 
 #[test]
 fn shutdown_answers_or_drops_what_is_in_flight() {
+    let _shared = shared();
     let prefix = unique_prefix();
     let mut daemon = Daemon::start(&prefix, &[]);
     let (started_tx, started_rx) = std::sync::mpsc::channel();
@@ -914,6 +941,7 @@ fn shutdown_answers_or_drops_what_is_in_flight() {
 
 #[test]
 fn a_flooding_session_does_not_starve_the_others_on_its_worker() {
+    let _shared = shared();
     // One worker serves both sessions. The flooder keeps 24 requests in flight all the time,
     // through six raw iceoryx2 ports on its session's service with four each (the SDK allows
     // one); the other client streams as usual and must get every answer, while the worker
@@ -1021,6 +1049,7 @@ fn thread_cpu_seconds() -> f64 {
 
 #[test]
 fn an_idle_daemon_with_open_sessions_sleeps() {
+    let _shared = shared();
     // Eight sessions, each answered once, then no traffic: the pool's worker blocks after the
     // hybrid window and wakes every 10 ms to look at its sessions, the control thread every
     // 100 ms. The target is < 1 % of a core; this debug daemon is held to 5 %.
@@ -1051,6 +1080,7 @@ fn an_idle_daemon_with_open_sessions_sleeps() {
 
 #[test]
 fn a_client_waiting_in_block_or_hybrid_mode_does_not_take_a_core() {
+    let _alone = alone();
     // The daemon blocks too (one OS wake-up per update on each side), and a debug daemon takes
     // a few hundred µs per solve: a client that sleeps on its answer event spends a fraction of
     // that waiting on the CPU, one that spins most of it.
@@ -1111,6 +1141,7 @@ fn a_client_waiting_in_block_or_hybrid_mode_does_not_take_a_core() {
 
 #[test]
 fn the_daemon_serves_without_network_or_new_privileges_and_with_locked_memory() {
+    let _shared = shared();
     // What the systemd unit's sandbox takes away that can be tried without systemd: the
     // network (a network namespace of its own, as PrivateNetwork=yes) and new privileges
     // (no_new_privs, as NoNewPrivileges=yes), with `lock_memory = true` (mlockall) where the
