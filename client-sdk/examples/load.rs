@@ -57,6 +57,11 @@ struct Args {
     /// RSS grew by 1 MiB or more, or a count grew.
     #[arg(long)]
     soak: bool,
+    /// Spread the clients' tick phases evenly over the period (client k ticks k/N of a period
+    /// after client 0), as independent control loops are, instead of all ticking at once (the
+    /// default: every client wakes at the same instant, the worst case for one worker).
+    #[arg(long)]
+    spread: bool,
     /// Internal: run as client number K (spawned by the parent).
     #[arg(long, hide = true)]
     child: Option<usize>,
@@ -75,6 +80,8 @@ fn parse_wait(s: &str) -> Result<WaitStrategy, String> {
 #[derive(Default)]
 struct ClientResult {
     round_trips_ns: Vec<u64>,
+    /// The daemon's own receive-to-send time of each answer (`Answer::solve_time_ns`).
+    daemon_ns: Vec<u64>,
     misses: u64,
     lost: u64,
     late: u64,
@@ -102,9 +109,14 @@ fn run_child(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     let ticks = (args.seconds * args.rate).round() as u64;
     let mut result = ClientResult {
         round_trips_ns: Vec::with_capacity(ticks as usize),
+        daemon_ns: Vec::with_capacity(ticks as usize),
         ..Default::default()
     };
-    let start = Instant::now() + period;
+    let phase = match args.child {
+        Some(k) if args.spread => period.mul_f64(k as f64 / args.clients.max(1) as f64),
+        _ => Duration::ZERO,
+    };
+    let start = Instant::now() + period + phase;
     let mut k = 0u64;
     while k < ticks {
         let tick = start + period.mul_f64(k as f64);
@@ -130,6 +142,7 @@ fn run_child(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                 result
                     .round_trips_ns
                     .push((answered - sent).as_nanos() as u64);
+                result.daemon_ns.push(a.solve_time_ns);
                 result.misses += u64::from(answered - sent > period);
                 result.late += u64::from(a.deadline_missed == 1);
             }
@@ -146,8 +159,8 @@ fn run_child(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         "result {} {} {} {} {}",
         ticks, result.misses, result.lost, result.late, result.skipped
     )?;
-    for ns in &result.round_trips_ns {
-        write!(out, " {ns}")?;
+    for (rt, d) in result.round_trips_ns.iter().zip(&result.daemon_ns) {
+        write!(out, " {rt}:{d}")?;
     }
     writeln!(out)?;
     out.flush()?;
@@ -184,6 +197,8 @@ fn run_parent(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
                 &args.robot,
             ])
             .args(["--spin-us", &args.spin_us.to_string()])
+            .args(["--clients", &args.clients.to_string()])
+            .args(args.spread.then_some("--spread"))
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
             .spawn()?;
@@ -251,6 +266,7 @@ fn run_parent(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
     for (k, r) in results.iter_mut().enumerate() {
         println!("  client {k:2}: {}", summary(r));
         pooled.round_trips_ns.extend_from_slice(&r.round_trips_ns);
+        pooled.daemon_ns.extend_from_slice(&r.daemon_ns);
         pooled.misses += r.misses;
         pooled.lost += r.lost;
         pooled.late += r.late;
@@ -271,6 +287,9 @@ fn run_parent(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
             growth.rss_kib, growth.threads, growth.fds, growth.shm
         );
     }
+    let mut d = std::mem::take(&mut pooled.daemon_ns);
+    d.sort_unstable();
+    let daemon_us = |p: f64| percentile(&d, p) as f64 * 1e-3;
     let v = &mut pooled.round_trips_ns;
     v.sort_unstable();
     let us = |p: f64| percentile(v, p) as f64 * 1e-3;
@@ -282,7 +301,7 @@ fn run_parent(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         _ => String::new(),
     };
     println!(
-        "{{\"clients\": {}, \"rate_hz\": {}, \"seconds\": {}, \"p50_us\": {:.1}, \"p99_us\": {:.1}, \"p999_us\": {:.1}, \"max_us\": {:.1}, \"deadline_misses\": {}, \"lost\": {}, \"late\": {}, \"skipped\": {}, \"daemon_cpu_percent\": {}, \"wait\": \"{wait}\"{soak_json}}}",
+        "{{\"clients\": {}, \"rate_hz\": {}, \"seconds\": {}, \"p50_us\": {:.1}, \"p99_us\": {:.1}, \"p999_us\": {:.1}, \"max_us\": {:.1}, \"deadline_misses\": {}, \"lost\": {}, \"late\": {}, \"skipped\": {}, \"daemon_cpu_percent\": {}, \"wait\": \"{wait}\", \"daemon_p50_us\": {:.1}, \"daemon_p99_us\": {:.1}{soak_json}}}",
         args.clients,
         args.rate,
         args.seconds,
@@ -295,6 +314,8 @@ fn run_parent(args: &Args) -> Result<(), Box<dyn std::error::Error>> {
         pooled.late,
         pooled.skipped,
         daemon_cpu.map_or("null".to_owned(), |c| format!("{c:.1}")),
+        daemon_us(0.5),
+        daemon_us(0.99),
     );
     if args.soak {
         let Some(Some((_, g))) = soak else {
@@ -361,17 +382,22 @@ fn soak_growth(samples: &[(f64, Footprint)], seconds: f64) -> Option<(f64, Footp
 }
 
 fn summary(r: &mut ClientResult) -> String {
+    let mut d = r.daemon_ns.clone();
+    d.sort_unstable();
     let v = &mut r.round_trips_ns;
     v.sort_unstable();
     let us = |p: f64| percentile(v, p) as f64 * 1e-3;
     format!(
-        "{} answers, round trip p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs; \
+        "{} answers, round trip p50 {:.1} µs, p99 {:.1} µs, p99.9 {:.1} µs, max {:.1} µs \
+         (in the daemon p50 {:.1} µs, p99 {:.1} µs); \
          {} deadline misses, {} lost, {} late, {} ticks skipped",
         v.len(),
         us(0.5),
         us(0.99),
         us(0.999),
         us(1.0),
+        percentile(&d, 0.5) as f64 * 1e-3,
+        percentile(&d, 0.99) as f64 * 1e-3,
         r.misses,
         r.lost,
         r.late,
@@ -395,14 +421,16 @@ fn parse_result(line: &str) -> Option<ClientResult> {
     let mut number = || words.next()?.parse::<u64>().ok();
     let (_ticks, misses, lost, late) = (number()?, number()?, number()?, number()?);
     let skipped = number()?;
-    let round_trips_ns = line
-        .split_whitespace()
-        .skip(6)
-        .map(str::parse)
-        .collect::<Result<_, _>>()
-        .ok()?;
+    let mut round_trips_ns = Vec::new();
+    let mut daemon_ns = Vec::new();
+    for pair in line.split_whitespace().skip(6) {
+        let (rt, d) = pair.split_once(':')?;
+        round_trips_ns.push(rt.parse().ok()?);
+        daemon_ns.push(d.parse().ok()?);
+    }
     Some(ClientResult {
         round_trips_ns,
+        daemon_ns,
         misses,
         lost,
         late,
