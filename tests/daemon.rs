@@ -1182,3 +1182,76 @@ fn the_daemon_serves_without_network_or_new_privileges_and_with_locked_memory() 
     }
     session.close().unwrap();
 }
+
+#[test]
+fn opening_and_closing_sessions_holds_off_a_streaming_one_for_one_call_not_the_whole_setup() {
+    let _alone = alone();
+    // One worker. A steady client streams without pause and stamps every answer; another opens
+    // and closes a session ten times. While a session is being opened the worker makes its ports
+    // one iceoryx2 call at a time, answering between two: the steady client's longest wait
+    // during an open is a fraction of the open. (Making them in one go, the worker answered
+    // nothing for the whole setup: the longest wait was most of the open.)
+    let daemon = Daemon::start(&unique_prefix(), &["--wait", "spin"]);
+    let prefix = daemon.prefix.clone();
+    let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
+    let streaming = std::sync::Arc::new(std::sync::Barrier::new(2));
+    let steady = {
+        let (stop, streaming) = (stop.clone(), streaming.clone());
+        std::thread::spawn(move || {
+            let client = Client::connect(&prefix).unwrap();
+            let mut session = client.open_session("ur5", None).unwrap();
+            let mut answered = Vec::with_capacity(1 << 16);
+            session.solve(&circle_goal(&session, 0), TIMEOUT).unwrap();
+            streaming.wait();
+            let mut k = 1;
+            while !stop.load(Ordering::Relaxed) {
+                session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
+                answered.push(Instant::now());
+                k += 1;
+            }
+            answered
+        })
+    };
+    streaming.wait();
+    let client = Client::connect(&daemon.prefix).unwrap();
+    let mut opens = Vec::new();
+    for _ in 0..10 {
+        let start = Instant::now();
+        let session = client.open_session("ur5", None).unwrap();
+        opens.push((start, Instant::now()));
+        session.close().unwrap();
+        std::thread::sleep(Duration::from_millis(30));
+    }
+    stop.store(true, Ordering::Relaxed);
+    let answered = steady.join().unwrap();
+    // Per open: its length, and the steady client's longest wait for an answer within it.
+    let mut ratios: Vec<f64> = opens
+        .iter()
+        .map(|&(start, end)| {
+            let mut last = start;
+            let mut longest = Duration::ZERO;
+            for &t in answered.iter().filter(|&&t| t > start) {
+                longest = longest.max(t.min(end) - last);
+                if t >= end {
+                    break;
+                }
+                last = t;
+            }
+            longest.as_secs_f64() / (end - start).as_secs_f64()
+        })
+        .collect();
+    ratios.sort_by(f64::total_cmp);
+    let median = ratios[ratios.len() / 2];
+    let lengths: Vec<String> = opens
+        .iter()
+        .map(|(s, e)| format!("{:.1}", (*e - *s).as_secs_f64() * 1e3))
+        .collect();
+    eprintln!(
+        "opens of {} ms; the streaming session's longest wait in each, as a share of it: {ratios:.2?}",
+        lengths.join(", ")
+    );
+    assert!(
+        median < 0.3,
+        "the streaming session waited {median:.2} of a session's open (median of 10)"
+    );
+}

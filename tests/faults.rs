@@ -3,8 +3,9 @@
 //! slot and dies. One test runs them in turn, so that the daemon's threads, file descriptors
 //! and the files in /dev/shm can be compared with a baseline (cargo runs test binaries one at a
 //! time; no other test of this binary runs beside it). Every wait has a watchdog. Times are
-//! printed; the bounds asserted are loose (a debug build on a loaded 2-core machine), the issue's
-//! targets are in the note and benches/README.
+//! printed. The bounds asserted are the issue's (resources back within 5 s of the last kill; the
+//! daemon's death noticed within 100 ms and a first answer within 1 s of its restart, in 19 of 20
+//! rounds), with the steady session's budget scaled to the debug build it runs against.
 
 #[path = "../client-sdk/examples/common/mod.rs"]
 mod circle;
@@ -18,10 +19,13 @@ use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use daemon_process::{child, open_when_room, printed_mark, unique_prefix, ConfigFile, Daemon};
-use rangedik_client::protocol::{ControlErrorKind, Status};
+use rangedik_client::protocol::{Change, ControlErrorKind, Status};
 use rangedik_client::{Client, Error, Session};
 
 const TIMEOUT: Duration = Duration::from_secs(2);
+
+/// The steady session's budget (µs).
+const DEBUG_BUDGET_US: f64 = 20_000.0;
 
 fn goal(session: &Session, k: usize) -> rangedik_client::protocol::GoalUpdate {
     circle::ur5_circle_goal(session, 0.02 * k as f64)
@@ -56,21 +60,32 @@ fn resources(pid: u32) -> Resources {
     }
 }
 
-/// A steady client streaming on its own thread until `stop`; counts its answers and fails on
-/// any error or rejection.
+/// A steady client streaming on its own thread until `stop`; counts its answers and those the
+/// daemon flagged over budget (`late`), and fails on any error or rejection.
 fn steady(
     prefix: String,
     stop: Arc<AtomicBool>,
     answers: Arc<AtomicU64>,
+    late: Arc<AtomicU64>,
+    slowest_ns: Arc<AtomicU64>,
 ) -> std::thread::JoinHandle<()> {
     std::thread::spawn(move || {
         let client = Client::connect(&prefix).unwrap();
         let mut session = client.open_session("ur5", None).unwrap();
+        // A debug build's solve takes ~20× a release one's: 20 ms here stands for the default
+        // 1 ms of a release daemon.
+        session
+            .configure(vec![Change::BudgetMicros(DEBUG_BUDGET_US)])
+            .unwrap();
         let mut k = 0;
         while !stop.load(Ordering::Relaxed) {
+            let sent = Instant::now();
             let answer = session.solve(&goal(&session, k), TIMEOUT).unwrap();
+            let round_trip = sent.elapsed().as_nanos() as u64;
             assert_ne!(answer.status(), Some(Status::Rejected));
             answers.fetch_add(1, Ordering::Relaxed);
+            late.fetch_add(u64::from(answer.deadline_missed), Ordering::Relaxed);
+            slowest_ns.fetch_max(round_trip, Ordering::Relaxed);
             k += 1;
             std::thread::sleep(Duration::from_millis(1));
         }
@@ -88,11 +103,15 @@ fn faults_in_turn() {
 fn killed_clients_leave_nothing_behind() {
     let daemon = Daemon::start(&unique_prefix(), &[]);
     let pid = daemon.child.id();
-    let (stop, answers) = (
-        Arc::new(AtomicBool::new(false)),
-        Arc::new(AtomicU64::new(0)),
+    let stop = Arc::new(AtomicBool::new(false));
+    let [answers, late, slowest_ns] = [(); 3].map(|()| Arc::new(AtomicU64::new(0)));
+    let streamer = steady(
+        daemon.prefix.clone(),
+        stop.clone(),
+        answers.clone(),
+        late.clone(),
+        slowest_ns.clone(),
     );
-    let streamer = steady(daemon.prefix.clone(), stop.clone(), answers.clone());
     // The baseline: the daemon serving the steady session, after a first victim came and went
     // (its first connection makes iceoryx2 create the files every client process shares).
     let mut first = child("streaming_child", &daemon.prefix);
@@ -149,13 +168,28 @@ fn killed_clients_leave_nothing_behind() {
         );
         std::thread::sleep(Duration::from_millis(50));
     };
+    let (answered, over_budget) = (
+        answers.load(Ordering::Relaxed),
+        late.load(Ordering::Relaxed),
+    );
+    let slowest_ms = slowest_ns.load(Ordering::Relaxed) as f64 * 1e-6;
     eprintln!(
-        "100 clients SIGKILLed: the daemon was back at its baseline {baseline:?} {:.2} s after the last kill",
+        "100 clients SIGKILLed: the daemon was back at its baseline {baseline:?} {:.2} s after the last kill; \
+         the steady session had {over_budget} of {answered} answers over its budget, its slowest round trip {slowest_ms:.1} ms",
         back.as_secs_f64()
     );
     assert!(
-        back < Duration::from_secs(8),
+        back < Duration::from_secs(5),
         "resources back only after {back:?}"
+    );
+    // The daemon's own time for each answer (receive to send) within the budget: all but at
+    // most 1 in 1,000, a worker that the victims' start-ups (four processes at a time on two
+    // cores, the daemon at normal priority) kept off its core for a time slice mid-solve. The
+    // round trip also waits for the worker's other calls (a victim's session being set up, one
+    // iceoryx2 call at a time) and is printed, not bounded.
+    assert!(
+        over_budget * 1000 <= answered,
+        "the steady session went over its budget {over_budget} times in {answered}"
     );
     std::thread::sleep(Duration::from_millis(200));
     assert!(
@@ -169,7 +203,7 @@ fn killed_clients_leave_nothing_behind() {
 fn a_killed_daemon_is_noticed_and_a_restarted_one_serves_again() {
     let prefix = unique_prefix();
     let mut random = XorShift(0x2545_f491_4f6c_dd1d);
-    let (mut worst_notice, mut worst_restart) = (Duration::ZERO, Duration::ZERO);
+    let (mut notices, mut restarts) = (Vec::new(), Vec::new());
     let mut daemon = Daemon::start(&prefix, &[]);
     for round in 0..20 {
         let client = Client::connect(&prefix).unwrap();
@@ -200,7 +234,7 @@ fn a_killed_daemon_is_noticed_and_a_restarted_one_serves_again() {
             "round {round}: {:?} instead of 'not serving'",
             failed.1
         );
-        worst_notice = worst_notice.max(notice);
+        notices.push(notice);
         drop(session);
         drop(client);
         daemon.child.wait().unwrap();
@@ -212,15 +246,23 @@ fn a_killed_daemon_is_noticed_and_a_restarted_one_serves_again() {
         let mut session = client.open_session("ur5", None).unwrap();
         let answer = session.solve(&goal(&session, 0), TIMEOUT).unwrap();
         assert_ne!(answer.status(), Some(Status::Rejected));
-        worst_restart = worst_restart.max(restart.elapsed());
+        restarts.push(restart.elapsed());
     }
+    notices.sort();
+    restarts.sort();
     eprintln!(
-        "20 daemon SIGKILLs: noticed within {:.1} ms at worst, first answer {:.0} ms after a restart at worst",
-        worst_notice.as_secs_f64() * 1e3,
-        worst_restart.as_secs_f64() * 1e3
+        "20 daemon SIGKILLs: noticed within {:.1} ms (median {:.1} ms), first answer {:.0} ms after a restart (median {:.0} ms)",
+        notices[19].as_secs_f64() * 1e3,
+        notices[10].as_secs_f64() * 1e3,
+        restarts[19].as_secs_f64() * 1e3,
+        restarts[10].as_secs_f64() * 1e3
     );
-    assert!(worst_notice < Duration::from_secs(1), "{worst_notice:?}");
-    assert!(worst_restart < Duration::from_secs(10), "{worst_restart:?}");
+    // The issue's figures (gone noticed within 100 ms, first answer within 1 s of the restart)
+    // in 19 of the 20 rounds; the last may be one stall of a loaded machine, but not a hang.
+    assert!(notices[18] < Duration::from_millis(100), "{notices:?}");
+    assert!(restarts[18] < Duration::from_secs(1), "{restarts:?}");
+    assert!(notices[19] < Duration::from_secs(1), "{notices:?}");
+    assert!(restarts[19] < Duration::from_secs(10), "{restarts:?}");
 }
 
 fn a_client_hoarding_every_session_is_refused_and_reclaimed_when_it_dies() {

@@ -13,7 +13,15 @@
 //!
 //! After each answer the worker notifies the session's answer event, on which a client that
 //! blocks while waiting (the SDK's hybrid and block waiting) sleeps.
+//!
+//! A session's ports are made by its worker (iceoryx2's `ipc` ports cannot move between
+//! threads), and making them is slow: seven iceoryx2 calls of 0.3–1.5 ms each on a 2-core VM,
+//! 3–14 ms each while clients start and die around it. So a worker makes a new session one call
+//! per turn of its loop, and drops a finished one's ports one per turn, with a pass over its
+//! other sessions between two calls ([`Opening`], [`Closing`]): a session coming or going holds
+//! the others off for one call, not for the whole setup of every session opened at once.
 
+use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc::{self, Receiver, Sender, SyncSender};
 use std::sync::Arc;
@@ -240,6 +248,8 @@ pub fn serve(
     debug!(worker = spec.index, "worker serving");
 
     let mut slots: Vec<Slot> = Vec::with_capacity(spec.max_sessions);
+    let mut opening: VecDeque<Opening> = VecDeque::with_capacity(spec.max_sessions);
+    let mut closing: Vec<Closing> = Vec::with_capacity(spec.max_sessions);
     let mut pacing = Pacing::new(spec.spin_us);
     let mut idle_polls = 0u32;
     loop {
@@ -249,23 +259,25 @@ pub fn serve(
                 break;
             }
             while let Ok(assignment) = assignments.try_recv() {
-                if let Some(slot) = Slot::open(&wake.node, assignment, load) {
-                    slots.push(slot);
+                opening.push_back(Opening::new(assignment));
+            }
+            let mut k = 0;
+            while k < slots.len() {
+                if slots[k].housekeep() {
+                    k += 1;
+                } else {
+                    closing.push(slots.swap_remove(k).finish(load));
                 }
             }
-            slots.retain_mut(|slot| {
-                let keep = slot.housekeep();
-                if !keep {
-                    slot.finish(load);
-                }
-                keep
-            });
         }
+        // At most one iceoryx2 call of a session's setup or teardown per turn, with a pass over
+        // the others between two.
+        let setting_up = setup_step(&mut opening, &mut closing, &mut slots, &wake.node, load);
         if pass(&mut slots, &mut pacing) > 0 {
             idle_polls = 0;
             continue;
         }
-        if pacing.block(spec.wait, checkpoint) {
+        if !setting_up && pacing.block(spec.wait, checkpoint) {
             // Consume the wake-ups of requests already served, look once more (a request may
             // have come in between the pass and the drain), then sleep until the next one.
             let _ = wake.listener.try_wait(|_| {});
@@ -285,10 +297,50 @@ pub fn serve(
             idle_polls = idle_polls.wrapping_add(1);
         }
     }
-    for slot in &mut slots {
-        slot.finish(load);
+    for slot in slots {
+        closing.push(slot.finish(load));
+    }
+    for mut o in opening {
+        o.fail(ipc("session", "the daemon is stopping"), load);
+    }
+    for mut c in closing {
+        while !c.step() {}
     }
     debug!(worker = spec.index, "worker stopped");
+}
+
+/// Takes one step of the first session being closed, else of the first being opened (a new
+/// session joins `slots` with its last step); whether any setup or teardown was pending.
+fn setup_step(
+    opening: &mut VecDeque<Opening>,
+    closing: &mut Vec<Closing>,
+    slots: &mut Vec<Slot>,
+    node: &Node<ipc::Service>,
+    load: &AtomicUsize,
+) -> bool {
+    if let Some(c) = closing.last_mut() {
+        if c.step() {
+            closing.pop();
+        }
+        return true;
+    }
+    let Some(o) = opening.front_mut() else {
+        return false;
+    };
+    match o.step(node) {
+        Ok(false) => {}
+        Ok(true) => {
+            if let Some(slot) = opening.pop_front().and_then(|o| o.into_slot(load)) {
+                slots.push(slot);
+            }
+        }
+        Err(e) => {
+            if let Some(mut o) = opening.pop_front() {
+                o.fail(e, load);
+            }
+        }
+    }
+    true
 }
 
 /// One pass over the sessions; the number of requests answered.
@@ -357,9 +409,9 @@ type SessionService = iceoryx2::service::port_factory::request_response::PortFac
 struct Slot {
     id: u64,
     service: SessionService,
-    server: iceoryx2::port::server::Server<ipc::Service, wire::GoalUpdate, (), wire::Answer, ()>,
+    server: SessionServer,
     answered: Notifier<ipc::Service>,
-    telemetry: iceoryx2::port::publisher::Publisher<ipc::Service, wire::Telemetry, ()>,
+    telemetry: TelemetryPublisher,
     worker: SessionWorker,
     commands: Receiver<Command>,
     presence: Presence,
@@ -368,39 +420,161 @@ struct Slot {
     finished: Arc<AtomicBool>,
 }
 
-impl Slot {
-    /// Makes the session's services and state; reports on the assignment's `ready` channel. A
-    /// session that cannot start is finished at once.
-    fn open(node: &Node<ipc::Service>, a: Assignment, load: &AtomicUsize) -> Option<Self> {
-        let made = session_ports(node, &a.spec)
-            .and_then(|ports| Ok((ports, SessionWorker::new(&a.spec)?)));
-        match made {
-            Ok(((service, server, answered, telemetry), worker)) => {
-                let _ = a.ready.send(Ok(()));
-                info!(session = a.spec.id, robot = %a.spec.robot.name, service = %a.spec.service, "session open");
-                Some(Self {
-                    id: a.spec.id,
-                    service,
-                    server,
-                    answered,
-                    telemetry,
-                    worker,
-                    commands: a.commands,
-                    presence: Presence::new(),
-                    last_telemetry: Instant::now(),
-                    receive_failed: false,
-                    finished: a.finished,
-                })
-            }
-            Err(e) => {
-                let _ = a.ready.send(Err(e));
-                a.finished.store(true, Ordering::Release);
-                load.fetch_sub(1, Ordering::Relaxed);
-                None
-            }
+/// A session being set up. Each step is one iceoryx2 call (0.3–1.5 ms on a small VM; the whole
+/// setup 5 ms, and 10–27 ms while many clients come and go): made in one go, they held off every
+/// other session on the worker for that long.
+struct Opening {
+    assignment: Assignment,
+    worker: Option<SessionWorker>,
+    service: Option<SessionService>,
+    server: Option<SessionServer>,
+    answer_service: Option<AnswerService>,
+    answered: Option<Notifier<ipc::Service>>,
+    telemetry_service: Option<TelemetryService>,
+    telemetry: Option<TelemetryPublisher>,
+}
+
+impl Opening {
+    fn new(assignment: Assignment) -> Self {
+        Self {
+            assignment,
+            worker: None,
+            service: None,
+            server: None,
+            answer_service: None,
+            answered: None,
+            telemetry_service: None,
+            telemetry: None,
         }
     }
 
+    /// Makes the next missing part; whether the session is complete.
+    fn step(&mut self, node: &Node<ipc::Service>) -> Result<bool, SessionError> {
+        let spec = &self.assignment.spec;
+        let name = |name: &str, what| -> Result<ServiceName, SessionError> {
+            name.try_into()
+                .map_err(|e| ipc(what, format!("{name}: {e:?}")))
+        };
+        if self.worker.is_none() {
+            self.worker = Some(SessionWorker::new(spec)?);
+        } else if self.service.is_none() {
+            self.service = Some(
+                node.service_builder(&name(&spec.service, "service name")?)
+                    .request_response::<wire::GoalUpdate, wire::Answer>()
+                    .max_clients(SESSION_CLIENTS)
+                    .max_servers(1)
+                    .max_active_requests_per_client(4)
+                    .max_nodes(2 * SESSION_CLIENTS)
+                    .open_or_create()
+                    .map_err(|e| ipc("session service", e))?,
+            );
+        } else if let (None, Some(service)) = (&self.server, &self.service) {
+            self.server = Some(
+                service
+                    .server_builder()
+                    .create()
+                    .map_err(|e| ipc("server", e))?,
+            );
+        } else if self.answered.is_none() && self.answer_service.is_none() {
+            self.answer_service = Some(
+                node.service_builder(&name(&spec.answer_service, "answer service name")?)
+                    .event()
+                    .max_notifiers(1)
+                    .max_listeners(SESSION_CLIENTS)
+                    .max_nodes(2 * SESSION_CLIENTS)
+                    .open_or_create()
+                    .map_err(|e| ipc("answer event", e))?,
+            );
+        } else if let Some(events) = self.answer_service.take() {
+            self.answered = Some(
+                events
+                    .notifier_builder()
+                    .create()
+                    .map_err(|e| ipc("answer notifier", e))?,
+            );
+        } else if self.telemetry.is_none() && self.telemetry_service.is_none() {
+            self.telemetry_service = Some(
+                node.service_builder(&name(&spec.telemetry_service, "telemetry name")?)
+                    .publish_subscribe::<wire::Telemetry>()
+                    .history_size(1)
+                    .max_subscribers(SESSION_CLIENTS)
+                    .open_or_create()
+                    .map_err(|e| ipc("telemetry service", e))?,
+            );
+        } else if let Some(topic) = self.telemetry_service.take() {
+            self.telemetry = Some(
+                topic
+                    .publisher_builder()
+                    .create()
+                    .map_err(|e| ipc("publisher", e))?,
+            );
+        }
+        Ok(self.telemetry.is_some())
+    }
+
+    /// The complete session, reported ready (`None`, reported failed, if a part is missing).
+    fn into_slot(mut self, load: &AtomicUsize) -> Option<Slot> {
+        let (Some(worker), Some(service), Some(server), Some(answered), Some(telemetry)) = (
+            self.worker.take(),
+            self.service.take(),
+            self.server.take(),
+            self.answered.take(),
+            self.telemetry.take(),
+        ) else {
+            self.fail(ipc("session", "set up incompletely"), load);
+            return None;
+        };
+        let a = self.assignment;
+        let _ = a.ready.send(Ok(()));
+        info!(session = a.spec.id, robot = %a.spec.robot.name, service = %a.spec.service, "session open");
+        Some(Slot {
+            id: a.spec.id,
+            service,
+            server,
+            answered,
+            telemetry,
+            worker,
+            commands: a.commands,
+            presence: Presence::new(),
+            last_telemetry: Instant::now(),
+            receive_failed: false,
+            finished: a.finished,
+        })
+    }
+
+    /// A session that could not start: reported, finished at once and taken off the load.
+    fn fail(&mut self, e: SessionError, load: &AtomicUsize) {
+        let _ = self.assignment.ready.send(Err(e));
+        self.assignment.finished.store(true, Ordering::Release);
+        load.fetch_sub(1, Ordering::Relaxed);
+    }
+}
+
+/// A finished session's ports, dropped one per turn like they were made (removing a service
+/// takes ~0.4 ms); the session is marked finished when the last is gone.
+struct Closing {
+    server: Option<SessionServer>,
+    answered: Option<Notifier<ipc::Service>>,
+    telemetry: Option<TelemetryPublisher>,
+    service: Option<SessionService>,
+    finished: Arc<AtomicBool>,
+}
+
+impl Closing {
+    /// Drops the next part; whether all are gone.
+    fn step(&mut self) -> bool {
+        let dropped = self.server.take().map(drop).is_some()
+            || self.answered.take().map(drop).is_some()
+            || self.telemetry.take().map(drop).is_some()
+            || self.service.take().map(drop).is_some();
+        if !dropped {
+            self.finished.store(true, Ordering::Release);
+        }
+        !dropped
+    }
+}
+
+impl Slot {
     /// Commands and the client check; whether the session stays open.
     fn housekeep(&mut self) -> bool {
         while let Ok(command) = self.commands.try_recv() {
@@ -458,64 +632,30 @@ impl Slot {
         REQUESTS_PER_PASS
     }
 
-    /// Marks the session finished (its ports go with the slot) and takes it off the load.
-    fn finish(&mut self, load: &AtomicUsize) {
+    /// Takes the session off the load; its ports are left to drop step by step.
+    fn finish(self, load: &AtomicUsize) -> Closing {
         let (answers, deadline_misses) = self.worker.answers();
         info!(
             session = self.id,
             answers, deadline_misses, "session closed"
         );
-        self.finished.store(true, Ordering::Release);
         load.fetch_sub(1, Ordering::Relaxed);
+        Closing {
+            server: Some(self.server),
+            answered: Some(self.answered),
+            telemetry: Some(self.telemetry),
+            service: Some(self.service),
+            finished: self.finished,
+        }
     }
 }
 
-type Ports = (
-    SessionService,
-    iceoryx2::port::server::Server<ipc::Service, wire::GoalUpdate, (), wire::Answer, ()>,
-    Notifier<ipc::Service>,
-    iceoryx2::port::publisher::Publisher<ipc::Service, wire::Telemetry, ()>,
-);
-
-/// A session's request-response server, answer notifier and telemetry publisher.
-fn session_ports(node: &Node<ipc::Service>, spec: &SessionSpec) -> Result<Ports, SessionError> {
-    let service_name = |name: &str, what| -> Result<ServiceName, SessionError> {
-        name.try_into()
-            .map_err(|e| ipc(what, format!("{name}: {e:?}")))
-    };
-    let service = node
-        .service_builder(&service_name(&spec.service, "service name")?)
-        .request_response::<wire::GoalUpdate, wire::Answer>()
-        .max_clients(SESSION_CLIENTS)
-        .max_servers(1)
-        .max_active_requests_per_client(4)
-        .max_nodes(2 * SESSION_CLIENTS)
-        .open_or_create()
-        .map_err(|e| ipc("session service", e))?;
-    let server = service
-        .server_builder()
-        .create()
-        .map_err(|e| ipc("server", e))?;
-    let answered = node
-        .service_builder(&service_name(&spec.answer_service, "answer service name")?)
-        .event()
-        .max_notifiers(1)
-        .max_listeners(SESSION_CLIENTS)
-        .max_nodes(2 * SESSION_CLIENTS)
-        .open_or_create()
-        .map_err(|e| ipc("answer event", e))?
-        .notifier_builder()
-        .create()
-        .map_err(|e| ipc("answer notifier", e))?;
-    let telemetry = node
-        .service_builder(&service_name(&spec.telemetry_service, "telemetry name")?)
-        .publish_subscribe::<wire::Telemetry>()
-        .history_size(1)
-        .max_subscribers(SESSION_CLIENTS)
-        .open_or_create()
-        .map_err(|e| ipc("telemetry service", e))?
-        .publisher_builder()
-        .create()
-        .map_err(|e| ipc("publisher", e))?;
-    Ok((service, server, answered, telemetry))
-}
+type SessionServer =
+    iceoryx2::port::server::Server<ipc::Service, wire::GoalUpdate, (), wire::Answer, ()>;
+type AnswerService = iceoryx2::service::port_factory::event::PortFactory<ipc::Service>;
+type TelemetryService = iceoryx2::service::port_factory::publish_subscribe::PortFactory<
+    ipc::Service,
+    wire::Telemetry,
+    (),
+>;
+type TelemetryPublisher = iceoryx2::port::publisher::Publisher<ipc::Service, wire::Telemetry, ()>;
