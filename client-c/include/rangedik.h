@@ -94,7 +94,7 @@
 // Wait strategies ([`rdk_session_set_wait`]): busy-poll for the answer.
 #define RDK_WAIT_SPIN 0
 
-// Busy-poll for 50 µs, then sleep on the answer event (the default).
+// Busy-poll for 20 µs, then sleep on the answer event (the default).
 #define RDK_WAIT_HYBRID 1
 
 // Sleep on the answer event.

@@ -78,7 +78,7 @@ pub const RDK_MESSAGE_LEN: usize = 256;
 
 /// Wait strategies ([`rdk_session_set_wait`]): busy-poll for the answer.
 pub const RDK_WAIT_SPIN: u32 = 0;
-/// Busy-poll for 50 µs, then sleep on the answer event (the default).
+/// Busy-poll for 20 µs, then sleep on the answer event (the default).
 pub const RDK_WAIT_HYBRID: u32 = 1;
 /// Sleep on the answer event.
 pub const RDK_WAIT_BLOCK: u32 = 2;

@@ -1,13 +1,18 @@
 //! The machine's floor under `load`: the same pacing and the same figures, with no daemon, no
 //! iceoryx2 and no solver. N client threads each pace a request at `--rate` with
 //! absolute-deadline sleeps, hand it to one server thread through an atomic in shared memory,
-//! and spin (yielding) until it is answered; the server polls every slot (yielding between
-//! passes, as a pool worker does) and busy-works `--work-us` per request, standing in for one
-//! solve. Whatever this measures — the OS's wake-ups, the hypervisor taking a vCPU away, one
+//! and wait for the answer as the SDK's hybrid wait does: busy-polling for `--spin-us`, then
+//! parked until the server unparks it; the server polls every slot (yielding between passes, as
+//! a pool worker does) and busy-works `--work-us` per request, standing in for one solve. Whatever this measures — the OS's wake-ups, the hypervisor taking a vCPU away, one
 //! server serving N requests that arrive together — no daemon on this machine can beat.
 //!
 //! `cargo run --release -p rangedik-client --example floor -- --clients N --rate HZ --seconds S
 //! [--work-us W] [--spread]`
+//!
+//! With `--hiccups` it measures only how the machine runs one thread: the calling thread reads
+//! the clock in a loop for `--seconds` and counts the jumps (the thread was not run), by length
+//! (run it under `taskset -c K`, and `chrt -f 50` to see what no other thread of the guest
+//! causes).
 //!
 //! Its last line is one JSON object with `load`'s keys (`clients`, `rate_hz`, `seconds`,
 //! `p50_us`, `p99_us`, `p999_us`, `max_us`, `deadline_misses`, `skipped`), plus `work_us` and
@@ -38,17 +43,30 @@ struct Args {
     /// Spread the clients' phases evenly over the period (as `load --spread`).
     #[arg(long)]
     spread: bool,
+    /// A client's busy-polling for its answer before it parks (µs).
+    #[arg(long, default_value_t = rangedik_client::DEFAULT_SPIN.as_secs_f64() * 1e6)]
+    spin_us: f64,
+    /// Only count the calling thread's stalls (clock jumps) over the run, by length.
+    #[arg(long)]
+    hiccups: bool,
 }
 
-/// One client's mailbox: the sequence it asks for, the sequence the server answered.
+/// One client's mailbox: the sequence it asks for, the sequence the server answered, whether
+/// the client sleeps for it, and the client's thread to unpark.
 #[derive(Default)]
 struct Slot {
     request: AtomicU64,
     answer: AtomicU64,
+    sleeping: AtomicBool,
+    client: std::sync::OnceLock<std::thread::Thread>,
 }
 
 fn main() {
     let args = Args::parse();
+    if args.hiccups {
+        hiccups(Duration::from_secs_f64(args.seconds));
+        return;
+    }
     let slots: Arc<Vec<Slot>> = Arc::new((0..args.clients).map(|_| Slot::default()).collect());
     let stop = Arc::new(AtomicBool::new(false));
     let work = Duration::from_secs_f64(args.work_us * 1e-6);
@@ -67,7 +85,8 @@ fn main() {
             } else {
                 Duration::ZERO
             };
-            std::thread::spawn(move || client(&slots[k], start + phase, period, ticks))
+            let spin = Duration::from_secs_f64(args.spin_us * 1e-6);
+            std::thread::spawn(move || client(&slots[k], start + phase, period, ticks, spin))
         })
         .collect();
     let mut round_trips: Vec<u64> = Vec::new();
@@ -130,7 +149,13 @@ fn serve(slots: &[Slot], stop: &AtomicBool, work: Duration) -> (u64, u64) {
                 while Instant::now() < until {
                     std::hint::spin_loop();
                 }
-                slot.answer.store(asked, Ordering::Release);
+                slot.answer.store(asked, Ordering::SeqCst);
+                // Pairs with the client's store of `sleeping` before its last look.
+                if slot.sleeping.load(Ordering::SeqCst) {
+                    if let Some(client) = slot.client.get() {
+                        client.unpark();
+                    }
+                }
             }
         }
         let now = Instant::now();
@@ -143,9 +168,17 @@ fn serve(slots: &[Slot], stop: &AtomicBool, work: Duration) -> (u64, u64) {
     (over_500us, over_1ms)
 }
 
-/// Paces `ticks` requests from `start`, one per `period`; returns the round trips (ns) and the
-/// ticks skipped because the sleep woke a whole period late (as `load` counts them).
-fn client(slot: &Slot, start: Instant, period: Duration, ticks: u64) -> (Vec<u64>, u64) {
+/// Paces `ticks` requests from `start`, one per `period`, each waited for by polling for `spin`
+/// and then parking; returns the round trips (ns) and the ticks skipped because the sleep woke a
+/// whole period late (as `load` counts them).
+fn client(
+    slot: &Slot,
+    start: Instant,
+    period: Duration,
+    ticks: u64,
+    spin: Duration,
+) -> (Vec<u64>, u64) {
+    let _ = slot.client.set(std::thread::current());
     let mut round_trips = Vec::with_capacity(ticks as usize);
     let (mut k, mut skipped) = (0u64, 0u64);
     while k < ticks {
@@ -163,10 +196,60 @@ fn client(slot: &Slot, start: Instant, period: Duration, ticks: u64) -> (Vec<u64
         let sent = Instant::now();
         slot.request.store(k + 1, Ordering::Release);
         while slot.answer.load(Ordering::Acquire) != k + 1 {
-            std::thread::yield_now();
+            if sent.elapsed() < spin {
+                std::hint::spin_loop();
+                continue;
+            }
+            slot.sleeping.store(true, Ordering::SeqCst);
+            while slot.answer.load(Ordering::SeqCst) != k + 1 {
+                std::thread::park();
+            }
+            slot.sleeping.store(false, Ordering::Relaxed);
         }
         round_trips.push((Instant::now() - sent).as_nanos() as u64);
         k += 1;
     }
     (round_trips, skipped)
+}
+
+/// Reads the clock in a loop for `run` and prints how often it jumped by more than 50 µs,
+/// 100 µs, 500 µs and 1 ms, the longest jump, and the share of the run lost in jumps over 50 µs.
+fn hiccups(run: Duration) {
+    const LIMITS_US: [u64; 4] = [50, 100, 500, 1000];
+    let mut counts = [0u64; 4];
+    let (mut longest, mut lost) = (Duration::ZERO, Duration::ZERO);
+    let start = Instant::now();
+    let mut last = start;
+    while last - start < run {
+        let now = Instant::now();
+        let gap = now - last;
+        last = now;
+        for (count, limit) in counts.iter_mut().zip(LIMITS_US) {
+            *count += u64::from(gap > Duration::from_micros(limit));
+        }
+        if gap > Duration::from_micros(50) {
+            lost += gap;
+        }
+        longest = longest.max(gap);
+    }
+    println!(
+        "{:.0} s of clock reads: jumps over 50 µs {}, over 100 µs {}, over 500 µs {}, over 1 ms {}; \
+         longest {:.1} µs; {:.2} % of the time lost in jumps over 50 µs",
+        run.as_secs_f64(),
+        counts[0],
+        counts[1],
+        counts[2],
+        counts[3],
+        longest.as_secs_f64() * 1e6,
+        100.0 * lost.as_secs_f64() / run.as_secs_f64()
+    );
+    println!(
+        "{{\"seconds\": {}, \"over_50us\": {}, \"over_100us\": {}, \"over_500us\": {}, \"over_1ms\": {}, \"longest_us\": {:.1}}}",
+        run.as_secs_f64(),
+        counts[0],
+        counts[1],
+        counts[2],
+        counts[3],
+        longest.as_secs_f64() * 1e6
+    );
 }

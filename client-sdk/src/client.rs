@@ -98,8 +98,11 @@ pub fn load_ipc_config() -> &'static iceoryx2::config::Config {
     Config::global_config()
 }
 
-/// How long a hybrid wait busy-polls before it sleeps on the answer event.
-pub const DEFAULT_SPIN: Duration = Duration::from_micros(50);
+/// How long a hybrid wait busy-polls before it sleeps on the answer event. It polls without
+/// yielding: measured on a 2-core VM with up to 16 clients and one worker, polling for 50 µs with
+/// `sched_yield` between polls left 3–4 ms stalls (p99.9) and ~10× the deadline misses; a plain
+/// 20 µs poll holds a worker on the same core off for at most those 20 µs (benches/README).
+pub const DEFAULT_SPIN: Duration = Duration::from_micros(20);
 
 /// The longest one sleep of a blocking wait: between two sleeps the wait checks that the daemon
 /// is still there.
@@ -543,9 +546,9 @@ impl Session<'_> {
 
     /// Waits for the answer in flight, at most `timeout`, by the session's [`WaitStrategy`]:
     /// busy-polling (spin: for 200 µs, then yielding between polls), sleeping on the answer
-    /// event in slices of [`BLOCK_SLICE`] (block), or busy-polling for the spin time and then
-    /// sleeping (hybrid). On timeout the request is dropped; a daemon that went away is
-    /// [`Error::NotServing`] within one slice.
+    /// event in slices of [`BLOCK_SLICE`] (block), or busy-polling for the spin time (without
+    /// yielding) and then sleeping (hybrid). On timeout the request is dropped; a daemon that
+    /// went away is [`Error::NotServing`] within one slice.
     pub fn wait(&mut self, timeout: Duration) -> Result<Answer, Error> {
         let start = Instant::now();
         let spin = match (self.wait, &self.answered) {
@@ -553,12 +556,13 @@ impl Session<'_> {
             (WaitStrategy::Block, Some(_)) => Duration::ZERO,
             _ => timeout,
         };
-        // A hybrid wait yields between its polls from the start: on cores shared with the
-        // daemon's worker, a spinning client woken on the worker's core would hold the worker
-        // off until the end of its time slice.
+        // A hybrid wait does not yield: its short poll holds a worker on the same core off for
+        // at most the spin time, while yielding between polls let the scheduler keep that worker
+        // off for a tick (4 ms) now and then (the p99.9 of benches/README's load table).
         let yield_after = match self.wait {
             WaitStrategy::Spin => Duration::from_micros(200),
-            _ => Duration::ZERO,
+            WaitStrategy::Hybrid => self.spin.min(timeout),
+            WaitStrategy::Block => Duration::ZERO,
         };
         if let Some(answer) = self.spin_wait(start, spin, timeout, yield_after)? {
             return Ok(answer);
