@@ -1051,7 +1051,7 @@ fn thread_cpu_seconds() -> f64 {
 fn an_idle_daemon_with_open_sessions_sleeps() {
     let _shared = shared();
     // Eight sessions, each answered once, then no traffic: the pool's worker blocks after the
-    // hybrid window and wakes every 10 ms to look at its sessions, the control thread every
+    // hybrid window and wakes every 50 ms to look at its sessions, the control thread every
     // 100 ms. The target is < 1 % of a core; this debug daemon is held to 5 %.
     let daemon = Daemon::start(&unique_prefix(), &[]);
     let client = Client::connect(&daemon.prefix).unwrap();

@@ -138,8 +138,9 @@ impl ControlPorts {
 
     /// Removes the resources of dead processes (waiting up to `timeout` for another process's
     /// cleanup, or not at all).
-    fn cleanup_dead_nodes(&self, timeout: Option<Duration>) {
-        cleanup_dead_nodes(&self.node, timeout);
+    /// Removes what dead processes left; how many it cleaned up.
+    fn cleanup_dead_nodes(&self, timeout: Option<Duration>) -> usize {
+        cleanup_dead_nodes(&self.node, timeout)
     }
 
     /// Sleeps until a client signals a request. The timeout bounds how late shutdown, the
@@ -156,7 +157,7 @@ impl ControlPorts {
     }
 }
 
-fn cleanup_dead_nodes(node: &Node<ipc::Service>, timeout: Option<Duration>) {
+fn cleanup_dead_nodes(node: &Node<ipc::Service>, timeout: Option<Duration>) -> usize {
     let cleaned = match timeout {
         Some(t) => node.blocking_cleanup_dead_nodes(t),
         None => node.try_cleanup_dead_nodes(),
@@ -167,6 +168,7 @@ fn cleanup_dead_nodes(node: &Node<ipc::Service>, timeout: Option<Duration>) {
             "removed the resources of dead processes"
         );
     }
+    cleaned.cleanups as usize
 }
 
 fn ipc(what: &'static str, e: impl std::fmt::Display) -> DaemonError {
@@ -178,6 +180,15 @@ fn ipc(what: &'static str, e: impl std::fmt::Display) -> DaemonError {
 
 /// The longest the control thread sleeps when no client signals a request.
 pub const CONTROL_WAKE_PERIOD: Duration = Duration::from_millis(100);
+
+/// How often the control thread looks for dead processes' nodes (a SIGKILLed client's ports stay
+/// connected until then): every second after a control request or a dead node found, doubling
+/// while it finds none up to [`CLEANUP_PERIOD_MAX`]. A look costs ~13 ms of CPU in release with
+/// a dozen nodes on a 2-core VM: once a second it was 1.3 % of a core of an idle daemon.
+pub const CLEANUP_PERIOD_MIN: Duration = Duration::from_secs(1);
+
+/// The longest between two looks for dead nodes.
+pub const CLEANUP_PERIOD_MAX: Duration = Duration::from_secs(8);
 
 struct SessionHandle {
     robot: usize,
@@ -262,13 +273,22 @@ impl Daemon {
         )?;
         self.pool = Some(pool);
         info!(prefix = %self.config.service_prefix, robots = self.config.robots.len(), workers = self.config.workers, "rangedik daemon serving");
-        let mut last_cleanup = Instant::now();
+        let (mut last_cleanup, mut cleanup_every) = (Instant::now(), CLEANUP_PERIOD_MIN);
         while !self.shutdown.load(Ordering::Relaxed) {
             let served = self.serve_pending(&control.server);
-            if last_cleanup.elapsed() > Duration::from_secs(1) {
+            if served {
+                // Clients come and go: look for dead ones often.
+                cleanup_every = CLEANUP_PERIOD_MIN;
+            }
+            if last_cleanup.elapsed() > cleanup_every {
                 last_cleanup = Instant::now();
-                control.cleanup_dead_nodes(None);
+                let cleaned = control.cleanup_dead_nodes(None);
                 self.reap_finished();
+                cleanup_every = if cleaned > 0 {
+                    CLEANUP_PERIOD_MIN
+                } else {
+                    (cleanup_every * 2).min(CLEANUP_PERIOD_MAX)
+                };
             }
             if !served {
                 control.wait_for_request();

@@ -49,7 +49,11 @@ pub const POLLS_PER_CHECK: u32 = 64;
 
 /// The longest a blocked worker sleeps before it looks at its sessions again (commands and new
 /// sessions also wake it at once).
-pub const BLOCK_TIMEOUT: Duration = Duration::from_millis(10);
+///
+/// Every client of a hybrid or block daemon notifies the worker after each send, so this is
+/// only the pace of an idle worker's housekeeping (commands and new sessions wake it too):
+/// at 10 ms, an idle debug daemon with 8 open sessions took 4–7 % of a core on a 2-core VM.
+pub const BLOCK_TIMEOUT: Duration = Duration::from_millis(50);
 
 /// How often a session's telemetry is published while it answers.
 const TELEMETRY_PERIOD: Duration = Duration::from_millis(100);
