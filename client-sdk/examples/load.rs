@@ -357,7 +357,7 @@ impl Footprint {
 /// The warm-up (the first minute, or the first third of a shorter run) and the growth after it:
 /// for the RSS the largest rise over its value at the end of the warm-up; for the counts the
 /// rise of the smallest of the last five samples (a descriptor the daemon holds for a moment —
-/// its once-a-second dead-node cleanup opens some — is not growth; one it keeps is).
+/// its periodic dead-node cleanup opens some — is not growth; one it keeps is).
 fn soak_growth(samples: &[(f64, Footprint)], seconds: f64) -> Option<(f64, Footprint)> {
     let warm = 60.0_f64.min(seconds / 3.0);
     let after: Vec<Footprint> = samples
