@@ -16,10 +16,10 @@
 //!
 //! A session's ports are made by its worker (iceoryx2's `ipc` ports cannot move between
 //! threads), and making them is slow: seven iceoryx2 calls of 0.3–1.5 ms each on a 2-core VM,
-//! up to 14 ms each while clients start and die around it. So a worker makes a new session one call
-//! per turn of its loop, and drops a finished one's ports one per turn, with a pass over its
-//! other sessions between two calls ([`Opening`], [`Closing`]): a session coming or going holds
-//! the others off for one call, not for the whole setup of every session opened at once.
+//! up to 14 ms each while clients start and die around it. So a worker makes a new session one
+//! call per turn of its loop, and drops a finished one's ports one per turn, with a pass over
+//! its other sessions between two calls ([`Opening`], [`Closing`]): a session coming or going
+//! holds the others off for one call, not for the whole setup of every session opened at once.
 
 use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
