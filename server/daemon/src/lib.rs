@@ -137,8 +137,7 @@ impl ControlPorts {
     }
 
     /// Removes the resources of dead processes (waiting up to `timeout` for another process's
-    /// cleanup, or not at all).
-    /// Removes what dead processes left; how many it cleaned up.
+    /// cleanup, or not at all); how many it cleaned up.
     fn cleanup_dead_nodes(&self, timeout: Option<Duration>) -> usize {
         cleanup_dead_nodes(&self.node, timeout)
     }
