@@ -98,6 +98,22 @@ pub fn load_ipc_config() -> &'static iceoryx2::config::Config {
     Config::global_config()
 }
 
+/// The config of a client's node: [`load_ipc_config`] without iceoryx2's look for dead nodes
+/// when the node is made and when it is dropped. The daemon looks for them (when it starts, and
+/// every 1–8 s while it serves). A client SIGKILLed in the middle of such a look can leave a dead
+/// node half removed, and a port of it on a session's service for good: the session then never
+/// counts as orphaned (seen in the fault test's kill storm, 100 clients killed at random).
+/// Leaving the look to the daemon also spares each `connect` a scan of every node on the machine.
+fn client_node_config() -> &'static iceoryx2::config::Config {
+    static CONFIG: std::sync::OnceLock<iceoryx2::config::Config> = std::sync::OnceLock::new();
+    CONFIG.get_or_init(|| {
+        let mut config = load_ipc_config().clone();
+        config.global.node.cleanup_dead_nodes_on_creation = false;
+        config.global.node.cleanup_dead_nodes_on_destruction = false;
+        config
+    })
+}
+
 /// How long a hybrid wait busy-polls before it sleeps on the answer event. It polls without
 /// yielding: measured on a 2-core VM with up to 16 clients and one worker, polling for 50 µs with
 /// `sched_yield` between polls left 3–4 ms stalls (p99.9) and ~10× the deadline misses; a plain
@@ -163,7 +179,7 @@ impl Client {
     /// Connects to the daemon serving under `prefix` (its `service_prefix`).
     pub fn connect(prefix: &str) -> Result<Self, Error> {
         let node = NodeBuilder::new()
-            .config(load_ipc_config())
+            .config(client_node_config())
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
             .map_err(ipc)?;
