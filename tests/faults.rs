@@ -1,11 +1,12 @@
 //! Faults, with the real daemon binary and real client processes: streaming clients SIGKILLed
 //! at random moments, the daemon SIGKILLed and restarted, a client that takes every session
-//! slot and dies. One test runs them in turn, so that the daemon's threads, file descriptors
-//! and the files in /dev/shm can be compared with a baseline (cargo runs test binaries one at a
-//! time; no other test of this binary runs beside it). Every wait has a watchdog. Times are
-//! printed. The bounds asserted are the issue's (resources back within 5 s of the last kill; the
-//! daemon's death noticed within 100 ms and a first answer within 1 s of its restart, in 19 of 20
-//! rounds), with the steady session's budget scaled to the debug build it runs against.
+//! slot and dies, a dead client that iceoryx2's cleanup cannot remove. One test runs them in
+//! turn, so that the daemon's threads, file descriptors and the files in /dev/shm can be
+//! compared with a baseline (cargo runs test binaries one at a time; no other test of this
+//! binary runs beside it). Every wait has a watchdog. Times are printed. The bounds asserted are
+//! the issue's (resources back within 5 s of the last kill; the daemon's death noticed within
+//! 100 ms and a first answer within 1 s of its restart, in 19 of 20 rounds), with the steady
+//! session's budget scaled to the debug build it runs against.
 
 #[path = "../client-sdk/examples/common/mod.rs"]
 mod circle;
@@ -60,6 +61,36 @@ fn resources(pid: u32) -> Resources {
     }
 }
 
+/// The names behind [`Resources`], and iceoryx2's node and service files, to say what a failed
+/// comparison left behind.
+struct Names(std::collections::BTreeSet<String>);
+
+impl Names {
+    fn of(pid: u32) -> Self {
+        let mut names = std::collections::BTreeSet::new();
+        let mut add = |dir: &str, label: &dyn Fn(&std::fs::DirEntry) -> String| {
+            for entry in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+                names.insert(format!("{dir}/{}", label(&entry)));
+            }
+        };
+        let file_name = |e: &std::fs::DirEntry| e.file_name().to_string_lossy().into_owned();
+        add("/dev/shm", &file_name);
+        add("/tmp/iceoryx2/nodes", &file_name);
+        add("/tmp/iceoryx2/services", &file_name);
+        add(&format!("/proc/{pid}/fd"), &|e| {
+            std::fs::read_link(e.path()).map_or_else(|_| "?".into(), |t| t.display().to_string())
+        });
+        Self(names)
+    }
+
+    /// The names here and not in `before`, and those gone.
+    fn since(&self, before: &Self) -> String {
+        let came: Vec<_> = self.0.difference(&before.0).collect();
+        let went: Vec<_> = before.0.difference(&self.0).collect();
+        format!("{came:#?}; gone: {went:#?}")
+    }
+}
+
 /// A steady client streaming on its own thread until `stop`; counts its answers and those the
 /// daemon flagged over budget (`late`), and fails on any error or rejection.
 fn steady(
@@ -98,6 +129,7 @@ fn faults_in_turn() {
     killed_clients_leave_nothing_behind();
     a_killed_daemon_is_noticed_and_a_restarted_one_serves_again();
     a_client_hoarding_every_session_is_refused_and_reclaimed_when_it_dies();
+    a_session_whose_dead_client_cannot_be_cleaned_up_is_reclaimed();
 }
 
 fn killed_clients_leave_nothing_behind() {
@@ -120,11 +152,12 @@ fn killed_clients_leave_nothing_behind() {
         "a victim never streamed"
     );
     drop(first);
-    // Settled: unchanged for 3 s, longer than the orphan timeout (2 s) and the once-a-second
-    // dead-node cleanup that reclaim the first victim's session.
+    // Settled: unchanged for 6 s, longer than the first victim's session takes to close (1 s
+    // without a request, then 2 s without a live client, 4 s if none ever came; looked at
+    // every 250 ms).
     let settle = Instant::now();
     let (mut baseline, mut since) = (resources(pid), Instant::now());
-    while since.elapsed() < Duration::from_secs(3) {
+    while since.elapsed() < Duration::from_secs(6) {
         assert!(
             settle.elapsed() < Duration::from_secs(30),
             "never settled: {baseline:?}"
@@ -135,6 +168,7 @@ fn killed_clients_leave_nothing_behind() {
             (baseline, since) = (now, Instant::now());
         }
     }
+    let names_before = Names::of(pid);
     // 100 victims, four at a time, each SIGKILLed 0–150 ms after it started streaming or
     // 0–100 ms after its start (before it connected, while it opens its session, mid-stream).
     let mut random = XorShift(0x9e37_79b9_7f4a_7c15);
@@ -164,7 +198,9 @@ fn killed_clients_leave_nothing_behind() {
         }
         assert!(
             last_kill.elapsed() < Duration::from_secs(20),
-            "the daemon holds {now:?} 20 s after the last kill, against {baseline:?} before"
+            "the daemon holds {now:?} 20 s after the last kill, against {baseline:?} before; \
+             what came: {}",
+            Names::of(pid).since(&names_before)
         );
         std::thread::sleep(Duration::from_millis(50));
     };
@@ -296,6 +332,87 @@ fn a_client_hoarding_every_session_is_refused_and_reclaimed_when_it_dies() {
     let answer = session.solve(&goal(&session, 0), TIMEOUT).unwrap();
     assert_ne!(answer.status(), Some(Status::Rejected));
     session.close().unwrap();
+}
+
+/// A dead client whose node iceoryx2 cannot clean up leaves its port on the session's service
+/// (the kill storm made one: a client SIGKILLed while it cleaned up another). Made here on
+/// purpose: the victim's node files are moved away before it is killed, so that no cleanup
+/// finds it; its session still counts one client. The daemon has room for one session, so a
+/// new one opens only once the daemon reclaims the dead one by its client's node. The files are
+/// put back afterwards, for the daemon's cleanup to remove.
+fn a_session_whose_dead_client_cannot_be_cleaned_up_is_reclaimed() {
+    const NODES: &str = "/tmp/iceoryx2/nodes";
+    let nodes = || -> std::collections::BTreeSet<std::ffi::OsString> {
+        std::fs::read_dir(NODES)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect()
+    };
+    let config = ConfigFile::new(
+        "uncleanable",
+        "max_sessions = 1\n[[robot]]\nconfig = \"builtin:ur5\"\n",
+    );
+    let daemon = Daemon::start(&unique_prefix(), &["--config", config.arg()]);
+    let client = Client::connect(&daemon.prefix).unwrap();
+    let before = nodes();
+    let mut victim = child("streaming_child", &daemon.prefix);
+    assert!(
+        printed_mark(&mut victim, Duration::from_secs(20)),
+        "the victim never streamed"
+    );
+    // Its node: a directory named by its id, and the monitor files beside it.
+    let came: Vec<_> = nodes().difference(&before).cloned().collect();
+    let id = came
+        .iter()
+        .map(|name| name.to_string_lossy())
+        .min_by_key(|name| name.len());
+    assert!(
+        id.is_some_and(
+            |id| came.len() == 4 && came.iter().all(|n| n.to_string_lossy().contains(&*id))
+        ),
+        "the victim's node, alone: {came:?}"
+    );
+    let moved: Vec<_> = came
+        .iter()
+        .map(|name| MovedAway::new(&std::path::Path::new(NODES).join(name)))
+        .collect();
+    victim.0.kill().unwrap();
+    victim.0.wait().unwrap();
+    let killed = Instant::now();
+    let session = open_when_room(&client, "ur5");
+    eprintln!(
+        "a dead client that no cleanup can remove: its session reclaimed, a new one open {:.2} s after the kill",
+        killed.elapsed().as_secs_f64()
+    );
+    drop(moved);
+    session.close().unwrap();
+}
+
+/// A directory moved beside its parent until dropped.
+struct MovedAway {
+    from: std::path::PathBuf,
+    to: std::path::PathBuf,
+}
+
+impl MovedAway {
+    fn new(from: &std::path::Path) -> Self {
+        let name = from.file_name().unwrap().to_string_lossy();
+        let to = from
+            .parent()
+            .unwrap()
+            .with_file_name(format!("moved-{name}"));
+        std::fs::rename(from, &to).unwrap();
+        Self {
+            from: from.to_owned(),
+            to,
+        }
+    }
+}
+
+impl Drop for MovedAway {
+    fn drop(&mut self) {
+        let _ = std::fs::rename(&self.to, &self.from);
+    }
 }
 
 /// Not a test on its own: a streaming victim.

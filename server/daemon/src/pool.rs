@@ -419,6 +419,9 @@ struct Slot {
     worker: SessionWorker,
     commands: Receiver<Command>,
     presence: Presence,
+    /// When the last request came in: a session quiet for [`QUIET_AFTER`] has its clients'
+    /// nodes checked for life.
+    last_request: Instant,
     last_telemetry: Instant,
     receive_failed: bool,
     finished: Arc<AtomicBool>,
@@ -540,6 +543,7 @@ impl Opening {
             worker,
             commands: a.commands,
             presence: Presence::new(),
+            last_request: Instant::now(),
             last_telemetry: Instant::now(),
             receive_failed: false,
             finished: a.finished,
@@ -588,11 +592,14 @@ impl Slot {
                 Err(e) => warn!(session = self.id, error = %e, "command not applied"),
             }
         }
-        let service = &self.service;
-        if self
-            .presence
-            .orphaned(|| service.dynamic_config().number_of_clients())
-        {
+        let (service, quiet) = (&self.service, self.last_request.elapsed() >= QUIET_AFTER);
+        if self.presence.orphaned(|| {
+            if quiet {
+                live_clients(service)
+            } else {
+                service.dynamic_config().number_of_clients()
+            }
+        }) {
             info!(session = self.id, "all clients gone: closing the session");
             return false;
         }
@@ -614,6 +621,7 @@ impl Slot {
                 }
             };
             let received = Instant::now();
+            self.last_request = received;
             pacing.arrived(received);
             let answer = self.worker.answer(request.payload(), received);
             if let Err(e) = request.send_copy(answer) {
@@ -652,6 +660,38 @@ impl Slot {
             finished: self.finished,
         }
     }
+}
+
+/// How long without a request before a session's clients are counted by their nodes' life.
+const QUIET_AFTER: Duration = Duration::from_secs(1);
+
+/// The clients on `service` whose node iceoryx2 does not know to be dead. The plain count
+/// ([`number_of_clients`](iceoryx2::service::dynamic_config::request_response::DynamicConfig::number_of_clients))
+/// also counts a port that the cleanup of a dead client could not remove: iceoryx2 then takes
+/// the node off the service but leaves the port, for good (a client SIGKILLed while it cleaned
+/// up another made one in the fault test's kill storm). Such a port's node is no longer on the
+/// service. A node whose state cannot be read (permissions, a half-made node) counts as alive.
+fn live_clients(service: &SessionService) -> usize {
+    use iceoryx2::node::{NodeState, NodeView};
+    let mut alive = Vec::with_capacity(2 * SESSION_CLIENTS);
+    let listed = service.nodes(|state| {
+        match state {
+            NodeState::Alive(node) => alive.push(*node.id()),
+            NodeState::Dead(_) => {}
+            NodeState::Inaccessible(id) | NodeState::Undefined(id) => alive.push(id),
+        }
+        CallbackProgression::Continue
+    });
+    if listed.is_err() {
+        // Cannot tell: the plain count.
+        return service.dynamic_config().number_of_clients();
+    }
+    let mut clients = 0;
+    service.dynamic_config().list_clients(|client| {
+        clients += usize::from(alive.contains(&client.node_id));
+        CallbackProgression::Continue
+    });
+    clients
 }
 
 type SessionServer =
