@@ -127,6 +127,7 @@ fn session_ticks_allocate_nothing_of_ours(wait: WaitStrategy) {
             commands: commands_rx,
             ready: ready_tx,
             finished: Arc::new(AtomicBool::new(false)),
+            quiet: Arc::default(),
         })
         .unwrap();
     ready_rx

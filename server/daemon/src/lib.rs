@@ -18,7 +18,7 @@ pub mod session;
 pub mod wire;
 
 use std::collections::HashMap;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{self, Sender};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
@@ -27,8 +27,8 @@ use iceoryx2::port::listener::ListenerWaitError;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::server::ServerCreateError;
 use rangedik_client::protocol::{
-    decode, encode, Change, ControlErrorKind, ControlRequest, ControlResponse, RobotInfo,
-    SessionInfo, SolverChoice, WorldChange, MAX_CONTROL_BYTES, PROTOCOL_VERSION,
+    decode, encode, Answer, Change, ControlErrorKind, ControlRequest, ControlResponse, GoalUpdate,
+    RobotInfo, SessionInfo, SolverChoice, WorldChange, MAX_CONTROL_BYTES, PROTOCOL_VERSION,
 };
 use tracing::{info, warn};
 
@@ -170,6 +170,31 @@ fn cleanup_dead_nodes(node: &Node<ipc::Service>, timeout: Option<Duration>) -> u
     cleaned.cleanups as usize
 }
 
+/// The clients on `service` whose node iceoryx2 does not know to be dead: on the service's
+/// node list, in a state other than dead. A node whose state cannot be read (permissions, a
+/// half-made node) counts as alive; so do all, if the list cannot be read.
+fn live_clients(service: &pool::SessionService) -> usize {
+    use iceoryx2::node::{NodeState, NodeView};
+    let mut alive = Vec::with_capacity(2 * pool::SESSION_CLIENTS);
+    let listed = service.nodes(|state| {
+        match state {
+            NodeState::Alive(node) => alive.push(*node.id()),
+            NodeState::Dead(_) => {}
+            NodeState::Inaccessible(id) | NodeState::Undefined(id) => alive.push(id),
+        }
+        CallbackProgression::Continue
+    });
+    if listed.is_err() {
+        return service.dynamic_config().number_of_clients();
+    }
+    let mut clients = 0;
+    service.dynamic_config().list_clients(|client| {
+        clients += usize::from(alive.contains(&client.node_id));
+        CallbackProgression::Continue
+    });
+    clients
+}
+
 fn ipc(what: &'static str, e: impl std::fmt::Display) -> DaemonError {
     DaemonError::Ipc {
         what,
@@ -189,6 +214,10 @@ pub const CLEANUP_PERIOD_MIN: Duration = Duration::from_secs(1);
 /// The longest between two looks for dead nodes.
 pub const CLEANUP_PERIOD_MAX: Duration = Duration::from_secs(8);
 
+/// How often a quiet session's clients' nodes are looked at again when nothing else calls for
+/// it (a dead node cleaned up by another process; see `close_sessions_of_dead_clients`).
+pub const RELOOK_AFTER: Duration = Duration::from_secs(30);
+
 struct SessionHandle {
     robot: usize,
     commands: Sender<Command>,
@@ -196,6 +225,12 @@ struct SessionHandle {
     worker: usize,
     /// Set by the worker once the session has ended.
     finished: Arc<AtomicBool>,
+    /// The worker's count of the session's quiet spells ([`Assignment::quiet`]).
+    quiet: Arc<AtomicU64>,
+    /// The quiet spell in which the control thread last looked at the clients' nodes, and when.
+    looked_at: (u64, Instant),
+    /// The session's request-response service.
+    service: String,
     tasks: TaskSettings,
     solver: SolverSettings,
     budget_us: f64,
@@ -283,6 +318,7 @@ impl Daemon {
                 last_cleanup = Instant::now();
                 let cleaned = control.cleanup_dead_nodes(None);
                 self.reap_finished();
+                self.close_sessions_of_dead_clients(&control.node, cleaned > 0);
                 cleanup_every = if cleaned > 0 {
                     CLEANUP_PERIOD_MIN
                 } else {
@@ -334,6 +370,48 @@ impl Daemon {
     fn reap_finished(&mut self) {
         self.sessions
             .retain(|_, s| !s.finished.load(Ordering::Acquire));
+    }
+
+    /// Closes each quiet session whose clients are all on dead nodes. A dead client's ports stay
+    /// on the session's service until iceoryx2's cleanup of its node removes them, and a port
+    /// that cleanup fails on stays for good (iceoryx2 takes the node off the service, not the
+    /// port): the session's worker, which counts ports, would keep it open. A look costs ~1.5 ms
+    /// (opening the service 1.1 ms; a node's state 0.2 ms, as its details file holds a whole
+    /// config), too much for a worker's loop: the control thread looks, at its dead-node
+    /// cleanup (every 1–8 s), at each session in a new quiet spell ([`pool::QUIET_AFTER`]
+    /// without a request), at every quiet one after a dead node was `cleaned`, and at the others
+    /// every [`RELOOK_AFTER`].
+    fn close_sessions_of_dead_clients(&mut self, node: &Node<ipc::Service>, cleaned: bool) {
+        let Some(pool) = &self.pool else {
+            return;
+        };
+        for (id, s) in &mut self.sessions {
+            let spell = s.quiet.load(Ordering::Relaxed);
+            let due = spell != s.looked_at.0 || cleaned || s.looked_at.1.elapsed() >= RELOOK_AFTER;
+            if spell == 0 || !due || s.finished.load(Ordering::Acquire) {
+                continue;
+            }
+            s.looked_at = (spell, Instant::now());
+            let Ok(name) = ServiceName::new(&s.service) else {
+                continue;
+            };
+            let Ok(service) = node
+                .service_builder(&name)
+                .request_response::<GoalUpdate, Answer>()
+                .open()
+            else {
+                continue;
+            };
+            let clients = service.dynamic_config().number_of_clients();
+            if clients > 0 && live_clients(&service) == 0 {
+                info!(
+                    session = id,
+                    clients, "every client of the session is on a dead node: closing it"
+                );
+                let _ = s.commands.send(Command::Close);
+                pool.wake(s.worker);
+            }
+        }
     }
 
     /// Decodes and handles one control request.
@@ -450,13 +528,14 @@ impl Daemon {
         };
         let (commands, receiver) = mpsc::channel();
         let (ready, started) = mpsc::sync_channel(1);
-        let finished = Arc::new(AtomicBool::new(false));
+        let (finished, quiet) = (Arc::new(AtomicBool::new(false)), Arc::default());
         let worker = pool.least_loaded();
         let assignment = Assignment {
             spec,
             commands: receiver,
             ready,
             finished: finished.clone(),
+            quiet: Arc::clone(&quiet),
         };
         if let Err(e) = pool.assign(worker, assignment) {
             return error(ControlErrorKind::Internal, e.to_string());
@@ -478,6 +557,9 @@ impl Daemon {
                 commands,
                 worker,
                 finished,
+                quiet,
+                looked_at: (0, Instant::now()),
+                service: service.clone(),
                 tasks: r.tasks,
                 solver: r.solver,
                 budget_us: self.config.budget_us,

@@ -22,7 +22,7 @@
 //! holds the others off for one call, not for the whole setup of every session opened at once.
 
 use std::collections::VecDeque;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{self, Receiver, Sender, SyncSender};
 use std::sync::Arc;
 use std::thread::JoinHandle;
@@ -83,6 +83,10 @@ pub struct Assignment {
     pub ready: SyncSender<Result<(), SessionError>>,
     /// Set by the worker once the session has ended and its services are gone.
     pub finished: Arc<AtomicBool>,
+    /// While the session has had no request for [`QUIET_AFTER`], the number of that quiet spell
+    /// (1, 2, …), else 0: set by the worker, read by the control thread, which looks at a quiet
+    /// session's clients' nodes.
+    pub quiet: Arc<AtomicU64>,
 }
 
 /// A worker thread as the control thread sees it.
@@ -401,7 +405,8 @@ impl WakePorts {
 /// Client ports one session's services have room for.
 pub const SESSION_CLIENTS: usize = 8;
 
-type SessionService = iceoryx2::service::port_factory::request_response::PortFactory<
+/// A session's request-response service.
+pub type SessionService = iceoryx2::service::port_factory::request_response::PortFactory<
     ipc::Service,
     wire::GoalUpdate,
     (),
@@ -419,9 +424,11 @@ struct Slot {
     worker: SessionWorker,
     commands: Receiver<Command>,
     presence: Presence,
-    /// When the last request came in: a session quiet for [`QUIET_AFTER`] has its clients'
-    /// nodes checked for life.
+    /// When the last request came in.
     last_request: Instant,
+    /// Quiet spells so far, and whether one is on ([`Assignment::quiet`]).
+    quiet_spells: u64,
+    quiet: Arc<AtomicU64>,
     last_telemetry: Instant,
     receive_failed: bool,
     finished: Arc<AtomicBool>,
@@ -547,6 +554,8 @@ impl Opening {
             last_telemetry: Instant::now(),
             receive_failed: false,
             finished: a.finished,
+            quiet_spells: 0,
+            quiet: a.quiet,
         })
     }
 
@@ -592,14 +601,21 @@ impl Slot {
                 Err(e) => warn!(session = self.id, error = %e, "command not applied"),
             }
         }
-        let (service, quiet) = (&self.service, self.last_request.elapsed() >= QUIET_AFTER);
-        if self.presence.orphaned(|| {
-            if quiet {
-                live_clients(service)
-            } else {
-                service.dynamic_config().number_of_clients()
-            }
-        }) {
+        let (quiet, was) = (
+            self.last_request.elapsed() >= QUIET_AFTER,
+            self.quiet.load(Ordering::Relaxed) != 0,
+        );
+        if quiet && !was {
+            self.quiet_spells += 1;
+            self.quiet.store(self.quiet_spells, Ordering::Relaxed);
+        } else if !quiet && was {
+            self.quiet.store(0, Ordering::Relaxed);
+        }
+        let service = &self.service;
+        if self
+            .presence
+            .orphaned(|| service.dynamic_config().number_of_clients())
+        {
             info!(session = self.id, "all clients gone: closing the session");
             return false;
         }
@@ -662,37 +678,8 @@ impl Slot {
     }
 }
 
-/// How long without a request before a session's clients are counted by their nodes' life.
-const QUIET_AFTER: Duration = Duration::from_secs(1);
-
-/// The clients on `service` whose node iceoryx2 does not know to be dead. The plain count
-/// ([`number_of_clients`](iceoryx2::service::dynamic_config::request_response::DynamicConfig::number_of_clients))
-/// also counts a port that the cleanup of a dead client could not remove: iceoryx2 then takes
-/// the node off the service but leaves the port, for good (a client SIGKILLed while it cleaned
-/// up another made one in the fault test's kill storm). Such a port's node is no longer on the
-/// service. A node whose state cannot be read (permissions, a half-made node) counts as alive.
-fn live_clients(service: &SessionService) -> usize {
-    use iceoryx2::node::{NodeState, NodeView};
-    let mut alive = Vec::with_capacity(2 * SESSION_CLIENTS);
-    let listed = service.nodes(|state| {
-        match state {
-            NodeState::Alive(node) => alive.push(*node.id()),
-            NodeState::Dead(_) => {}
-            NodeState::Inaccessible(id) | NodeState::Undefined(id) => alive.push(id),
-        }
-        CallbackProgression::Continue
-    });
-    if listed.is_err() {
-        // Cannot tell: the plain count.
-        return service.dynamic_config().number_of_clients();
-    }
-    let mut clients = 0;
-    service.dynamic_config().list_clients(|client| {
-        clients += usize::from(alive.contains(&client.node_id));
-        CallbackProgression::Continue
-    });
-    clients
-}
+/// How long without a request before a session counts as quiet.
+pub const QUIET_AFTER: Duration = Duration::from_secs(1);
 
 type SessionServer =
     iceoryx2::port::server::Server<ipc::Service, wire::GoalUpdate, (), wire::Answer, ()>;
