@@ -75,8 +75,8 @@ impl Names {
         };
         let file_name = |e: &std::fs::DirEntry| e.file_name().to_string_lossy().into_owned();
         add("/dev/shm", &file_name);
-        add("/tmp/iceoryx2/nodes", &file_name);
-        add("/tmp/iceoryx2/services", &file_name);
+        add(&iceoryx2_dir(|global| global.node_dir()), &file_name);
+        add(&iceoryx2_dir(|global| global.service_dir()), &file_name);
         add(&format!("/proc/{pid}/fd"), &|e| {
             std::fs::read_link(e.path()).map_or_else(|_| "?".into(), |t| t.display().to_string())
         });
@@ -341,9 +341,9 @@ fn a_client_hoarding_every_session_is_refused_and_reclaimed_when_it_dies() {
 /// new one opens only once the daemon reclaims the dead one by its client's node. The files are
 /// put back afterwards, for the daemon's cleanup to remove.
 fn a_session_whose_dead_client_cannot_be_cleaned_up_is_reclaimed() {
-    const NODES: &str = "/tmp/iceoryx2/nodes";
+    let nodes_dir = iceoryx2_dir(|global| global.node_dir());
     let nodes = || -> std::collections::BTreeSet<std::ffi::OsString> {
-        std::fs::read_dir(NODES)
+        std::fs::read_dir(&nodes_dir)
             .unwrap()
             .map(|e| e.unwrap().file_name())
             .collect()
@@ -374,7 +374,7 @@ fn a_session_whose_dead_client_cannot_be_cleaned_up_is_reclaimed() {
     );
     let moved: Vec<_> = came
         .iter()
-        .map(|name| MovedAway::new(&std::path::Path::new(NODES).join(name)))
+        .map(|name| MovedAway::new(&std::path::Path::new(&nodes_dir).join(name)))
         .collect();
     victim.0.kill().unwrap();
     victim.0.wait().unwrap();
@@ -386,6 +386,11 @@ fn a_session_whose_dead_client_cannot_be_cleaned_up_is_reclaimed() {
     );
     drop(moved);
     session.close().unwrap();
+}
+
+/// One of iceoryx2's directories, as the SDK's config has it (`/tmp/iceoryx2/…` by default).
+fn iceoryx2_dir(dir: impl Fn(&iceoryx2::config::Global) -> iceoryx2::prelude::Path) -> String {
+    dir(&rangedik_client::load_ipc_config().global).to_string()
 }
 
 /// A directory moved beside its parent until dropped.
