@@ -130,19 +130,28 @@ pub const BLOCK_SLICE: Duration = Duration::from_millis(10);
 /// within about this much, plus the answer's normal time.
 pub const LIVENESS_PERIOD: Duration = Duration::from_millis(25);
 
-/// Whether the node `id` (a daemon's) is alive, as `node`'s config sees it: `false` once
-/// iceoryx2's node monitoring finds it dead or gone; `true` when it cannot tell or `id` is not
-/// known.
-fn node_alive(node: &Node<ipc::Service>, id: Option<iceoryx2::identifiers::UniqueNodeId>) -> bool {
+/// Whether the node `id` (a daemon's) is alive, as iceoryx2's node monitoring sees it among
+/// `service`'s nodes: `false` once it is dead or off the service; `true` when it cannot tell or
+/// `id` is not known. The daemon's node, which made the service, comes first in the list: one
+/// node's state is read (~0.3 ms), where `Node::state_of` lists every node on the machine (1 ms
+/// with 60 node files, 4–5 ms with 360).
+fn node_alive(
+    service: &impl iceoryx2::service::port_factory::PortFactory<Service = ipc::Service>,
+    id: Option<iceoryx2::identifiers::UniqueNodeId>,
+) -> bool {
     let Some(id) = id else {
         return true;
     };
-    match Node::<ipc::Service>::state_of(node.config(), id) {
-        Ok(Some(NodeState::Alive(_))) => true,
-        Ok(Some(NodeState::Dead(_)) | None) => false,
+    let mut alive = false;
+    let listed = service.nodes(|state| {
+        if *state.node_id() != id {
+            return CallbackProgression::Continue;
+        }
         // Cannot tell (permissions, a half-made node): assume it lives.
-        Ok(Some(_)) | Err(_) => true,
-    }
+        alive = !matches!(state, NodeState::Dead(_));
+        CallbackProgression::Stop
+    });
+    alive || listed.is_err()
 }
 
 /// A notifier on the event service `name`, if it exists.
@@ -157,11 +166,15 @@ fn ipc(e: impl std::fmt::Display) -> Error {
 
 type ControlPort = IpcClient<ipc::Service, [u8], (), [u8], ()>;
 type SessionPort = IpcClient<ipc::Service, GoalUpdate, (), Answer, ()>;
+type RequestResponse<Req, Res> =
+    iceoryx2::service::port_factory::request_response::PortFactory<ipc::Service, Req, (), Res, ()>;
 type Pending = PendingResponse<ipc::Service, GoalUpdate, (), Answer, ()>;
 
 /// A connection to a daemon (one iceoryx2 node). Not `Send`: use one per thread.
 pub struct Client {
     node: Node<ipc::Service>,
+    /// The control service, whose node list tells whether the daemon lives.
+    control_service: RequestResponse<[u8], [u8]>,
     control: ControlPort,
     /// Wakes the daemon's control thread for each request (it blocks between requests);
     /// opened again on the next request while missing.
@@ -207,6 +220,7 @@ impl Client {
         });
         Ok(Self {
             node,
+            control_service: service,
             control,
             daemon_node,
             control_wake,
@@ -260,7 +274,7 @@ impl Client {
             // lives, so that a client learns within about LIVENESS_PERIOD, not at the timeout.
             if waited >= next_check {
                 next_check = waited + LIVENESS_PERIOD;
-                if !node_alive(&self.node, self.daemon_node) {
+                if !node_alive(&self.control_service, self.daemon_node) {
                     return Err(Error::NotServing(format!("{}/control", self.prefix)));
                 }
             }
@@ -389,6 +403,7 @@ impl Client {
         let mut session = Session {
             client: self,
             info,
+            service,
             port,
             notifier,
             answered: None,
@@ -425,6 +440,8 @@ impl Client {
 pub struct Session<'c> {
     client: &'c Client,
     info: SessionInfo,
+    /// The session's service, whose node list tells whether the daemon lives.
+    service: RequestResponse<GoalUpdate, Answer>,
     port: SessionPort,
     /// Wakes the daemon's worker after each send (when it blocks between requests).
     notifier: Option<Notifier<ipc::Service>>,
@@ -537,7 +554,7 @@ impl Session<'_> {
     /// Whether the daemon's process (the node of the worker serving this session) is alive:
     /// `false` once iceoryx2's node monitoring finds it dead or gone.
     pub fn daemon_alive(&self) -> bool {
-        node_alive(&self.client.node, self.daemon_node)
+        node_alive(&self.service, self.daemon_node)
     }
 
     /// The answer in flight if it has arrived, without the connection check of [`Self::poll`].
