@@ -393,7 +393,7 @@ fn iceoryx2_dir(dir: impl Fn(&iceoryx2::config::Global) -> iceoryx2::prelude::Pa
     dir(&rangedik_client::load_ipc_config().global).to_string()
 }
 
-/// A directory moved beside its parent until dropped.
+/// A file or directory moved into its parent's parent (renamed `moved-…`) until dropped.
 struct MovedAway {
     from: std::path::PathBuf,
     to: std::path::PathBuf,

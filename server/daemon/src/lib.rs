@@ -230,7 +230,7 @@ struct SessionHandle {
     /// The quiet spell in which the control thread last looked at the clients' nodes, and when.
     looked_at: (u64, Instant),
     /// The session's request-response service.
-    service: String,
+    service: ServiceName,
     tasks: TaskSettings,
     solver: SolverSettings,
     budget_us: f64,
@@ -392,11 +392,8 @@ impl Daemon {
                 continue;
             }
             s.looked_at = (spell, Instant::now());
-            let Ok(name) = ServiceName::new(&s.service) else {
-                continue;
-            };
             let Ok(service) = node
-                .service_builder(&name)
+                .service_builder(&s.service)
                 .request_response::<GoalUpdate, Answer>()
                 .open()
             else {
@@ -513,6 +510,10 @@ impl Daemon {
         let id = self.next_session;
         self.next_session += 1;
         let service = format!("{}/session/{id}", self.config.service_prefix);
+        let service_name = match ServiceName::new(&service) {
+            Ok(name) => name,
+            Err(e) => return error(ControlErrorKind::Internal, format!("{service}: {e:?}")),
+        };
         let telemetry_service = format!("{service}/telemetry");
         let answer_service = format!("{service}/answer");
         let spec = SessionSpec {
@@ -559,7 +560,7 @@ impl Daemon {
                 finished,
                 quiet,
                 looked_at: (0, Instant::now()),
-                service: service.clone(),
+                service: service_name,
                 tasks: r.tasks,
                 solver: r.solver,
                 budget_us: self.config.budget_us,
