@@ -1140,6 +1140,57 @@ fn a_client_waiting_in_block_or_hybrid_mode_does_not_take_a_core() {
 }
 
 #[test]
+fn a_hybrid_client_on_its_workers_cpu_sleeps_at_once_instead_of_polling() {
+    let _alone = alone();
+    // The worker and this thread share one CPU. A client that polled there for its spin time
+    // would hold the worker off the CPU it needs to answer until the scheduler preempted it;
+    // one that sees (from the last answer) that it runs on the worker's CPU sleeps at once.
+    let ours = allowed_cpus(&std::fs::read_to_string("/proc/self/status").unwrap());
+    let cpu = *ours.last().unwrap();
+    let config = ConfigFile::new(
+        "shared_cpu",
+        &format!("cpus = [{cpu}]\n[[robot]]\nconfig = \"builtin:ur5\"\n"),
+    );
+    let daemon = Daemon::start(&unique_prefix(), &["--config", config.arg()]);
+    rangedik_daemon::cpu::pin_current_thread(&[cpu]).unwrap();
+    let mut client = Client::connect(&daemon.prefix).unwrap();
+    client.set_wait(
+        rangedik_client::protocol::WaitStrategy::Hybrid,
+        Duration::from_millis(20),
+    );
+    let mut session = client.open_session("ur5", None).unwrap();
+    let first = session.solve(&circle_goal(&session, 0), TIMEOUT).unwrap();
+    assert_eq!(
+        usize::from(first.worker_cpu),
+        cpu + 1,
+        "the worker's CPU, plus 1"
+    );
+    let (mut waited, mut busy) = (0.0, 0.0);
+    for k in 1..200 {
+        session.send(&circle_goal(&session, k)).unwrap();
+        let (t0, c0) = (Instant::now(), thread_cpu_seconds());
+        let answer = session.wait(TIMEOUT).unwrap();
+        waited += t0.elapsed().as_secs_f64();
+        busy += thread_cpu_seconds() - c0;
+        assert_valid(&session, &answer);
+        assert_eq!(usize::from(answer.worker_cpu), cpu + 1);
+    }
+    rangedik_daemon::cpu::pin_current_thread(&ours).unwrap();
+    eprintln!(
+        "on the worker's CPU: waited {:.1} ms, on the CPU {:.1} ms",
+        waited * 1e3,
+        busy * 1e3
+    );
+    assert!(
+        busy < 0.3 * waited,
+        "a hybrid client on its worker's CPU polled: {:.1} of {:.1} ms on the CPU",
+        busy * 1e3,
+        waited * 1e3
+    );
+    session.close().unwrap();
+}
+
+#[test]
 fn the_daemon_serves_without_network_or_new_privileges_and_with_locked_memory() {
     let _shared = shared();
     // What the systemd unit's sandbox takes away that can be tried without systemd: the

@@ -160,6 +160,18 @@ fn open_notifier(node: &Node<ipc::Service>, name: &ServiceName) -> Option<Notifi
     events.notifier_builder().create().ok()
 }
 
+/// The CPU the calling thread runs on (sched_getcpu(3)); `None` where unknown.
+pub fn current_cpu() -> Option<usize> {
+    #[cfg(target_os = "linux")]
+    {
+        // SAFETY: sched_getcpu takes no arguments and only reads the thread's state.
+        let cpu = unsafe { libc::sched_getcpu() };
+        usize::try_from(cpu).ok()
+    }
+    #[cfg(not(target_os = "linux"))]
+    None
+}
+
 fn ipc(e: impl std::fmt::Display) -> Error {
     Error::Ipc(e.to_string())
 }
@@ -409,6 +421,7 @@ impl Client {
             answered: None,
             wait: WaitStrategy::Spin,
             spin: self.spin,
+            worker_cpu: 0,
             daemon_node,
             last_liveness_check: Instant::now(),
             pending: None,
@@ -449,6 +462,8 @@ pub struct Session<'c> {
     answered: Option<Listener<ipc::Service>>,
     wait: WaitStrategy,
     spin: Duration,
+    /// [`Answer::worker_cpu`] of the last answer: the CPU the worker last answered from, plus 1.
+    worker_cpu: u16,
     /// The node of the daemon's worker serving this session, watched while an answer is late.
     daemon_node: Option<iceoryx2::identifiers::UniqueNodeId>,
     last_liveness_check: Instant,
@@ -568,6 +583,7 @@ impl Session<'_> {
         let answer = *response.payload();
         drop(response);
         self.pending = None;
+        self.worker_cpu = answer.worker_cpu;
         Ok(Some(answer))
     }
 
@@ -580,11 +596,16 @@ impl Session<'_> {
     /// Waits for the answer in flight, at most `timeout`, by the session's [`WaitStrategy`]:
     /// busy-polling (spin: for 200 µs, then yielding between polls), sleeping on the answer
     /// event in slices of [`BLOCK_SLICE`] (block), or busy-polling for the spin time (without
-    /// yielding) and then sleeping (hybrid). On timeout the request is dropped; a daemon that
-    /// went away is [`Error::NotServing`] within one slice.
+    /// yielding) and then sleeping (hybrid). A hybrid wait on the CPU the session's worker sent
+    /// its last answer from ([`Answer::worker_cpu`]) sleeps at once: its polling would keep the
+    /// worker off that CPU. On timeout the request is dropped; a daemon that went away is
+    /// [`Error::NotServing`] within one slice.
     pub fn wait(&mut self, timeout: Duration) -> Result<Answer, Error> {
         let start = Instant::now();
         let spin = match (self.wait, &self.answered) {
+            // Polling on the worker's own CPU would hold the worker off it until the spin time
+            // is up; sleeping at once lets it answer.
+            (WaitStrategy::Hybrid, Some(_)) if self.on_worker_cpu() => Duration::ZERO,
             (WaitStrategy::Hybrid, Some(_)) => self.spin.min(timeout),
             (WaitStrategy::Block, Some(_)) => Duration::ZERO,
             _ => timeout,
@@ -622,6 +643,11 @@ impl Session<'_> {
                 None => std::thread::yield_now(),
             }
         }
+    }
+
+    /// Whether this thread runs on the CPU the session's worker sent its last answer from.
+    fn on_worker_cpu(&self) -> bool {
+        self.worker_cpu != 0 && current_cpu() == Some(usize::from(self.worker_cpu - 1))
     }
 
     /// Busy-polls for the answer until `spin` has passed (yielding between polls after

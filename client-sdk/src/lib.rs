@@ -19,6 +19,6 @@ mod client;
 pub mod protocol;
 
 pub use client::{
-    load_ipc_config, Client, Error, Session, TelemetryReader, BLOCK_SLICE, DEFAULT_SPIN,
-    LIVENESS_PERIOD,
+    current_cpu, load_ipc_config, Client, Error, Session, TelemetryReader, BLOCK_SLICE,
+    DEFAULT_SPIN, LIVENESS_PERIOD,
 };

@@ -240,7 +240,11 @@ pub struct Answer {
     /// 1 when this answer left after the session's latency budget.
     pub deadline_missed: u8,
     /// Zero.
-    pub reserved: [u8; 3],
+    pub reserved: u8,
+    /// One more than the index of the CPU the daemon's worker sent this answer from (0: not
+    /// known). A hybrid-waiting client that runs on that CPU sleeps at once rather than poll:
+    /// its polling would hold the worker off the core it needs to answer.
+    pub worker_cpu: u16,
     /// The look-at angle at `q` (rad) between the camera's view axis and the direction to the
     /// target; NaN when the update set no look-at target (or was rejected).
     pub look_at_angle: f64,
@@ -729,7 +733,8 @@ mod tests {
             error: 0,
             error_detail: 0,
             deadline_missed: 0,
-            reserved: [0; 3],
+            reserved: 0,
+            worker_cpu: 0,
             look_at_angle: 0.125,
             limited: 0b10_0001,
             flags: ANSWER_PAUSED,

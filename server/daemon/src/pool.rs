@@ -639,7 +639,10 @@ impl Slot {
             let received = Instant::now();
             self.last_request = received;
             pacing.arrived(received);
-            let answer = self.worker.answer(request.payload(), received);
+            let mut answer = self.worker.answer(request.payload(), received);
+            answer.worker_cpu = rangedik_client::current_cpu()
+                .and_then(|cpu| u16::try_from(cpu + 1).ok())
+                .unwrap_or(0);
             if let Err(e) = request.send_copy(answer) {
                 debug!(session = self.id, error = %e, "answer not delivered");
             }

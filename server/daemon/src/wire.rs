@@ -140,7 +140,8 @@ pub fn answer_to_wire(
         error: error as u32,
         error_detail,
         deadline_missed: 0,
-        reserved: [0; 3],
+        reserved: 0,
+        worker_cpu: 0,
         look_at_angle: a.look_at_angle.unwrap_or(f64::NAN),
         limited: a.limited,
         flags: if a.paused { wire::ANSWER_PAUSED } else { 0 }
