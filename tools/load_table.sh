@@ -4,7 +4,8 @@
 # pacing with no daemon, no IPC and no solver, its work per request set to the daemon's own p50
 # time of that run), so every row carries the machine's floor measured next to it.
 #
-#   bash tools/load_table.sh [SECONDS] [--spread]     (default 10 s per run)
+#   bash tools/load_table.sh [SECONDS] [--spread]     (default 10 s per run; WAITS="hybrid" for
+#   some of the client waits only)
 #
 # Prints one Markdown row per run and keeps the JSON lines in target/load_table.jsonl.
 set -euo pipefail
@@ -28,7 +29,7 @@ done
 
 echo "| client wait | clients | p50 | p99 | p99.9 | max | deadline misses | lost | skipped | daemon CPU | in the daemon p50 / p99 | floor p50 | floor p99 | floor p99.9 | floor misses |"
 echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
-for wait in hybrid block spin; do
+for wait in ${WAITS:-hybrid block spin}; do
     for n in 1 2 4 8 16; do
         load=$("$bin/examples/load" --clients "$n" --rate 1000 --seconds "$seconds" \
             --prefix "$prefix" --wait "$wait" --daemon-pid "$daemon" $spread | tail -1)
