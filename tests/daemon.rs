@@ -1235,13 +1235,14 @@ fn the_daemon_serves_without_network_or_new_privileges_and_with_locked_memory() 
 }
 
 #[test]
-fn opening_and_closing_sessions_holds_off_a_streaming_one_for_one_call_not_the_whole_setup() {
+fn opening_and_closing_sessions_does_not_stall_a_streaming_one() {
     let _alone = alone();
     // One worker. A steady client streams without pause and stamps every answer; another opens
-    // and closes a session ten times. While a session is being opened the worker makes its ports
-    // one iceoryx2 call at a time, answering between two: the steady client's longest wait
-    // during an open is a fraction of the open. (Making them in one go, the worker answered
-    // nothing for the whole setup: the longest wait was most of the open.)
+    // and closes a session ten times. The control thread makes a new session's ports and drops a
+    // closed one's, so the worker goes on answering: the steady client's longest wait during an
+    // open is a small share of the open (what is left is the two cores shared by four busy
+    // threads). When the worker made the ports in one go, it answered nothing for the whole
+    // setup: the longest wait was most of the open.
     let daemon = Daemon::start(&unique_prefix(), &["--wait", "spin"]);
     let prefix = daemon.prefix.clone();
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));

@@ -2,8 +2,9 @@
 //! telemetry — allocates nothing of ours. With the default Newton solver the solve allocates
 //! nothing at all (an n-float allocation, the size of PANOC's Lipschitz workspace, is counted and
 //! must not occur); iceoryx2 0.10 makes two per request, allowed by size: a 24-byte `Arc` in
-//! `Server::receive` (`create_active_request`) and a 48-byte `Rc` in `ActiveRequest::loan_uninit`
-//! (`ChunkMutSharedState::new`, behind `send_copy`). The Sawyer (n = 7, 56 bytes) keeps the
+//! `Server::receive` (`create_active_request`) and a 104-byte `Arc` of a mutex-protected state in
+//! `ActiveRequest::loan_uninit` (`ChunkMutSharedState::new`, behind `send_copy`; the worker's
+//! ports are `ipc_threadsafe`, made on the control thread). The Sawyer (n = 7, 56 bytes) keeps the
 //! three sizes apart. Anything else fails the test.
 //!
 //! The worker runs in-process (the same `daemon::pool::serve` the daemon's pool threads run) on
@@ -32,8 +33,9 @@ static IPC_ARCS: AtomicUsize = AtomicUsize::new(0);
 static IPC_RCS: AtomicUsize = AtomicUsize::new(0);
 /// iceoryx2 0.10's per-request `Arc` in `Server::create_active_request`.
 const ICEORYX2_ACTIVE_REQUEST_ARC: usize = 24;
-/// iceoryx2 0.10's per-response `Rc` in `ChunkMutSharedState::new`.
-const ICEORYX2_RESPONSE_RC: usize = 48;
+/// iceoryx2 0.10's per-response shared state in `ChunkMutSharedState::new`: for the worker's
+/// `ipc_threadsafe` ports, an `Arc` of a mutex-protected state (an `Rc` of 48 bytes for `ipc`).
+const ICEORYX2_RESPONSE_RC: usize = 104;
 static EXPECTED: AtomicUsize = AtomicUsize::new(0);
 static LAST_WRONG: AtomicUsize = AtomicUsize::new(0);
 
@@ -114,25 +116,33 @@ fn session_ticks_allocate_nothing_of_ours(wait: WaitStrategy) {
     let worker = std::thread::spawn(move || {
         WORKER.with(|w| w.set(true));
         let load = AtomicUsize::new(1);
-        pool::serve(&worker_spec, &stop, &assignments, &load, worker_ready);
+        let (retire, _retired) = mpsc::channel();
+        pool::serve(
+            &worker_spec,
+            &stop,
+            &assignments,
+            &load,
+            &retire,
+            worker_ready,
+        );
     });
     worker_started
         .recv_timeout(Duration::from_secs(10))
         .unwrap()
         .unwrap();
-    let (ready_tx, ready_rx) = mpsc::sync_channel(1);
+    // The session's ports, made as the control thread makes them.
+    let ports = iceoryx2::prelude::NodeBuilder::new()
+        .config(rangedik_client::load_ipc_config())
+        .signal_handling_mode(iceoryx2::prelude::SignalHandlingMode::Disabled)
+        .create::<iceoryx2::service::ipc_threadsafe::Service>()
+        .unwrap();
     assign
         .send(Assignment {
-            spec,
+            parts: pool::SessionParts::make(&ports, &spec).unwrap(),
             commands: commands_rx,
-            ready: ready_tx,
             finished: Arc::new(AtomicBool::new(false)),
             quiet: Arc::default(),
         })
-        .unwrap();
-    ready_rx
-        .recv_timeout(Duration::from_secs(10))
-        .unwrap()
         .unwrap();
 
     // The SDK's session port, opened on the worker's service directly (no control thread here).
@@ -226,7 +236,7 @@ fn session_ticks_allocate_nothing_of_ours(wait: WaitStrategy) {
     let publications = (measured.as_millis() / 100 + 1) as usize;
     assert!(
         rcs <= ticks + 2 * publications,
-        "{rcs} 48-byte allocations in {ticks} ticks and {publications} telemetry samples: more than iceoryx2's one per send"
+        "{rcs} 104-byte allocations in {ticks} ticks and {publications} telemetry samples: more than iceoryx2's one per send"
     );
     assert!(
         arcs <= ticks,

@@ -173,7 +173,15 @@ fn cleanup_dead_nodes(node: &Node<ipc::Service>, timeout: Option<Duration>) -> u
 /// The clients on `service` whose node iceoryx2 does not know to be dead: on the service's
 /// node list, in a state other than dead. A node whose state cannot be read (permissions, a
 /// half-made node) counts as alive; so do all, if the list cannot be read.
-fn live_clients(service: &pool::SessionService) -> usize {
+fn live_clients<S: iceoryx2::service::Service>(
+    service: &iceoryx2::service::port_factory::request_response::PortFactory<
+        S,
+        GoalUpdate,
+        (),
+        Answer,
+        (),
+    >,
+) -> usize {
     use iceoryx2::node::{NodeState, NodeView};
     let mut alive = Vec::with_capacity(2 * pool::SESSION_CLIENTS);
     let listed = service.nodes(|state| {
@@ -309,6 +317,9 @@ impl Daemon {
         info!(prefix = %self.config.service_prefix, robots = self.config.robots.len(), workers = self.config.workers, "rangedik daemon serving");
         let (mut last_cleanup, mut cleanup_every) = (Instant::now(), CLEANUP_PERIOD_MIN);
         while !self.shutdown.load(Ordering::Relaxed) {
+            if let Some(pool) = &self.pool {
+                pool.drop_retired();
+            }
             let served = self.serve_pending(&control.server);
             if served {
                 // Clients come and go: look for dead ones often.
@@ -368,6 +379,9 @@ impl Daemon {
     }
 
     fn reap_finished(&mut self) {
+        if let Some(pool) = &self.pool {
+            pool.drop_retired();
+        }
         self.sessions
             .retain(|_, s| !s.finished.load(Ordering::Acquire));
     }
@@ -461,7 +475,10 @@ impl Daemon {
                     // Done once the session's services are gone.
                     let start = Instant::now();
                     while !s.finished.load(Ordering::Acquire) && start.elapsed() < APPLY_TIMEOUT {
-                        std::thread::sleep(Duration::from_micros(200));
+                        match &self.pool {
+                            Some(pool) if pool.drop_retired() > 0 => {}
+                            _ => std::thread::sleep(Duration::from_micros(200)),
+                        }
                     }
                     ControlResponse::Done
                 }
@@ -527,29 +544,24 @@ impl Daemon {
             echo: self.config.echo,
             world: (*self.world).clone(),
         };
+        // Its ports are made here, not on the worker, which goes on answering its sessions.
+        let parts = match pool.make_parts(&spec) {
+            Ok(parts) => parts,
+            Err(e) => return error(ControlErrorKind::Internal, e.to_string()),
+        };
         let (commands, receiver) = mpsc::channel();
-        let (ready, started) = mpsc::sync_channel(1);
         let (finished, quiet) = (Arc::new(AtomicBool::new(false)), Arc::default());
         let worker = pool.least_loaded();
         let assignment = Assignment {
-            spec,
+            parts,
             commands: receiver,
-            ready,
             finished: finished.clone(),
             quiet: Arc::clone(&quiet),
         };
         if let Err(e) = pool.assign(worker, assignment) {
             return error(ControlErrorKind::Internal, e.to_string());
         }
-        match started.recv_timeout(Duration::from_secs(5)) {
-            Ok(Ok(())) => {}
-            Ok(Err(e)) => return error(ControlErrorKind::Internal, e.to_string()),
-            Err(_) => {
-                // It may still come up: tell it to stop first thing.
-                let _ = commands.send(Command::Close);
-                return error(ControlErrorKind::Internal, "the session did not start");
-            }
-        }
+        info!(session = id, robot = %r.name, %service, "session open");
         let wake_service = pool.wake_service(worker).to_owned();
         self.sessions.insert(
             id,

@@ -14,14 +14,15 @@
 //! After each answer the worker notifies the session's answer event, on which a client that
 //! blocks while waiting (the SDK's hybrid and block waiting) sleeps.
 //!
-//! A session's ports are made by its worker (iceoryx2's `ipc` ports cannot move between
-//! threads), and making them is slow: seven iceoryx2 calls of 0.3–1.5 ms each on a 2-core VM,
-//! up to 14 ms each while clients start and die around it. So a worker makes a new session one
-//! call per turn of its loop, and drops a finished one's ports one per turn, with a pass over
-//! its other sessions between two calls ([`Opening`], [`Closing`]): a session coming or going
-//! holds the others off for one call, not for the whole setup of every session opened at once.
+//! A session's ports are made by the control thread ([`Pool::make_parts`]) and handed to the
+//! worker whole; a finished session's ports go back to the control thread to be dropped
+//! ([`Pool::drop_retired`]). Making them is slow (seven iceoryx2 calls of 0.3–1.5 ms each on a
+//! 2-core VM, up to 14 ms each while clients start and die around it) and dropping them takes
+//! ~0.4 ms a service, so a session coming or going costs its worker nothing. That is why the
+//! ports are of iceoryx2's `ipc_threadsafe` flavour (the `ipc` ports cannot move between
+//! threads): each call locks a mutex inside the port, which only its worker ever takes once the
+//! session is handed over, so it is never contended. Clients use `ipc` ports on the same services.
 
-use std::collections::VecDeque;
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{self, Receiver, Sender, SyncSender};
 use std::sync::Arc;
@@ -31,6 +32,7 @@ use std::time::{Duration, Instant};
 use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::notifier::Notifier;
 use iceoryx2::prelude::*;
+use iceoryx2::service::ipc_threadsafe;
 use rangedik_client::protocol::{self as wire, WaitStrategy};
 use tracing::{debug, info, warn};
 
@@ -75,18 +77,101 @@ pub struct WorkerSpec {
 
 /// A session handed to a worker.
 pub struct Assignment {
-    /// The session.
-    pub spec: SessionSpec,
+    /// Its solver state and ports, made by the control thread.
+    pub parts: SessionParts,
     /// Validated changes from the control thread, applied between two ticks.
     pub commands: Receiver<Command>,
-    /// Told once the session's services exist, or why they could not be made.
-    pub ready: SyncSender<Result<(), SessionError>>,
-    /// Set by the worker once the session has ended and its services are gone.
+    /// Set once the session has ended and its ports are gone.
     pub finished: Arc<AtomicBool>,
     /// While the session has had no request for [`QUIET_AFTER`], the number of that quiet spell
     /// (1, 2, …), else 0: set by the worker, read by the control thread, which looks at a quiet
     /// session's clients' nodes.
     pub quiet: Arc<AtomicU64>,
+}
+
+/// A session's solver state and ports: made on the control thread, moved to a worker.
+pub struct SessionParts {
+    id: u64,
+    worker: SessionWorker,
+    service: SessionService,
+    server: SessionServer,
+    answered: AnswerNotifier,
+    telemetry: TelemetryPublisher,
+}
+
+impl SessionParts {
+    /// Makes the session's solver state, services and ports on `node` (~5 ms on a small VM).
+    pub fn make(
+        node: &Node<ipc_threadsafe::Service>,
+        spec: &SessionSpec,
+    ) -> Result<Self, SessionError> {
+        let name = |name: &str, what| -> Result<ServiceName, SessionError> {
+            name.try_into()
+                .map_err(|e| ipc(what, format!("{name}: {e:?}")))
+        };
+        let worker = SessionWorker::new(spec)?;
+        let service = node
+            .service_builder(&name(&spec.service, "service name")?)
+            .request_response::<wire::GoalUpdate, wire::Answer>()
+            .max_clients(SESSION_CLIENTS)
+            .max_servers(1)
+            .max_active_requests_per_client(4)
+            .max_nodes(2 * SESSION_CLIENTS)
+            .open_or_create()
+            .map_err(|e| ipc("session service", e))?;
+        let server = service
+            .server_builder()
+            .create()
+            .map_err(|e| ipc("server", e))?;
+        let answered = node
+            .service_builder(&name(&spec.answer_service, "answer service name")?)
+            .event()
+            .max_notifiers(1)
+            .max_listeners(SESSION_CLIENTS)
+            .max_nodes(2 * SESSION_CLIENTS)
+            .open_or_create()
+            .map_err(|e| ipc("answer event", e))?
+            .notifier_builder()
+            .create()
+            .map_err(|e| ipc("answer notifier", e))?;
+        let telemetry = node
+            .service_builder(&name(&spec.telemetry_service, "telemetry name")?)
+            .publish_subscribe::<wire::Telemetry>()
+            .history_size(1)
+            .max_subscribers(SESSION_CLIENTS)
+            .open_or_create()
+            .map_err(|e| ipc("telemetry service", e))?
+            .publisher_builder()
+            .create()
+            .map_err(|e| ipc("publisher", e))?;
+        Ok(Self {
+            id: spec.id,
+            worker,
+            service,
+            server,
+            answered,
+            telemetry,
+        })
+    }
+}
+
+/// A finished session's ports, sent back to the control thread to be dropped.
+pub struct Retired {
+    parts: (
+        SessionServer,
+        AnswerNotifier,
+        TelemetryPublisher,
+        SessionService,
+    ),
+    finished: Arc<AtomicBool>,
+}
+
+impl Retired {
+    /// Drops the ports, then marks the session finished.
+    fn drop_now(self) {
+        drop(self.parts);
+        self.finished.store(true, Ordering::Release);
+    }
 }
 
 /// A worker thread as the control thread sees it.
@@ -104,6 +189,10 @@ pub struct Pool {
     workers: Vec<WorkerHandle>,
     /// Keeps the control thread's wake-up notifiers' services open.
     _node: Node<ipc::Service>,
+    /// Makes the sessions' ports ([`SessionParts::make`]).
+    ports: Node<ipc_threadsafe::Service>,
+    /// Finished sessions' ports, from the workers.
+    retired: Receiver<Retired>,
 }
 
 /// The pool's settings.
@@ -131,6 +220,12 @@ impl Pool {
             .signal_handling_mode(SignalHandlingMode::Disabled)
             .create::<ipc::Service>()
             .map_err(|e| ipc("pool node", e))?;
+        let ports = NodeBuilder::new()
+            .config(rangedik_client::load_ipc_config())
+            .signal_handling_mode(SignalHandlingMode::Disabled)
+            .create::<ipc_threadsafe::Service>()
+            .map_err(|e| ipc("session ports node", e))?;
+        let (retire, retired) = mpsc::channel();
         let mut workers = Vec::with_capacity(spec.workers);
         for index in 0..spec.workers.max(1) {
             let worker = WorkerSpec {
@@ -144,8 +239,12 @@ impl Pool {
             let (inbox, assignments) = mpsc::channel();
             let load = Arc::new(AtomicUsize::new(0));
             let (ready, started) = mpsc::sync_channel(1);
-            let (stop, worker_load, wake_service) =
-                (shutdown.clone(), load.clone(), worker.wake_service.clone());
+            let (stop, worker_load, wake_service, retire) = (
+                shutdown.clone(),
+                load.clone(),
+                worker.wake_service.clone(),
+                retire.clone(),
+            );
             let thread = std::thread::Builder::new()
                 .name(format!("worker-{index}"))
                 .spawn(move || {
@@ -154,7 +253,7 @@ impl Pool {
                             warn!(cpu, error = %e, "could not pin the worker");
                         }
                     }
-                    serve(&worker, &stop, &assignments, &worker_load, ready);
+                    serve(&worker, &stop, &assignments, &worker_load, &retire, ready);
                 })
                 .map_err(|e| ipc("worker thread", e))?;
             started
@@ -172,7 +271,25 @@ impl Pool {
         Ok(Self {
             workers,
             _node: node,
+            ports,
+            retired,
         })
+    }
+
+    /// Makes a session's solver state and ports, to hand to a worker with [`Self::assign`].
+    pub fn make_parts(&self, spec: &SessionSpec) -> Result<SessionParts, SessionError> {
+        SessionParts::make(&self.ports, spec)
+    }
+
+    /// Drops the ports of the sessions the workers have finished, and marks them finished; how
+    /// many.
+    pub fn drop_retired(&self) -> usize {
+        let mut n = 0;
+        while let Ok(r) = self.retired.try_recv() {
+            r.drop_now();
+            n += 1;
+        }
+        n
     }
 
     /// The worker with the fewest sessions (the lowest index among equals).
@@ -208,13 +325,14 @@ impl Pool {
 
     /// Wakes every worker and waits until they have stopped (call after setting the shutdown
     /// flag).
-    pub fn join(self) {
+    pub fn join(mut self) {
         for k in 0..self.workers.len() {
             self.wake(k);
         }
-        for w in self.workers {
+        for w in std::mem::take(&mut self.workers) {
             let _ = w.thread.join();
         }
+        self.drop_retired();
     }
 }
 
@@ -242,6 +360,7 @@ pub fn serve(
     shutdown: &AtomicBool,
     assignments: &Receiver<Assignment>,
     load: &AtomicUsize,
+    retire: &Sender<Retired>,
     ready: SyncSender<Result<(), SessionError>>,
 ) {
     let started = WakePorts::create(spec);
@@ -256,8 +375,6 @@ pub fn serve(
     debug!(worker = spec.index, "worker serving");
 
     let mut slots: Vec<Slot> = Vec::with_capacity(spec.max_sessions);
-    let mut opening: VecDeque<Opening> = VecDeque::with_capacity(spec.max_sessions);
-    let mut closing: Vec<Closing> = Vec::with_capacity(spec.max_sessions);
     let mut pacing = Pacing::new(spec.spin_us);
     let mut idle_polls = 0u32;
     loop {
@@ -267,25 +384,22 @@ pub fn serve(
                 break;
             }
             while let Ok(assignment) = assignments.try_recv() {
-                opening.push_back(Opening::new(assignment));
+                slots.push(Slot::new(assignment));
             }
             let mut k = 0;
             while k < slots.len() {
                 if slots[k].housekeep() {
                     k += 1;
                 } else {
-                    closing.push(slots.swap_remove(k).finish(load));
+                    slots.swap_remove(k).finish(load, retire);
                 }
             }
         }
-        // At most one iceoryx2 call of a session's setup or teardown per turn, with a pass over
-        // the others between two.
-        let setting_up = setup_step(&mut opening, &mut closing, &mut slots, &wake.node, load);
         if pass(&mut slots, &mut pacing) > 0 {
             idle_polls = 0;
             continue;
         }
-        if !setting_up && pacing.block(spec.wait, checkpoint) {
+        if pacing.block(spec.wait, checkpoint) {
             // Consume the wake-ups of requests already served, look once more (a request may
             // have come in between the pass and the drain), then sleep until the next one.
             let _ = wake.listener.try_wait(|_| {});
@@ -306,49 +420,9 @@ pub fn serve(
         }
     }
     for slot in slots {
-        closing.push(slot.finish(load));
-    }
-    for mut o in opening {
-        o.fail(ipc("session", "the daemon is stopping"), load);
-    }
-    for mut c in closing {
-        while !c.step() {}
+        slot.finish(load, retire);
     }
     debug!(worker = spec.index, "worker stopped");
-}
-
-/// Takes one step of the first session being closed, else of the first being opened (a new
-/// session joins `slots` with its last step); whether any setup or teardown was pending.
-fn setup_step(
-    opening: &mut VecDeque<Opening>,
-    closing: &mut Vec<Closing>,
-    slots: &mut Vec<Slot>,
-    node: &Node<ipc::Service>,
-    load: &AtomicUsize,
-) -> bool {
-    if let Some(c) = closing.last_mut() {
-        if c.step() {
-            closing.pop();
-        }
-        return true;
-    }
-    let Some(o) = opening.front_mut() else {
-        return false;
-    };
-    match o.step(node) {
-        Ok(false) => {}
-        Ok(true) => {
-            if let Some(slot) = opening.pop_front().and_then(|o| o.into_slot(load)) {
-                slots.push(slot);
-            }
-        }
-        Err(e) => {
-            if let Some(mut o) = opening.pop_front() {
-                o.fail(e, load);
-            }
-        }
-    }
-    true
 }
 
 /// One pass over the sessions; the number of requests answered.
@@ -358,7 +432,7 @@ fn pass(slots: &mut [Slot], pacing: &mut Pacing) -> usize {
 
 /// A worker's node and wake-up listener.
 struct WakePorts {
-    node: Node<ipc::Service>,
+    _node: Node<ipc::Service>,
     listener: Listener<ipc::Service>,
 }
 
@@ -387,7 +461,10 @@ impl WakePorts {
             .listener_builder()
             .create()
             .map_err(|e| ipc("wake listener", e))?;
-        Ok(Self { node, listener })
+        Ok(Self {
+            _node: node,
+            listener,
+        })
     }
 
     /// Sleeps until a wake-up or [`BLOCK_TIMEOUT`].
@@ -407,7 +484,7 @@ pub const SESSION_CLIENTS: usize = 8;
 
 /// A session's request-response service.
 pub type SessionService = iceoryx2::service::port_factory::request_response::PortFactory<
-    ipc::Service,
+    ipc_threadsafe::Service,
     wire::GoalUpdate,
     (),
     wire::Answer,
@@ -419,7 +496,7 @@ struct Slot {
     id: u64,
     service: SessionService,
     server: SessionServer,
-    answered: Notifier<ipc::Service>,
+    answered: AnswerNotifier,
     telemetry: TelemetryPublisher,
     worker: SessionWorker,
     commands: Receiver<Command>,
@@ -434,120 +511,18 @@ struct Slot {
     finished: Arc<AtomicBool>,
 }
 
-/// A session being set up. Each step is one iceoryx2 call (0.3–1.5 ms on a small VM; the whole
-/// setup 5 ms, and 10–27 ms while many clients come and go): made in one go, they held off every
-/// other session on the worker for that long.
-struct Opening {
-    assignment: Assignment,
-    worker: Option<SessionWorker>,
-    service: Option<SessionService>,
-    server: Option<SessionServer>,
-    answer_service: Option<AnswerService>,
-    answered: Option<Notifier<ipc::Service>>,
-    telemetry_service: Option<TelemetryService>,
-    telemetry: Option<TelemetryPublisher>,
-}
-
-impl Opening {
-    fn new(assignment: Assignment) -> Self {
+impl Slot {
+    /// A session handed over by the control thread.
+    fn new(a: Assignment) -> Self {
+        let p = a.parts;
+        debug!(session = p.id, "session taken on");
         Self {
-            assignment,
-            worker: None,
-            service: None,
-            server: None,
-            answer_service: None,
-            answered: None,
-            telemetry_service: None,
-            telemetry: None,
-        }
-    }
-
-    /// Makes the next missing part; whether the session is complete.
-    fn step(&mut self, node: &Node<ipc::Service>) -> Result<bool, SessionError> {
-        let spec = &self.assignment.spec;
-        let name = |name: &str, what| -> Result<ServiceName, SessionError> {
-            name.try_into()
-                .map_err(|e| ipc(what, format!("{name}: {e:?}")))
-        };
-        if self.worker.is_none() {
-            self.worker = Some(SessionWorker::new(spec)?);
-        } else if self.service.is_none() {
-            self.service = Some(
-                node.service_builder(&name(&spec.service, "service name")?)
-                    .request_response::<wire::GoalUpdate, wire::Answer>()
-                    .max_clients(SESSION_CLIENTS)
-                    .max_servers(1)
-                    .max_active_requests_per_client(4)
-                    .max_nodes(2 * SESSION_CLIENTS)
-                    .open_or_create()
-                    .map_err(|e| ipc("session service", e))?,
-            );
-        } else if let (None, Some(service)) = (&self.server, &self.service) {
-            self.server = Some(
-                service
-                    .server_builder()
-                    .create()
-                    .map_err(|e| ipc("server", e))?,
-            );
-        } else if self.answered.is_none() && self.answer_service.is_none() {
-            self.answer_service = Some(
-                node.service_builder(&name(&spec.answer_service, "answer service name")?)
-                    .event()
-                    .max_notifiers(1)
-                    .max_listeners(SESSION_CLIENTS)
-                    .max_nodes(2 * SESSION_CLIENTS)
-                    .open_or_create()
-                    .map_err(|e| ipc("answer event", e))?,
-            );
-        } else if let Some(events) = self.answer_service.take() {
-            self.answered = Some(
-                events
-                    .notifier_builder()
-                    .create()
-                    .map_err(|e| ipc("answer notifier", e))?,
-            );
-        } else if self.telemetry.is_none() && self.telemetry_service.is_none() {
-            self.telemetry_service = Some(
-                node.service_builder(&name(&spec.telemetry_service, "telemetry name")?)
-                    .publish_subscribe::<wire::Telemetry>()
-                    .history_size(1)
-                    .max_subscribers(SESSION_CLIENTS)
-                    .open_or_create()
-                    .map_err(|e| ipc("telemetry service", e))?,
-            );
-        } else if let Some(topic) = self.telemetry_service.take() {
-            self.telemetry = Some(
-                topic
-                    .publisher_builder()
-                    .create()
-                    .map_err(|e| ipc("publisher", e))?,
-            );
-        }
-        Ok(self.telemetry.is_some())
-    }
-
-    /// The complete session, reported ready (`None`, reported failed, if a part is missing).
-    fn into_slot(mut self, load: &AtomicUsize) -> Option<Slot> {
-        let (Some(worker), Some(service), Some(server), Some(answered), Some(telemetry)) = (
-            self.worker.take(),
-            self.service.take(),
-            self.server.take(),
-            self.answered.take(),
-            self.telemetry.take(),
-        ) else {
-            self.fail(ipc("session", "set up incompletely"), load);
-            return None;
-        };
-        let a = self.assignment;
-        let _ = a.ready.send(Ok(()));
-        info!(session = a.spec.id, robot = %a.spec.robot.name, service = %a.spec.service, "session open");
-        Some(Slot {
-            id: a.spec.id,
-            service,
-            server,
-            answered,
-            telemetry,
-            worker,
+            id: p.id,
+            service: p.service,
+            server: p.server,
+            answered: p.answered,
+            telemetry: p.telemetry,
+            worker: p.worker,
             commands: a.commands,
             presence: Presence::new(),
             last_request: Instant::now(),
@@ -556,42 +531,9 @@ impl Opening {
             finished: a.finished,
             quiet_spells: 0,
             quiet: a.quiet,
-        })
-    }
-
-    /// A session that could not start: reported, finished at once and taken off the load.
-    fn fail(&mut self, e: SessionError, load: &AtomicUsize) {
-        let _ = self.assignment.ready.send(Err(e));
-        self.assignment.finished.store(true, Ordering::Release);
-        load.fetch_sub(1, Ordering::Relaxed);
-    }
-}
-
-/// A finished session's ports, dropped one per turn like they were made (removing a service
-/// takes ~0.4 ms); the session is marked finished when the last is gone.
-struct Closing {
-    server: Option<SessionServer>,
-    answered: Option<Notifier<ipc::Service>>,
-    telemetry: Option<TelemetryPublisher>,
-    service: Option<SessionService>,
-    finished: Arc<AtomicBool>,
-}
-
-impl Closing {
-    /// Drops the next part; whether all are gone.
-    fn step(&mut self) -> bool {
-        let dropped = self.server.take().map(drop).is_some()
-            || self.answered.take().map(drop).is_some()
-            || self.telemetry.take().map(drop).is_some()
-            || self.service.take().map(drop).is_some();
-        if !dropped {
-            self.finished.store(true, Ordering::Release);
         }
-        !dropped
     }
-}
 
-impl Slot {
     /// Commands and the client check; whether the session stays open.
     fn housekeep(&mut self) -> bool {
         while let Ok(command) = self.commands.try_recv() {
@@ -663,20 +605,21 @@ impl Slot {
         REQUESTS_PER_PASS
     }
 
-    /// Takes the session off the load; its ports are left to drop step by step.
-    fn finish(self, load: &AtomicUsize) -> Closing {
+    /// Takes the session off the load and sends its ports to the control thread to be dropped
+    /// (or drops them here, if the control thread has gone).
+    fn finish(self, load: &AtomicUsize, retire: &Sender<Retired>) {
         let (answers, deadline_misses) = self.worker.answers();
         info!(
             session = self.id,
             answers, deadline_misses, "session closed"
         );
         load.fetch_sub(1, Ordering::Relaxed);
-        Closing {
-            server: Some(self.server),
-            answered: Some(self.answered),
-            telemetry: Some(self.telemetry),
-            service: Some(self.service),
+        let retired = Retired {
+            parts: (self.server, self.answered, self.telemetry, self.service),
             finished: self.finished,
+        };
+        if let Err(mpsc::SendError(r)) = retire.send(retired) {
+            r.drop_now();
         }
     }
 }
@@ -685,11 +628,7 @@ impl Slot {
 pub const QUIET_AFTER: Duration = Duration::from_secs(1);
 
 type SessionServer =
-    iceoryx2::port::server::Server<ipc::Service, wire::GoalUpdate, (), wire::Answer, ()>;
-type AnswerService = iceoryx2::service::port_factory::event::PortFactory<ipc::Service>;
-type TelemetryService = iceoryx2::service::port_factory::publish_subscribe::PortFactory<
-    ipc::Service,
-    wire::Telemetry,
-    (),
->;
-type TelemetryPublisher = iceoryx2::port::publisher::Publisher<ipc::Service, wire::Telemetry, ()>;
+    iceoryx2::port::server::Server<ipc_threadsafe::Service, wire::GoalUpdate, (), wire::Answer, ()>;
+type AnswerNotifier = Notifier<ipc_threadsafe::Service>;
+type TelemetryPublisher =
+    iceoryx2::port::publisher::Publisher<ipc_threadsafe::Service, wire::Telemetry, ()>;
