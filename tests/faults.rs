@@ -1,6 +1,7 @@
 //! Faults, with the real daemon binary and real client processes: streaming clients SIGKILLed
 //! at random moments, the daemon SIGKILLed and restarted, a client that takes every session
-//! slot and dies, a dead client that iceoryx2's cleanup cannot remove. One test runs them in
+//! slot and dies, a dead client that iceoryx2's cleanup cannot remove, a client that dies
+//! between opening a session and connecting to it. One test runs them in
 //! turn, so that the daemon's threads, file descriptors and the files in /dev/shm can be
 //! compared with a baseline (cargo runs test binaries one at a time; no other test of this
 //! binary runs beside it). Every wait has a watchdog. Times are printed. The bounds asserted are
@@ -130,6 +131,7 @@ fn faults_in_turn() {
     a_killed_daemon_is_noticed_and_a_restarted_one_serves_again();
     a_client_hoarding_every_session_is_refused_and_reclaimed_when_it_dies();
     a_session_whose_dead_client_cannot_be_cleaned_up_is_reclaimed();
+    a_session_whose_opener_dies_before_it_connects_is_reclaimed();
 }
 
 fn killed_clients_leave_nothing_behind() {
@@ -388,6 +390,42 @@ fn a_session_whose_dead_client_cannot_be_cleaned_up_is_reclaimed() {
     session.close().unwrap();
 }
 
+/// A client SIGKILLed between opening a session and making its first port on it (the kill storm
+/// hits this now and then) leaves a session that never had a client, which the worker would
+/// keep for twice `ORPHAN_AFTER`. The daemon, with room for one session, reclaims it sooner by
+/// the opener's node: a new session opens before the worker's own limit could have freed it.
+fn a_session_whose_opener_dies_before_it_connects_is_reclaimed() {
+    let config = ConfigFile::new(
+        "opener",
+        "max_sessions = 1\n[[robot]]\nconfig = \"builtin:ur5\"\n",
+    );
+    let daemon = Daemon::start(&unique_prefix(), &["--config", config.arg()]);
+    let client = Client::connect(&daemon.prefix).unwrap();
+    let mut opener = child("opening_child", &daemon.prefix);
+    assert!(
+        printed_mark(&mut opener, Duration::from_secs(20)),
+        "the opener never opened"
+    );
+    opener.0.kill().unwrap();
+    opener.0.wait().unwrap();
+    let killed = Instant::now();
+    let mut session = open_when_room(&client, "ur5");
+    let reclaimed = killed.elapsed();
+    eprintln!(
+        "a session whose opener died before it connected: a new one open {:.2} s after the kill",
+        reclaimed.as_secs_f64()
+    );
+    let limit = 2 * rangedik_daemon::session::ORPHAN_AFTER;
+    assert!(
+        reclaimed < limit,
+        "reclaimed {reclaimed:?} after the kill: no sooner than the worker's {limit:?} for a \
+         session that never had a client"
+    );
+    let answer = session.solve(&goal(&session, 0), TIMEOUT).unwrap();
+    assert_ne!(answer.status(), Some(Status::Rejected));
+    session.close().unwrap();
+}
+
 /// One of iceoryx2's directories, as the SDK's config has it (`/tmp/iceoryx2/…` by default).
 fn iceoryx2_dir(dir: impl Fn(&iceoryx2::config::Global) -> iceoryx2::prelude::Path) -> String {
     dir(&rangedik_client::load_ipc_config().global).to_string()
@@ -434,6 +472,34 @@ fn streaming_child() {
             print!("!");
             std::io::stdout().flush().unwrap();
         }
+    }
+}
+
+/// Not a test on its own: opens a session by a bare control request, makes no port on it, and
+/// waits to be killed.
+#[test]
+#[ignore]
+fn opening_child() {
+    let Ok(prefix) = std::env::var("RANGEDIK_CHILD_PREFIX") else {
+        return;
+    };
+    let client = Client::connect(&prefix).unwrap();
+    let request = rangedik_client::protocol::ControlRequest::OpenSession {
+        protocol_version: rangedik_client::protocol::PROTOCOL_VERSION,
+        robot: "ur5".into(),
+        q0: None,
+    };
+    let answer = client
+        .control_raw(&rangedik_client::protocol::encode(&request))
+        .unwrap();
+    match rangedik_client::protocol::decode(&answer).unwrap() {
+        rangedik_client::protocol::ControlResponse::SessionOpened(_) => {}
+        other => panic!("the open was refused: {other:?}"),
+    }
+    print!("!");
+    std::io::stdout().flush().unwrap();
+    loop {
+        std::thread::sleep(Duration::from_secs(1));
     }
 }
 

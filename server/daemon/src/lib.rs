@@ -23,9 +23,11 @@ use std::sync::mpsc::{self, Sender};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use iceoryx2::identifiers::{UniqueClientId, UniqueNodeId};
 use iceoryx2::port::listener::ListenerWaitError;
 use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::server::ServerCreateError;
+use iceoryx2::service::port_factory::PortFactory;
 use rangedik_client::protocol::{
     decode, encode, Answer, Change, ControlErrorKind, ControlRequest, ControlResponse, GoalUpdate,
     RobotInfo, SessionInfo, SolverChoice, WorldChange, MAX_CONTROL_BYTES, PROTOCOL_VERSION,
@@ -64,11 +66,20 @@ pub enum DaemonError {
 
 /// The control service's server port.
 type ControlServer = iceoryx2::port::server::Server<ipc::Service, [u8], (), [u8], ()>;
+/// The control service.
+type ControlService = iceoryx2::service::port_factory::request_response::PortFactory<
+    ipc::Service,
+    [u8],
+    (),
+    [u8],
+    (),
+>;
 
 /// The control thread's iceoryx2 node and ports: the control service's one server slot, and the
 /// event clients signal after each request.
 struct ControlPorts {
     node: Node<ipc::Service>,
+    service: ControlService,
     server: ControlServer,
     wake: iceoryx2::port::listener::Listener<ipc::Service>,
 }
@@ -133,7 +144,12 @@ impl ControlPorts {
             .listener_builder()
             .create()
             .map_err(|e| ipc("control listener", e))?;
-        Ok(Self { node, server, wake })
+        Ok(Self {
+            node,
+            service: control,
+            server,
+            wake,
+        })
     }
 
     /// Removes the resources of dead processes (waiting up to `timeout` for another process's
@@ -170,18 +186,10 @@ fn cleanup_dead_nodes(node: &Node<ipc::Service>, timeout: Option<Duration>) -> u
     cleaned.cleanups as usize
 }
 
-/// The clients on `service` whose node iceoryx2 does not know to be dead: on the service's
-/// node list, in a state other than dead. A node whose state cannot be read (permissions, a
-/// half-made node) counts as alive; so do all, if the list cannot be read.
-fn live_clients<S: iceoryx2::service::Service>(
-    service: &iceoryx2::service::port_factory::request_response::PortFactory<
-        S,
-        GoalUpdate,
-        (),
-        Answer,
-        (),
-    >,
-) -> usize {
+/// The nodes on `service`'s node list that iceoryx2 does not know to be dead (in a state other
+/// than dead; a node whose state cannot be read, for permissions or half made, counts as alive);
+/// `None` if the list cannot be read.
+fn live_nodes<F: PortFactory>(service: &F) -> Option<Vec<UniqueNodeId>> {
     use iceoryx2::node::{NodeState, NodeView};
     let mut alive = Vec::with_capacity(2 * pool::SESSION_CLIENTS);
     let listed = service.nodes(|state| {
@@ -192,15 +200,42 @@ fn live_clients<S: iceoryx2::service::Service>(
         }
         CallbackProgression::Continue
     });
-    if listed.is_err() {
+    listed.ok().map(|()| alive)
+}
+
+/// The clients on `service` whose node is alive ([`live_nodes`]); all of them, if the node list
+/// cannot be read.
+fn live_clients<S: iceoryx2::service::Service>(
+    service: &iceoryx2::service::port_factory::request_response::PortFactory<
+        S,
+        GoalUpdate,
+        (),
+        Answer,
+        (),
+    >,
+) -> usize {
+    let Some(alive) = live_nodes(service) else {
         return service.dynamic_config().number_of_clients();
-    }
+    };
     let mut clients = 0;
     service.dynamic_config().list_clients(|client| {
         clients += usize::from(alive.contains(&client.node_id));
         CallbackProgression::Continue
     });
     clients
+}
+
+/// The node of the control client `origin`, if it is still on the control service.
+fn client_node(service: &ControlService, origin: UniqueClientId) -> Option<UniqueNodeId> {
+    let mut node = None;
+    service.dynamic_config().list_clients(|client| {
+        if client.client_id == origin {
+            node = Some(client.node_id);
+            return CallbackProgression::Stop;
+        }
+        CallbackProgression::Continue
+    });
+    node
 }
 
 fn ipc(what: &'static str, e: impl std::fmt::Display) -> DaemonError {
@@ -239,6 +274,8 @@ struct SessionHandle {
     looked_at: (u64, Instant),
     /// The session's request-response service.
     service: ServiceName,
+    /// The node of the process that opened it.
+    opener: Option<UniqueNodeId>,
     tasks: TaskSettings,
     solver: SolverSettings,
     budget_us: f64,
@@ -254,6 +291,8 @@ pub struct Daemon {
     pool: Option<Pool>,
     /// The collision world every session uses (from the config, then live updates).
     world: Arc<World>,
+    /// The node of the client whose control request is being handled.
+    requester: Option<UniqueNodeId>,
 }
 
 fn robot_info(robot: &Robot) -> RobotInfo {
@@ -291,6 +330,7 @@ impl Daemon {
             next_session: (std::process::id() as u64) << 20,
             pool: None,
             world: Arc::new(config.world.clone()),
+            requester: None,
             config,
         }
     }
@@ -320,7 +360,7 @@ impl Daemon {
             if let Some(pool) = &self.pool {
                 pool.drop_retired();
             }
-            let served = self.serve_pending(&control.server);
+            let served = self.serve_pending(&control);
             if served {
                 // Clients come and go: look for dead ones often.
                 cleanup_every = CLEANUP_PERIOD_MIN;
@@ -329,7 +369,7 @@ impl Daemon {
                 last_cleanup = Instant::now();
                 let cleaned = control.cleanup_dead_nodes(None);
                 self.reap_finished();
-                self.close_sessions_of_dead_clients(&control.node, cleaned > 0);
+                self.close_sessions_of_dead_clients(&control, cleaned > 0);
                 cleanup_every = if cleaned > 0 {
                     CLEANUP_PERIOD_MIN
                 } else {
@@ -353,12 +393,13 @@ impl Daemon {
     }
 
     /// Answers every control request waiting; whether there was any.
-    fn serve_pending(&mut self, server: &ControlServer) -> bool {
+    fn serve_pending(&mut self, control: &ControlPorts) -> bool {
         let mut served = false;
         loop {
-            match server.receive() {
+            match control.server.receive() {
                 Ok(Some(active)) => {
                     served = true;
+                    self.requester = client_node(&control.service, active.origin());
                     let bytes = encode(&self.handle_bytes(active.payload()));
                     match active.loan_slice_uninit(bytes.len()) {
                         Ok(out) => {
@@ -394,8 +435,10 @@ impl Daemon {
     /// config), too much for a worker's loop: the control thread looks, at its dead-node
     /// cleanup (every 1–8 s), at each session in a new quiet spell ([`pool::QUIET_AFTER`]
     /// without a request), at every quiet one after a dead node was `cleaned`, and at the others
-    /// every [`RELOOK_AFTER`].
-    fn close_sessions_of_dead_clients(&mut self, node: &Node<ipc::Service>, cleaned: bool) {
+    /// every [`RELOOK_AFTER`]. A quiet session with no client port at all is closed once the
+    /// process that opened it is gone (it died between the open and its first port); else it
+    /// would wait out twice `session::ORPHAN_AFTER`.
+    fn close_sessions_of_dead_clients(&mut self, control: &ControlPorts, cleaned: bool) {
         let Some(pool) = &self.pool else {
             return;
         };
@@ -406,7 +449,8 @@ impl Daemon {
                 continue;
             }
             s.looked_at = (spell, Instant::now());
-            let Ok(service) = node
+            let Ok(service) = control
+                .node
                 .service_builder(&s.service)
                 .request_response::<GoalUpdate, Answer>()
                 .open()
@@ -414,10 +458,18 @@ impl Daemon {
                 continue;
             };
             let clients = service.dynamic_config().number_of_clients();
-            if clients > 0 && live_clients(&service) == 0 {
+            let abandoned = if clients > 0 {
+                live_clients(&service) == 0
+            } else {
+                s.opener.is_some_and(|opener| {
+                    live_nodes(&control.service).is_some_and(|alive| !alive.contains(&opener))
+                })
+            };
+            if abandoned {
                 info!(
                     session = id,
-                    clients, "every client of the session is on a dead node: closing it"
+                    clients,
+                    "every client of the session, or its opener, is on a dead node: closing it"
                 );
                 let _ = s.commands.send(Command::Close);
                 pool.wake(s.worker);
@@ -573,6 +625,7 @@ impl Daemon {
                 quiet,
                 looked_at: (0, Instant::now()),
                 service: service_name,
+                opener: self.requester,
                 tasks: r.tasks,
                 solver: r.solver,
                 budget_us: self.config.budget_us,
