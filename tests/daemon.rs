@@ -1062,7 +1062,11 @@ fn an_idle_daemon_with_open_sessions_sleeps() {
         let answer = s.solve(&circle_goal(s, 1), TIMEOUT).unwrap();
         assert_valid(s, &answer);
     }
-    std::thread::sleep(Duration::from_millis(500));
+    // Past the transient after the last request: 1 s later each session counts as quiet, and
+    // the control thread's next dead-node pass (at most 2 s after that) looks once at its
+    // clients' nodes, ~130 ms of this debug daemon's CPU for the eight. Measured in that window,
+    // the share was 4.3–5.0 %; after it, 0.7 %.
+    std::thread::sleep(Duration::from_millis(3500));
     let pid = daemon.child.id();
     let (before, start) = (process_cpu_seconds(pid), Instant::now());
     std::thread::sleep(Duration::from_secs(3));
