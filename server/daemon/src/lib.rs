@@ -291,8 +291,6 @@ pub struct Daemon {
     pool: Option<Pool>,
     /// The collision world every session uses (from the config, then live updates).
     world: Arc<World>,
-    /// The node of the client whose control request is being handled.
-    requester: Option<UniqueNodeId>,
 }
 
 fn robot_info(robot: &Robot) -> RobotInfo {
@@ -330,7 +328,6 @@ impl Daemon {
             next_session: (std::process::id() as u64) << 20,
             pool: None,
             world: Arc::new(config.world.clone()),
-            requester: None,
             config,
         }
     }
@@ -399,8 +396,8 @@ impl Daemon {
             match control.server.receive() {
                 Ok(Some(active)) => {
                     served = true;
-                    self.requester = client_node(&control.service, active.origin());
-                    let bytes = encode(&self.handle_bytes(active.payload()));
+                    let requester = client_node(&control.service, active.origin());
+                    let bytes = encode(&self.handle_bytes_from(active.payload(), requester));
                     match active.loan_slice_uninit(bytes.len()) {
                         Ok(out) => {
                             if let Err(e) = out.write_from_slice(&bytes).send() {
@@ -442,6 +439,8 @@ impl Daemon {
         let Some(pool) = &self.pool else {
             return;
         };
+        // The control service's nodes, read at most once per pass.
+        let mut alive: Option<Option<Vec<UniqueNodeId>>> = None;
         for (id, s) in &mut self.sessions {
             let spell = s.quiet.load(Ordering::Relaxed);
             let due = spell != s.looked_at.0 || cleaned || s.looked_at.1.elapsed() >= RELOOK_AFTER;
@@ -462,7 +461,10 @@ impl Daemon {
                 live_clients(&service) == 0
             } else {
                 s.opener.is_some_and(|opener| {
-                    live_nodes(&control.service).is_some_and(|alive| !alive.contains(&opener))
+                    alive
+                        .get_or_insert_with(|| live_nodes(&control.service))
+                        .as_ref()
+                        .is_some_and(|alive| !alive.contains(&opener))
                 })
             };
             if abandoned {
@@ -477,8 +479,17 @@ impl Daemon {
         }
     }
 
-    /// Decodes and handles one control request.
+    /// Decodes and handles one control request from an unknown client.
     pub fn handle_bytes(&mut self, bytes: &[u8]) -> ControlResponse {
+        self.handle_bytes_from(bytes, None)
+    }
+
+    /// Decodes and handles one control request from the client on node `requester`.
+    fn handle_bytes_from(
+        &mut self,
+        bytes: &[u8],
+        requester: Option<UniqueNodeId>,
+    ) -> ControlResponse {
         if bytes.len() > MAX_CONTROL_BYTES {
             return error(
                 ControlErrorKind::Malformed,
@@ -486,12 +497,16 @@ impl Daemon {
             );
         }
         match decode::<ControlRequest>(bytes) {
-            Ok(request) => self.handle(request),
+            Ok(request) => self.handle(request, requester),
             Err(e) => error(ControlErrorKind::Malformed, e.to_string()),
         }
     }
 
-    fn handle(&mut self, request: ControlRequest) -> ControlResponse {
+    fn handle(
+        &mut self,
+        request: ControlRequest,
+        requester: Option<UniqueNodeId>,
+    ) -> ControlResponse {
         match request {
             ControlRequest::ListRobots => {
                 ControlResponse::Robots(self.config.robots.iter().map(robot_info).collect())
@@ -500,7 +515,7 @@ impl Daemon {
                 protocol_version,
                 robot,
                 q0,
-            } => self.open(protocol_version, &robot, q0),
+            } => self.open(protocol_version, &robot, q0, requester),
             ControlRequest::Configure { session, changes } => self.configure(session, &changes),
             ControlRequest::Reset { session, q0 } => {
                 let s = match live_session(&mut self.sessions, session) {
@@ -547,6 +562,7 @@ impl Daemon {
         protocol_version: u32,
         robot: &str,
         q0: Option<Vec<f64>>,
+        opener: Option<UniqueNodeId>,
     ) -> ControlResponse {
         if protocol_version != PROTOCOL_VERSION {
             return error(
@@ -625,7 +641,7 @@ impl Daemon {
                 quiet,
                 looked_at: (0, Instant::now()),
                 service: service_name,
-                opener: self.requester,
+                opener,
                 tasks: r.tasks,
                 solver: r.solver,
                 budget_us: self.config.budget_us,
