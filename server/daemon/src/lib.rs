@@ -35,7 +35,7 @@ use rangedik_client::protocol::{
 use tracing::{info, warn};
 
 use self::config::ServerConfig;
-use self::pool::{Assignment, Pool, PoolSpec};
+use self::pool::{Assignment, Pool, PoolSpec, SessionService};
 use self::session::{Command, SessionSpec};
 use rangedik_core::model::ConfigurationError;
 use rangedik_core::robot::Robot;
@@ -272,8 +272,8 @@ struct SessionHandle {
     quiet: Arc<AtomicU64>,
     /// The quiet spell in which the control thread last looked at the clients' nodes, and when.
     looked_at: (u64, Instant),
-    /// The session's request-response service.
-    service: ServiceName,
+    /// The session's request-response service (shared with its worker).
+    service: Arc<SessionService>,
     /// The node of the process that opened it.
     opener: Option<UniqueNodeId>,
     tasks: TaskSettings,
@@ -427,9 +427,10 @@ impl Daemon {
     /// Closes each quiet session whose clients are all on dead nodes. A dead client's ports stay
     /// on the session's service until iceoryx2's cleanup of its node removes them, and a port
     /// that cleanup fails on stays for good (iceoryx2 takes the node off the service, not the
-    /// port): the session's worker, which counts ports, would keep it open. A look costs ~1.5 ms
-    /// (opening the service 1.1 ms; a node's state 0.2 ms, as its details file holds a whole
-    /// config), too much for a worker's loop: the control thread looks, at its dead-node
+    /// port): the session's worker, which counts ports, would keep it open. A look reads each
+    /// client node's state (0.2 ms a node, as its details file holds a whole config) on the
+    /// service the worker shares (no open, which took 1.1 ms more), too much for a worker's
+    /// loop: the control thread looks, at its dead-node
     /// cleanup (every 1–8 s), at each session in a new quiet spell ([`pool::QUIET_AFTER`]
     /// without a request), at every quiet one after a dead node was `cleaned`, and at the others
     /// every [`RELOOK_AFTER`]. A quiet session with no client port at all is closed once the
@@ -448,17 +449,10 @@ impl Daemon {
                 continue;
             }
             s.looked_at = (spell, Instant::now());
-            let Ok(service) = control
-                .node
-                .service_builder(&s.service)
-                .request_response::<GoalUpdate, Answer>()
-                .open()
-            else {
-                continue;
-            };
+            let service = &s.service;
             let clients = service.dynamic_config().number_of_clients();
             let abandoned = if clients > 0 {
-                live_clients(&service) == 0
+                live_clients(service) == 0
             } else {
                 s.opener.is_some_and(|opener| {
                     alive
@@ -595,10 +589,6 @@ impl Daemon {
         let id = self.next_session;
         self.next_session += 1;
         let service = format!("{}/session/{id}", self.config.service_prefix);
-        let service_name = match ServiceName::new(&service) {
-            Ok(name) => name,
-            Err(e) => return error(ControlErrorKind::Internal, format!("{service}: {e:?}")),
-        };
         let telemetry_service = format!("{service}/telemetry");
         let answer_service = format!("{service}/answer");
         let spec = SessionSpec {
@@ -617,6 +607,7 @@ impl Daemon {
             Ok(parts) => parts,
             Err(e) => return error(ControlErrorKind::Internal, e.to_string()),
         };
+        let session_service = parts.service();
         let (commands, receiver) = mpsc::channel();
         let (finished, quiet) = (Arc::new(AtomicBool::new(false)), Arc::default());
         let worker = pool.least_loaded();
@@ -640,7 +631,7 @@ impl Daemon {
                 finished,
                 quiet,
                 looked_at: (0, Instant::now()),
-                service: service_name,
+                service: session_service,
                 opener,
                 tasks: r.tasks,
                 solver: r.solver,

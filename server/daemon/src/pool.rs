@@ -93,7 +93,7 @@ pub struct Assignment {
 pub struct SessionParts {
     id: u64,
     worker: SessionWorker,
-    service: SessionService,
+    service: Arc<SessionService>,
     server: SessionServer,
     answered: AnswerNotifier,
     telemetry: TelemetryPublisher,
@@ -147,11 +147,17 @@ impl SessionParts {
         Ok(Self {
             id: spec.id,
             worker,
-            service,
+            service: Arc::new(service),
             server,
             answered,
             telemetry,
         })
+    }
+
+    /// The session's service, shared with the control thread, which counts its live clients
+    /// there without opening it again (an open takes ~1.1 ms).
+    pub fn service(&self) -> Arc<SessionService> {
+        Arc::clone(&self.service)
     }
 }
 
@@ -161,7 +167,7 @@ pub struct Retired {
         SessionServer,
         AnswerNotifier,
         TelemetryPublisher,
-        SessionService,
+        Arc<SessionService>,
     ),
     finished: Arc<AtomicBool>,
 }
@@ -494,7 +500,7 @@ pub type SessionService = iceoryx2::service::port_factory::request_response::Por
 /// One session on a worker: its ports, its state and its housekeeping.
 struct Slot {
     id: u64,
-    service: SessionService,
+    service: Arc<SessionService>,
     server: SessionServer,
     answered: AnswerNotifier,
     telemetry: TelemetryPublisher,
