@@ -900,6 +900,13 @@ fn streaming_with_send_and_poll() {
         assert!(answer.look_at_angle.is_nan(), "no look-at target was set");
         assert!(session.poll().unwrap().is_none(), "one answer per update");
     }
+    // A wait with nothing in flight is an error at once, not a wait through its timeout.
+    let start = Instant::now();
+    assert!(matches!(
+        session.wait(Duration::from_secs(30)),
+        Err(Error::NothingInFlight)
+    ));
+    assert!(start.elapsed() < Duration::from_secs(15), "waited it out");
 }
 
 #[test]

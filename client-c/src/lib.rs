@@ -374,6 +374,7 @@ impl From<Error> for Failure {
             Error::Refused { .. } => RDK_E_REFUSED,
             Error::Protocol(_) => RDK_E_PROTOCOL,
             Error::Busy => RDK_E_BUSY,
+            Error::NothingInFlight => RDK_E_NOTHING_IN_FLIGHT,
         };
         Self {
             code,

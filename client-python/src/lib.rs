@@ -60,7 +60,7 @@ fn to_py(e: rangedik_client::Error) -> PyErr {
         E::Refused { kind, message } => {
             RefusedError::new_err(format!("{}: {message}", kind_name(kind)))
         }
-        E::Ipc(_) | E::Protocol(_) | E::Busy => Error::new_err(message),
+        E::Ipc(_) | E::Protocol(_) | E::Busy | E::NothingInFlight => Error::new_err(message),
     }
 }
 

@@ -49,6 +49,9 @@ pub enum Error {
     /// A streaming request is already in flight; poll it first.
     #[error("a goal update is already in flight")]
     Busy,
+    /// A wait with no goal update in flight.
+    #[error("no goal update is in flight")]
+    NothingInFlight,
 }
 
 /// iceoryx2's process-wide config, loaded once the way iceoryx2 looks it up: the first of
@@ -464,7 +467,8 @@ pub struct Session<'c> {
     spin: Duration,
     /// [`Answer::worker_cpu`] of the last answer: the CPU the worker last answered from, plus 1.
     worker_cpu: u16,
-    /// The node of the daemon's worker serving this session, watched while an answer is late.
+    /// The daemon's node that holds this session's server port (made by its control thread),
+    /// watched while an answer is late.
     daemon_node: Option<iceoryx2::identifiers::UniqueNodeId>,
     last_liveness_check: Instant,
     pending: Option<(u64, Pending, Instant)>,
@@ -531,10 +535,12 @@ impl Session<'_> {
         if pending.number_of_server_connections() == 0 {
             return Err(Error::NotServing(self.info.service.clone()));
         }
-        if let Some(n) = &self.notifier {
-            n.notify().map_err(ipc)?;
-        }
         self.pending = Some((update.sequence, pending, Instant::now()));
+        if let Some(n) = &self.notifier {
+            // The request is out: a failed wake-up only delays it until the worker's next look
+            // (at most its block timeout, 50 ms), so it is not an error of the send.
+            let _ = n.notify();
+        }
         Ok(update.sequence)
     }
 
@@ -566,7 +572,7 @@ impl Session<'_> {
         Ok(None)
     }
 
-    /// Whether the daemon's process (the node of the worker serving this session) is alive:
+    /// Whether the daemon's process (the node holding this session's server port) is alive:
     /// `false` once iceoryx2's node monitoring finds it dead or gone.
     pub fn daemon_alive(&self) -> bool {
         node_alive(&self.service, self.daemon_node)
@@ -587,7 +593,7 @@ impl Session<'_> {
         Ok(Some(answer))
     }
 
-    /// Sends `goal` and waits (busy, then yielding) for its answer, at most `timeout`.
+    /// Sends `goal` and waits for its answer, at most `timeout`, as [`Self::wait`] does.
     pub fn solve(&mut self, goal: &GoalUpdate, timeout: Duration) -> Result<Answer, Error> {
         self.send(goal)?;
         self.wait(timeout)
@@ -598,9 +604,13 @@ impl Session<'_> {
     /// event in slices of [`BLOCK_SLICE`] (block), or busy-polling for the spin time (without
     /// yielding) and then sleeping (hybrid). A hybrid wait on the CPU the session's worker sent
     /// its last answer from ([`Answer::worker_cpu`]) sleeps at once: its polling would keep the
-    /// worker off that CPU. On timeout the request is dropped; a daemon that went away is
+    /// worker off that CPU. With no update in flight it is [`Error::NothingInFlight`] at once.
+    /// On timeout the request is dropped; a daemon that went away is
     /// [`Error::NotServing`] within one slice.
     pub fn wait(&mut self, timeout: Duration) -> Result<Answer, Error> {
+        if self.pending.is_none() {
+            return Err(Error::NothingInFlight);
+        }
         let start = Instant::now();
         let spin = match (self.wait, &self.answered) {
             // Polling on the worker's own CPU would hold the worker off it until the spin time

@@ -662,6 +662,9 @@ mod tests {
         assert_eq!(offset_of!(Answer, dof), 152);
         assert_eq!(offset_of!(Answer, pose_errors), 176);
         assert_eq!(offset_of!(Answer, error), 372);
+        assert_eq!(offset_of!(Answer, deadline_missed), 380);
+        assert_eq!(offset_of!(Answer, reserved), 381);
+        assert_eq!(offset_of!(Answer, worker_cpu), 382);
         assert_eq!(offset_of!(Answer, look_at_angle), 384);
         assert_eq!(offset_of!(Answer, limited), 392);
         assert_eq!(offset_of!(Answer, flags), 396);

@@ -20,7 +20,7 @@ pub mod wire;
 use std::collections::HashMap;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::mpsc::{self, Sender};
-use std::sync::Arc;
+use std::sync::{Arc, Weak};
 use std::time::{Duration, Instant};
 
 use iceoryx2::identifiers::{UniqueClientId, UniqueNodeId};
@@ -266,14 +266,16 @@ struct SessionHandle {
     commands: Sender<Command>,
     /// The pool worker serving it.
     worker: usize,
-    /// Set by the worker once the session has ended.
+    /// Set once the session has ended and its ports are dropped (on this thread, when the worker
+    /// sends them back).
     finished: Arc<AtomicBool>,
     /// The worker's count of the session's quiet spells ([`Assignment::quiet`]).
     quiet: Arc<AtomicU64>,
     /// The quiet spell in which the control thread last looked at the clients' nodes, and when.
     looked_at: (u64, Instant),
-    /// The session's request-response service (shared with its worker).
-    service: Arc<SessionService>,
+    /// The session's request-response service, owned by its worker (and its ports once they
+    /// are retired), so that it goes with them.
+    service: Weak<SessionService>,
     /// The node of the process that opened it.
     opener: Option<UniqueNodeId>,
     tasks: TaskSettings,
@@ -449,10 +451,12 @@ impl Daemon {
                 continue;
             }
             s.looked_at = (spell, Instant::now());
-            let service = &s.service;
+            let Some(service) = s.service.upgrade() else {
+                continue;
+            };
             let clients = service.dynamic_config().number_of_clients();
             let abandoned = if clients > 0 {
-                live_clients(service) == 0
+                live_clients(&service) == 0
             } else {
                 s.opener.is_some_and(|opener| {
                     alive
@@ -541,7 +545,17 @@ impl Daemon {
                             _ => std::thread::sleep(Duration::from_micros(200)),
                         }
                     }
-                    ControlResponse::Done
+                    if s.finished.load(Ordering::Acquire) {
+                        ControlResponse::Done
+                    } else {
+                        error(
+                            ControlErrorKind::Internal,
+                            format!(
+                                "session {session} is closing, but its worker had not finished \
+                                 it within {APPLY_TIMEOUT:?}"
+                            ),
+                        )
+                    }
                 }
                 None => error(
                     ControlErrorKind::UnknownSession,
@@ -760,8 +774,8 @@ impl Daemon {
     }
 }
 
-/// The open session `id`; a session whose worker has ended (all its clients gone) is removed and
-/// reported unknown.
+/// The open session `id`; a session that has ended without a close (its clients gone, or all on
+/// dead nodes) is removed and reported unknown.
 fn live_session(
     sessions: &mut HashMap<u64, SessionHandle>,
     id: u64,

@@ -16,7 +16,7 @@
 //!
 //! A session's ports are made by the control thread ([`Pool::make_parts`]) and handed to the
 //! worker whole; a finished session's ports go back to the control thread to be dropped
-//! ([`Pool::drop_retired`]). Making them is slow (seven iceoryx2 calls of 0.3–1.5 ms each on a
+//! ([`Pool::drop_retired`]). Making them is slow (six iceoryx2 calls of 0.3–1.5 ms each on a
 //! 2-core VM, up to 14 ms each while clients start and die around it) and dropping them takes
 //! ~0.4 ms a service, so a session coming or going costs its worker nothing. That is why the
 //! ports are of iceoryx2's `ipc_threadsafe` flavour (the `ipc` ports cannot move between
@@ -25,7 +25,7 @@
 
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::mpsc::{self, Receiver, Sender, SyncSender};
-use std::sync::Arc;
+use std::sync::{Arc, Weak};
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
@@ -154,10 +154,11 @@ impl SessionParts {
         })
     }
 
-    /// The session's service, shared with the control thread, which counts its live clients
-    /// there without opening it again (an open takes ~1.1 ms).
-    pub fn service(&self) -> Arc<SessionService> {
-        Arc::clone(&self.service)
+    /// A handle on the session's service for the control thread, which counts its live clients
+    /// there without opening it again (an open takes ~1.1 ms). The worker owns the service: it
+    /// goes with the session's ports.
+    pub fn service(&self) -> Weak<SessionService> {
+        Arc::downgrade(&self.service)
     }
 }
 

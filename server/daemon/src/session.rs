@@ -199,7 +199,8 @@ impl SessionWorker {
         let solver = self
             .generator
             .set_settings(solver_for_budget(solver, budget_us));
-        // What was refused stays as it was; the budget and time step go with the tasks.
+        // What was refused stays as it was; the time step goes with the tasks, the budget with
+        // the solver settings.
         if tasks.is_ok() {
             self.nominal_dt = nominal_dt;
         }
