@@ -29,8 +29,8 @@ use iceoryx2::prelude::*;
 use iceoryx2::service::port_factory::server::ServerCreateError;
 use iceoryx2::service::port_factory::PortFactory;
 use rangedik_client::protocol::{
-    decode, encode, Answer, Change, ControlErrorKind, ControlRequest, ControlResponse, GoalUpdate,
-    RobotInfo, SessionInfo, SolverChoice, WorldChange, MAX_CONTROL_BYTES, PROTOCOL_VERSION,
+    decode, encode, Change, ControlErrorKind, ControlRequest, ControlResponse, RobotInfo,
+    SessionInfo, SolverChoice, WorldChange, MAX_CONTROL_BYTES, PROTOCOL_VERSION,
 };
 use tracing::{info, warn};
 
@@ -205,15 +205,7 @@ fn live_nodes<F: PortFactory>(service: &F) -> Option<Vec<UniqueNodeId>> {
 
 /// The clients on `service` whose node is alive ([`live_nodes`]); all of them, if the node list
 /// cannot be read.
-fn live_clients<S: iceoryx2::service::Service>(
-    service: &iceoryx2::service::port_factory::request_response::PortFactory<
-        S,
-        GoalUpdate,
-        (),
-        Answer,
-        (),
-    >,
-) -> usize {
+fn live_clients(service: &SessionService) -> usize {
     let Some(alive) = live_nodes(service) else {
         return service.dynamic_config().number_of_clients();
     };
@@ -356,9 +348,7 @@ impl Daemon {
         info!(prefix = %self.config.service_prefix, robots = self.config.robots.len(), workers = self.config.workers, "rangedik daemon serving");
         let (mut last_cleanup, mut cleanup_every) = (Instant::now(), CLEANUP_PERIOD_MIN);
         while !self.shutdown.load(Ordering::Relaxed) {
-            if let Some(pool) = &self.pool {
-                pool.drop_retired();
-            }
+            self.reap_finished();
             let served = self.serve_pending(&control);
             if served {
                 // Clients come and go: look for dead ones often.
@@ -367,7 +357,6 @@ impl Daemon {
             if last_cleanup.elapsed() > cleanup_every {
                 last_cleanup = Instant::now();
                 let cleaned = control.cleanup_dead_nodes(None);
-                self.reap_finished();
                 self.close_sessions_of_dead_clients(&control, cleaned > 0);
                 cleanup_every = if cleaned > 0 {
                     CLEANUP_PERIOD_MIN
