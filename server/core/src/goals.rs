@@ -83,6 +83,17 @@ pub enum GoalError {
     /// A look-at target is not finite.
     #[error("look-at target has a non-finite component")]
     NonFiniteTarget,
+    /// A configuration closer than a distance limit (a reset there is refused unless asked for).
+    #[error(
+        "configuration too close: smallest self-collision distance {own} m, to an obstacle \
+         {world} m (below a min_distance)"
+    )]
+    TooClose {
+        /// The smallest self-collision distance (m; ∞ without checked pairs).
+        own: f64,
+        /// The smallest distance to an obstacle (m; ∞ without obstacles).
+        world: f64,
+    },
     /// A look-at target was given to a robot with no camera.
     #[error("look-at target given, but the robot has no camera configured")]
     NoCamera,

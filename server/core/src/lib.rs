@@ -17,8 +17,10 @@
 //! ```
 
 pub mod bounds;
+pub mod clearance;
 pub mod goals;
 pub mod kinematics;
+pub mod least_distance;
 pub mod losses;
 pub mod model;
 pub mod objective;

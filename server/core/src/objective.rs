@@ -9,6 +9,7 @@ use std::sync::Arc;
 
 use nalgebra::Isometry3;
 
+use crate::clearance::{Below, Clearance, Measure};
 use crate::goals::{Goals, MAX_CHAINS};
 use crate::kinematics::{Jacobian, KinematicState};
 use crate::model::{RobotModel, MAX_DOF};
@@ -42,6 +43,8 @@ pub struct Objective {
     memo_grad: [f64; MAX_DOF],
     memo: Memo,
     evaluations: u64,
+    /// Bumped whenever the collision geometry changes (the world, a `min_distance`).
+    geometry_epoch: u64,
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -89,6 +92,7 @@ impl Objective {
             memo_grad: [0.0; MAX_DOF],
             memo: Memo::Empty,
             evaluations: 0,
+            geometry_epoch: 0,
             model,
         }
     }
@@ -103,6 +107,56 @@ impl Objective {
     pub fn set_world(&mut self, world: &World) {
         self.world.set_world(world);
         self.memo = Memo::Empty;
+        self.geometry_epoch += 1;
+    }
+
+    /// A counter bumped whenever the collision geometry changes (the world or a limit): the
+    /// distances measured at a configuration hold while it is unchanged.
+    pub fn geometry_epoch(&self) -> u64 {
+        self.geometry_epoch
+    }
+
+    /// The self-collision tasks (capsules, checked pairs, `min_distance`).
+    pub fn self_collision(&self) -> &SelfCollision {
+        &self.self_collision
+    }
+
+    /// The kinematics at `q`: redone only if the last evaluation was elsewhere.
+    fn kinematics_at(&mut self, q: &[f64]) {
+        if self.memo == Memo::Empty || &self.memo_q[..q.len()] != q {
+            self.kin.update(&self.model, q);
+            self.memo = Memo::Empty;
+        }
+    }
+
+    /// The distance limits at `q` ([`Clearance::measure`], with these floors).
+    pub fn measure_clearance(
+        &mut self,
+        q: &[f64],
+        clearance: &mut Clearance,
+        floors: &[Below],
+    ) -> Measure {
+        self.kinematics_at(q);
+        clearance.measure(&self.kin, &self.self_collision, &self.world, floors)
+    }
+
+    /// The distance limits' rows at `q` ([`Clearance::rows`]) for moves of up to `reach`.
+    pub fn clearance_rows(&mut self, q: &[f64], clearance: &mut Clearance, reach: f64) {
+        self.kinematics_at(q);
+        clearance.rows(
+            &self.kin,
+            &self.model,
+            &self.self_collision,
+            &self.world,
+            reach,
+        );
+    }
+
+    /// How far a capsule point moves from the last measured configuration to `q`
+    /// ([`Clearance::moved_since_measure`]).
+    pub fn clearance_moved(&mut self, q: &[f64], clearance: &Clearance) -> f64 {
+        self.kinematics_at(q);
+        clearance.moved_since_measure(&self.kin, &self.self_collision)
     }
 
     /// The world-collision tasks (the robot's moving capsules and the placed obstacles).
@@ -117,10 +171,7 @@ impl Objective {
         if self.world.obstacles.is_empty() {
             return None;
         }
-        if self.memo == Memo::Empty || &self.memo_q[..q.len()] != q {
-            self.kin.update(&self.model, q);
-            self.memo = Memo::Empty;
-        }
+        self.kinematics_at(q);
         self.world.closest(&self.kin)
     }
 

@@ -21,7 +21,9 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::bounds::{MotionBox, MotionState};
+use crate::clearance::{Below, Clearance, Measure};
 use crate::goals::{GoalError, Goals, MAX_CHAINS};
+use crate::least_distance::LeastDistance;
 use crate::losses::Goal;
 use crate::model::MAX_DOF;
 use crate::objective::Objective;
@@ -99,8 +101,15 @@ pub struct Answer {
     /// The smallest distance from a robot capsule to an obstacle at `q` (m), when the world has
     /// obstacles.
     pub world_distance: Option<f64>,
-    /// Whether that distance is below the world's `min_distance`.
+    /// The smallest distance of a checked self-collision pair at `q` (m), when the robot has
+    /// checked pairs.
+    pub self_distance: Option<f64>,
+    /// Whether a distance is below its `min_distance` (the world's, or the self-collision one):
+    /// the last answer was already too close, and this one moves the pair apart.
     pub too_close: bool,
+    /// Whether the distance limits changed this answer (the solver's answer would have brought
+    /// a pair below its limit, or closer while too close).
+    pub distance_limited: bool,
     /// Bit `j` set when joint `j` is held at a velocity or acceleration bound this tick.
     pub limited: u32,
     /// Whether the time step was longer than `max_dt`: the stream paused, and this tick
@@ -196,6 +205,26 @@ fn cholesky(hess: &Hessian, idx: &[usize], mu: f64, l: &mut [[f64; MAX_DOF]; MAX
     true
 }
 
+/// How an answer that would break a distance limit is corrected (see README's "Motion bounds").
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DistanceLimits {
+    /// The point nearest the solver's answer, in the metric of the objective's curvature model
+    /// (Gauss–Newton Hessian plus a small joint-space term), among those of the motion box whose
+    /// linearised distances keep every limit; then the exact check, and a search along the path
+    /// back to staying put if the linearisation was off.
+    #[default]
+    Qp,
+    /// As [`DistanceLimits::Qp`], with the plain joint-space metric.
+    QpJointSpace,
+    /// No QP: the furthest point along the path from staying put to the solver's answer that
+    /// keeps the limits (exact distances, bisection).
+    Path,
+    /// No hard limit: the distances are only the soft ranged tasks (the behaviour before the
+    /// limits; for comparisons).
+    Off,
+}
+
 /// A stateful RangedIK motion generator for one robot.
 pub struct MotionGenerator {
     objective: Objective,
@@ -221,6 +250,16 @@ pub struct MotionGenerator {
     has_camera: bool,
     /// The Newton solver's matrices (2 KB each), kept here so a tick does not zero them.
     newton: Box<NewtonScratch>,
+    /// How the distance limits are kept.
+    distance_limits: DistanceLimits,
+    /// The distance limits' scratch.
+    clearance: Clearance,
+    /// The QP of the distance limits.
+    qp: Box<LeastDistance>,
+    /// The pairs below their limit at `history[0]`, with their distances there: their floors.
+    floors: Vec<Below>,
+    /// The geometry epoch `floors` were measured in (`None`: to be measured).
+    floors_epoch: Option<u64>,
 }
 
 /// Scratch matrices of [`MotionGenerator::solve_newton`].
@@ -232,6 +271,14 @@ struct NewtonScratch {
 
 /// How often a budget-cut answer worse than staying put is halved towards staying.
 const STAY_HALVINGS: usize = 3;
+
+/// How far above its limit the QP keeps a pair's linearised distance (m): the linearisation's
+/// error over one tick's move is second order (reach × |Δq|², microns at 1 kHz), so the exact
+/// check usually passes the QP's answer as it is. Raised tenfold once if it does not.
+const LINEARISATION_MARGIN: f64 = 1e-4;
+
+/// Bisections of [`MotionGenerator::search_path`] (the path to 1/256 of its length).
+const PATH_BISECTIONS: usize = 8;
 
 /// Tolerance for "an exact goal holds" in the answer's `goals_held`, position (m).
 pub const EXACT_POSITION_HOLDS: f64 = 1e-3;
@@ -251,7 +298,13 @@ impl MotionGenerator {
         let n = model.dof();
         let mut q = [0.0; MAX_DOF];
         q[..n].copy_from_slice(q0);
+        let clearance = Clearance::new(objective.self_collision(), objective.world());
         Ok(Self {
+            distance_limits: DistanceLimits::default(),
+            qp: LeastDistance::new(n),
+            floors: Vec::with_capacity(clearance.below().len() + 16),
+            floors_epoch: None,
+            clearance,
             cache: PANOCCache::new(n, settings.tolerance, settings.lbfgs_memory),
             dof: n,
             motion: MotionBox::joint_limits(&model.lower_limits(), &model.upper_limits()),
@@ -276,6 +329,23 @@ impl MotionGenerator {
     /// The number of joints.
     pub fn dof(&self) -> usize {
         self.dof
+    }
+
+    /// How the distance limits are kept.
+    pub fn distance_limits(&self) -> DistanceLimits {
+        self.distance_limits
+    }
+
+    /// Chooses how the distance limits are kept (from the next tick on).
+    pub fn set_distance_limits(&mut self, limits: DistanceLimits) {
+        self.distance_limits = limits;
+        self.floors_epoch = None;
+    }
+
+    /// The distance limits at `q` with these floors (the kinematics end at `q`).
+    fn measure_at(&mut self, q: &[f64], floors: &[Below]) -> Measure {
+        self.objective
+            .measure_clearance(q, &mut self.clearance, floors)
     }
 
     /// The current configuration (the last solution).
@@ -317,9 +387,28 @@ impl MotionGenerator {
         Ok(())
     }
 
-    /// Restarts at `q0`: the history is `q0` three times (the robot at rest).
+    /// Restarts at `q0`: the history is `q0` three times (the robot at rest). Refused
+    /// ([`GoalError::TooClose`]) when a checked pair is closer than its limit there; see
+    /// [`MotionGenerator::reset_too_close`].
     pub fn reset(&mut self, q0: &[f64]) -> Result<(), GoalError> {
         self.objective.model().check_configuration(q0)?;
+        if self.distance_limits != DistanceLimits::Off {
+            let m = self.measure_at(q0, &[]);
+            if !m.holds {
+                return Err(GoalError::TooClose {
+                    own: m.own,
+                    world: m.world,
+                });
+            }
+        }
+        self.reset_too_close(q0)
+    }
+
+    /// Restarts at `q0` even where a pair is closer than its limit: the answers from there move
+    /// such pairs apart and never closer (flagged `too_close` until they are clear).
+    pub fn reset_too_close(&mut self, q0: &[f64]) -> Result<(), GoalError> {
+        self.objective.model().check_configuration(q0)?;
+        self.floors_epoch = None;
         let mut q = [0.0; MAX_DOF];
         q[..q0.len()].copy_from_slice(q0);
         self.history = [q; 3];
@@ -355,6 +444,17 @@ impl MotionGenerator {
             self.previous_dt = dt;
         }
         self.goals = *goals;
+        let limits = self.distance_limits != DistanceLimits::Off
+            && Clearance::applies(self.objective.self_collision(), self.objective.world());
+        if limits && self.floors_epoch != Some(self.objective.geometry_epoch()) {
+            // The geometry changed since the last answer (a world update, a reset): the floors
+            // of the pairs already too close are their distances at the last answer now.
+            let q1 = self.history[0];
+            self.measure_at(&q1[..n], &[]);
+            self.floors.clear();
+            self.floors.extend_from_slice(self.clearance.below());
+            self.floors_epoch = Some(self.objective.geometry_epoch());
+        }
         // On the way to a target beyond the bounds, the target is solved as from rest at the
         // last target: its smoothness terms keep it where it was (on a redundant arm, along the
         // null space) instead of tying it to the robot's last step.
@@ -414,12 +514,43 @@ impl MotionGenerator {
             loss = self.objective.eval(&u[..n], None);
         }
 
+        // The distance limits: an answer that would bring a pair below its floor is corrected.
+        let mut distance_limited = false;
+        let (mut self_distance, mut world_distance, mut too_close) = (None, None, false);
+        if limits {
+            let floors = std::mem::take(&mut self.floors);
+            let mut m = self.measure_at(&u[..n], &floors);
+            if !m.holds {
+                u = self.keep_clear(&u, &stay, &floors);
+                loss = self.objective.eval(&u[..n], None);
+                m = self.measure_at(&u[..n], &floors);
+                debug_assert!(m.holds, "the corrected answer keeps the limits");
+                distance_limited = true;
+            }
+            self.floors = floors;
+            self.floors.clear();
+            self.floors.extend_from_slice(self.clearance.below());
+            too_close = !self.floors.is_empty();
+            let own = &self.objective.self_collision().pairs;
+            self_distance = (!own.is_empty()).then_some(m.own);
+            world_distance = m.world.is_finite().then_some(m.world);
+        }
         self.history = [u, self.history[0], self.history[1]];
         self.previous_dt = dt;
         let (pose_errors, goals_held) = self.pose_report();
         let look_at_angle = self.objective.current_look_at_angle();
-        let world_distance = self.objective.closest_obstacle(&u[..n]).map(|c| c.distance);
-        let too_close = world_distance.is_some_and(|d| d < self.objective.world().min_distance);
+        if !limits {
+            world_distance = self.objective.closest_obstacle(&u[..n]).map(|c| c.distance);
+            too_close = world_distance.is_some_and(|d| d < self.objective.world().min_distance);
+        }
+        let mut limited = self.motion.limited(&u[..n]);
+        for j in 0..n {
+            // Held by a distance limit to a point outside the box (braking harder than ā to
+            // stay clear): that joint is held too.
+            if u[j] < self.motion.lower[j] || u[j] > self.motion.upper[j] {
+                limited |= 1 << j;
+            }
+        }
         Ok(Answer {
             q: u,
             dof: n,
@@ -432,10 +563,157 @@ impl MotionGenerator {
             goals_held,
             look_at_angle,
             world_distance,
+            self_distance,
             too_close,
-            limited: self.motion.limited(&u[..n]),
+            distance_limited,
+            limited,
             paused,
         })
+    }
+
+    /// The answer nearest `u` (in this tick's box, breaking a distance limit) that keeps every
+    /// limit, by [`DistanceLimits`]; `stay` is staying put as near as the box allows. Ends at a
+    /// point whose exact distances keep every floor: at worst `history[0]`, which does.
+    fn keep_clear(
+        &mut self,
+        u: &[f64; MAX_DOF],
+        stay: &[f64; MAX_DOF],
+        floors: &[Below],
+    ) -> [f64; MAX_DOF] {
+        let n = self.dof();
+        let q1 = self.history[0];
+        let mut candidate = *u;
+        if matches!(
+            self.distance_limits,
+            DistanceLimits::Qp | DistanceLimits::QpJointSpace
+        ) {
+            // Rows at q₁ for every pair that a move as far as the answer's (twice, and 1 cm)
+            // could bring below its limit.
+            let reach = 2.0 * self.objective.clearance_moved(&q1[..n], &self.clearance) + 0.01;
+            self.objective
+                .clearance_rows(&q1[..n], &mut self.clearance, reach);
+            let mut margin = LINEARISATION_MARGIN;
+            for _ in 0..2 {
+                match self.project(u, floors, margin) {
+                    Some(x) => {
+                        if self.measure_at(&x[..n], floors).holds {
+                            return x;
+                        }
+                        candidate = x;
+                    }
+                    None => break,
+                }
+                margin *= 10.0;
+            }
+        }
+        self.search_path(&candidate, stay, floors)
+    }
+
+    /// The QP of the distance limits: the point of this tick's box nearest `u` (in the
+    /// objective's curvature metric, or the joint space) whose linearised distances at
+    /// `history[0]` keep `margin` above their limits (never decrease, for a pair within it).
+    /// With a pair already below its limit, the target is instead the corner of the box that
+    /// moves the too-close pairs apart fastest. `None` if infeasible.
+    fn project(
+        &mut self,
+        u: &[f64; MAX_DOF],
+        floors: &[Below],
+        margin: f64,
+    ) -> Option<[f64; MAX_DOF]> {
+        let n = self.dof();
+        let q1 = self.history[0];
+        let qp = &mut self.qp;
+        qp.clear();
+        qp.push_box(&self.motion.lower[..n], &self.motion.upper[..n])
+            .ok()?;
+        let mut escape = [0.0; MAX_DOF];
+        let mut escaping = false;
+        for row in self.clearance.row_list() {
+            let g = &row.gradient[..n];
+            let at_q1: f64 = g.iter().zip(&q1[..n]).map(|(g, q)| g * q).sum();
+            let too_close = floors.iter().any(|b| b.pair == row.pair);
+            let rhs = if too_close {
+                let norm = g.iter().map(|v| v * v).sum::<f64>().sqrt();
+                if norm > 1e-12 {
+                    for (e, v) in escape[..n].iter_mut().zip(g) {
+                        *e += v / norm;
+                    }
+                    escaping = true;
+                }
+                0.0
+            } else {
+                (row.limit + margin - row.distance).min(0.0)
+            };
+            if qp.push(g, at_q1 + rhs).is_err() {
+                break; // the closest pairs come first in no order; the exact check covers the rest
+            }
+        }
+        let mut target = *u;
+        if escaping {
+            for j in 0..n {
+                target[j] = if escape[j] > 0.0 {
+                    self.motion.upper[j]
+                } else if escape[j] < 0.0 {
+                    self.motion.lower[j]
+                } else {
+                    u[j]
+                };
+            }
+        }
+        let mut x = [0.0; MAX_DOF];
+        let curvature = self.distance_limits == DistanceLimits::Qp
+            && !escaping
+            && self.settings.method == SolverMethod::Newton;
+        let hess = &self.newton.hess;
+        let scale = (0..n).map(|j| hess[(j, j)].abs()).fold(0.0_f64, f64::max);
+        let ridge = (1e-3 * scale).max(1e-9);
+        let solved = if curvature {
+            qp.solve(
+                &target[..n],
+                |i, j| hess[(i, j)] + if i == j { ridge } else { 0.0 },
+                &mut x[..n],
+            )
+        } else {
+            qp.solve(
+                &target[..n],
+                |i, j| f64::from(u8::from(i == j)),
+                &mut x[..n],
+            )
+        };
+        solved.ok()?;
+        for j in 0..n {
+            x[j] = self.motion.clamp(j, x[j]);
+        }
+        Some(x)
+    }
+
+    /// The furthest point towards `candidate` along the path from staying put (`stay`, or
+    /// `history[0]` if staying in the box breaks a limit) that keeps every floor, by bisection
+    /// on exact distances.
+    fn search_path(
+        &mut self,
+        candidate: &[f64; MAX_DOF],
+        stay: &[f64; MAX_DOF],
+        floors: &[Below],
+    ) -> [f64; MAX_DOF] {
+        let n = self.dof();
+        let (mut ok, mut bad) = if self.measure_at(&stay[..n], floors).holds {
+            (*stay, *candidate)
+        } else {
+            (self.history[0], *stay)
+        };
+        for _ in 0..PATH_BISECTIONS {
+            let mut mid = [0.0; MAX_DOF];
+            for j in 0..n {
+                mid[j] = 0.5 * (ok[j] + bad[j]);
+            }
+            if self.measure_at(&mid[..n], floors).holds {
+                ok = mid;
+            } else {
+                bad = mid;
+            }
+        }
+        ok
     }
 
     /// This tick's target: the objective's optimum in the joint limits, from the target's last
@@ -728,7 +1006,9 @@ impl MotionGenerator {
             goals_held: [0; MAX_CHAINS],
             look_at_angle: None,
             world_distance: None,
+            self_distance: None,
             too_close: false,
+            distance_limited: false,
             limited: 0,
             paused: false,
         }

@@ -34,6 +34,8 @@ pub fn rejection(e: &GoalError) -> Rejection {
         GoalError::JointOutOfLimits { joint, .. } => (ErrorCode::BadJointRange, joint as u32),
         GoalError::BadTimeStep(_) => (ErrorCode::BadTimeStep, 0),
         GoalError::NonFiniteTarget | GoalError::NoCamera => (ErrorCode::BadLookAt, 0),
+        // A reset's configuration closer than a distance limit; a goal update never is.
+        GoalError::TooClose { .. } => (ErrorCode::BadJointRange, 0),
     }
 }
 

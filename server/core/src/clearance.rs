@@ -1,0 +1,267 @@
+//! The distance limits: the exact capsule distances that every answer keeps, as the joint limits
+//! and the motion box are kept. A checked self-collision pair stays at least
+//! `self_collision.min_distance` apart and every moving capsule at least the world's
+//! `min_distance` from every obstacle; a pair already closer than its limit (an obstacle moved
+//! into the arm, a raised limit) is never brought closer (its *floor* is its distance at the
+//! last answer).
+//!
+//! This module measures: at one configuration, the smallest self and world distances and whether
+//! every pair is above its floor ([`Clearance::measure`]), and the pairs near enough to matter
+//! with their distance gradients `∂d/∂q` ([`Clearance::rows`], the rows of the solver's
+//! linearised limit). Pairs are pruned by bounding spheres against what is asked (a lower bound
+//! above both the floor and the best distance so far skips the exact distance), so a robot with
+//! nothing near pays a few sphere tests per pair.
+
+use super::kinematics::KinematicState;
+use super::model::{RobotModel, MAX_DOF};
+use super::tasks::self_collision::{
+    add_distance_gradient, add_point_gradient, placed_distance, PlacedCapsule, SelfCollision,
+};
+use super::tasks::world_collision::WorldCollision;
+
+/// One checked pair: a self-collision pair (its index) or a moving capsule and an obstacle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Pair {
+    /// Index into [`SelfCollision::pairs`].
+    Own(usize),
+    /// Index into [`WorldCollision::capsules`] and into its obstacles.
+    World {
+        /// The robot capsule.
+        capsule: usize,
+        /// The obstacle.
+        obstacle: usize,
+    },
+}
+
+/// A pair below its limit, and its distance there (its floor from then on).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Below {
+    /// The pair.
+    pub pair: Pair,
+    /// Its distance (m).
+    pub distance: f64,
+}
+
+/// What [`Clearance::measure`] found at one configuration.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Measure {
+    /// The smallest distance of a checked self-collision pair (∞ with none).
+    pub own: f64,
+    /// The smallest capsule–obstacle distance (∞ without obstacles).
+    pub world: f64,
+    /// Whether every pair is at or above its floor.
+    pub holds: bool,
+}
+
+/// A pair near enough to matter: its distance and `∂d/∂q` at the configuration of the rows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Row {
+    /// The pair.
+    pub pair: Pair,
+    /// Its distance (m).
+    pub distance: f64,
+    /// Its limit (the `min_distance` of its kind).
+    pub limit: f64,
+    /// `∂d/∂q` (the first `dof` entries).
+    pub gradient: [f64; MAX_DOF],
+}
+
+/// Scratch of the distance limits (placed capsules, the pairs below their limit, the rows),
+/// allocated once for a robot.
+#[derive(Clone, Debug, Default)]
+pub struct Clearance {
+    own: Vec<PlacedCapsule>,
+    world: Vec<PlacedCapsule>,
+    /// The pairs below their limit at the last configuration measured.
+    below: Vec<Below>,
+    /// The rows of the last [`Clearance::rows`].
+    rows: Vec<Row>,
+}
+
+impl Clearance {
+    /// Scratch for these tasks (capacity for every pair; more obstacles later grow it once).
+    pub fn new(own: &SelfCollision, world: &WorldCollision) -> Self {
+        Self {
+            own: Vec::with_capacity(own.capsules.len()),
+            world: Vec::with_capacity(world.capsules.len()),
+            below: Vec::with_capacity(own.pairs.len() + 8),
+            rows: Vec::with_capacity(own.pairs.len() + 8),
+        }
+    }
+
+    /// Whether there is anything to keep apart.
+    pub fn applies(own: &SelfCollision, world: &WorldCollision) -> bool {
+        !own.pairs.is_empty() || (!world.obstacles.is_empty() && !world.capsules.is_empty())
+    }
+
+    /// The pairs below their limit at the last [`Clearance::measure`].
+    pub fn below(&self) -> &[Below] {
+        &self.below
+    }
+
+    /// The rows of the last [`Clearance::rows`].
+    pub fn row_list(&self) -> &[Row] {
+        &self.rows
+    }
+
+    fn place(&mut self, kin: &KinematicState, own: &SelfCollision, world: &WorldCollision) {
+        own.place(kin, &mut self.own);
+        self.world.clear();
+        self.world
+            .extend(world.capsules.iter().map(|c| c.place(kin)));
+    }
+
+    /// At the configuration `kin` holds: the smallest self and world distances, and whether
+    /// every pair keeps its floor — its limit, or for a pair in `floors` (pairs that were below
+    /// their limit) the smaller of that and its distance there. The pairs below their limit
+    /// here are kept for [`Clearance::below`].
+    pub fn measure(
+        &mut self,
+        kin: &KinematicState,
+        own: &SelfCollision,
+        world: &WorldCollision,
+        floors: &[Below],
+    ) -> Measure {
+        self.place(kin, own, world);
+        self.below.clear();
+        let floor_of = |pair: Pair, limit: f64| {
+            floors
+                .iter()
+                .find(|b| b.pair == pair)
+                .map_or(limit, |b| b.distance.min(limit))
+        };
+        let mut m = Measure {
+            own: f64::INFINITY,
+            world: f64::INFINITY,
+            holds: true,
+        };
+        let limit = own.min_distance;
+        for (i, &(a, b)) in own.pairs.iter().enumerate() {
+            let (pa, pb) = (&self.own[a], &self.own[b]);
+            let bound = pa.distance_lower_bound(pb);
+            // A floor is at most the limit: a bound at or above both says nothing new.
+            if bound >= limit && bound >= m.own {
+                continue;
+            }
+            let d = placed_distance(pa, pb).distance;
+            m.own = m.own.min(d);
+            if d < limit {
+                let pair = Pair::Own(i);
+                m.holds &= d >= floor_of(pair, limit);
+                self.below.push(Below { pair, distance: d });
+            }
+        }
+        if world.obstacles.is_empty() || self.world.is_empty() {
+            return m;
+        }
+        let limit = world.min_distance;
+        let arm = PlacedCapsule::enclosing(&self.world);
+        for (o, obstacle) in world.obstacles.iter().enumerate() {
+            let bound = obstacle.distance_lower_bound(&arm);
+            if bound >= limit && bound >= m.world {
+                continue;
+            }
+            for (c, placed) in self.world.iter().enumerate() {
+                let bound = obstacle.distance_lower_bound(placed);
+                if bound >= limit && bound >= m.world {
+                    continue;
+                }
+                let d = obstacle.distance(placed).distance;
+                m.world = m.world.min(d);
+                if d < limit {
+                    let pair = Pair::World {
+                        capsule: c,
+                        obstacle: o,
+                    };
+                    m.holds &= d >= floor_of(pair, limit);
+                    self.below.push(Below { pair, distance: d });
+                }
+            }
+        }
+        m
+    }
+
+    /// At the configuration `kin` holds, every pair closer than its limit plus `reach`, with its
+    /// distance gradient, into [`Clearance::row_list`]: the pairs a move of at most `reach`
+    /// (of any capsule point) could bring below their limit.
+    pub fn rows(
+        &mut self,
+        kin: &KinematicState,
+        model: &RobotModel,
+        own: &SelfCollision,
+        world: &WorldCollision,
+        reach: f64,
+    ) {
+        self.place(kin, own, world);
+        self.rows.clear();
+        let n = model.dof();
+        let limit = own.min_distance;
+        for (i, &(a, b)) in own.pairs.iter().enumerate() {
+            let (pa, pb) = (&self.own[a], &self.own[b]);
+            if pa.distance_lower_bound(pb) >= limit + reach {
+                continue;
+            }
+            let d = placed_distance(pa, pb);
+            if d.distance >= limit + reach {
+                continue;
+            }
+            let mut gradient = [0.0; MAX_DOF];
+            let (ca, cb) = (&own.capsules[a], &own.capsules[b]);
+            add_distance_gradient(kin, model, ca, cb, &d, 1.0, &mut gradient[..n]);
+            self.rows.push(Row {
+                pair: Pair::Own(i),
+                distance: d.distance,
+                limit,
+                gradient,
+            });
+        }
+        let limit = world.min_distance;
+        for (o, obstacle) in world.obstacles.iter().enumerate() {
+            for (c, placed) in self.world.iter().enumerate() {
+                if obstacle.distance_lower_bound(placed) >= limit + reach {
+                    continue;
+                }
+                let d = obstacle.distance(placed);
+                if d.distance >= limit + reach {
+                    continue;
+                }
+                let mut gradient = [0.0; MAX_DOF];
+                let link = world.capsules[c].link;
+                add_point_gradient(
+                    kin,
+                    model,
+                    link,
+                    &d.point,
+                    &d.normal,
+                    1.0,
+                    &mut gradient[..n],
+                );
+                self.rows.push(Row {
+                    pair: Pair::World {
+                        capsule: c,
+                        obstacle: o,
+                    },
+                    distance: d.distance,
+                    limit,
+                    gradient,
+                });
+            }
+        }
+    }
+
+    /// The largest distance any capsule end point moves from the last [`Clearance::measure`]'s
+    /// configuration to the one `kin` holds (a bound on how far any point of a capsule moves:
+    /// each is an affine combination of its ends).
+    pub fn moved_since_measure(&self, kin: &KinematicState, own: &SelfCollision) -> f64 {
+        own.capsules
+            .iter()
+            .zip(&self.own)
+            .map(|(c, before)| {
+                let now = c.place(kin);
+                (now.start - before.start)
+                    .norm()
+                    .max((now.end - before.end).norm())
+            })
+            .fold(0.0, f64::max)
+    }
+}
