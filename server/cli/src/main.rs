@@ -204,6 +204,7 @@ fn run_track(
         .with_context(|| goals.display().to_string())?;
     let mut generator = robot.motion_generator();
     if let Some(world) = &world {
+        robot.check_world(world)?;
         generator.set_world(world);
     }
     if let Some(q0) = q0 {

@@ -16,6 +16,9 @@
 //! Sizes are fixed ([`MAX_ROWS`] constraints of [`MAX_DOF`] joints) and the scratch lives in a
 //! [`LeastDistance`] allocated once, so a solve allocates nothing.
 
+// Dense linear algebra on fixed arrays: index loops read as the formulas do.
+#![allow(clippy::needless_range_loop)]
+
 use crate::model::MAX_DOF;
 
 /// Most constraints one solve takes (box rows included).
@@ -291,7 +294,7 @@ impl LeastDistance {
                 }
             }
             let norm = v[..p].iter().map(|x| x * x).sum::<f64>().sqrt();
-            if !(norm > 1e-10 * norm0.max(1e-300)) {
+            if norm.is_nan() || norm <= 1e-10 * norm0.max(1e-300) {
                 return false;
             }
             self.r[j][j] = norm;

@@ -244,6 +244,7 @@ impl Robot {
         let acceleration_limits = check.acceleration_limits(raw.acceleration_limits)?;
         let capsules = check.capsules(&raw.capsule)?;
         let self_collision = check.self_collision(capsules, &raw.self_collision)?;
+        check.clear_at_q0(&q0, &self_collision)?;
         let camera = raw.camera.as_ref().map(|c| check.camera(c)).transpose()?;
         let base = crate::world::pose_of(
             raw.base_position.unwrap_or([0.0; 3]),
@@ -284,6 +285,35 @@ impl Robot {
     pub fn motion_generator(&self) -> MotionGenerator {
         MotionGenerator::new(self.objective(), &self.q0, self.solver)
             .expect("a loaded robot's q0 is within its limits")
+    }
+
+    /// Checks that the robot can keep its distance limit to every obstacle of `world`: no
+    /// obstacle is within the world's `min_distance` of a capsule that no joint moves.
+    pub fn check_world(&self, world: &crate::world::World) -> Result<(), crate::world::WorldError> {
+        let mut kin = crate::kinematics::KinematicState::new(&self.model);
+        kin.update(&self.model, &self.q0);
+        let base_from_world = self.base.inverse();
+        for obstacle in &world.obstacles {
+            let placed = crate::world::PlacedObstacle::new(
+                &obstacle.shape,
+                &(base_from_world * obstacle.pose),
+            );
+            for c in &self.self_collision.capsules {
+                if self.model.links[c.link].movers != 0 {
+                    continue;
+                }
+                let distance = placed.distance(&c.place(&kin)).distance;
+                if distance < world.min_distance {
+                    return Err(crate::world::WorldError::EnclosesBase {
+                        id: obstacle.id.clone(),
+                        link: self.model.links[c.link].name.clone(),
+                        distance,
+                        min_distance: world.min_distance,
+                    });
+                }
+            }
+        }
+        Ok(())
     }
 
     /// The link names of each checked collision pair.
@@ -386,6 +416,31 @@ impl Check<'_> {
             });
         }
         Ok(capsules)
+    }
+
+    /// `q0` keeps every checked pair at least `min_distance` apart.
+    fn clear_at_q0(&self, q0: &[f64], sc: &SelfCollision) -> Result<(), ConfigError> {
+        let mut kin = crate::kinematics::KinematicState::new(self.model);
+        kin.update(self.model, q0);
+        let mut distances = Vec::new();
+        sc.pair_distances(&kin, &mut distances);
+        for (&(a, b), &d) in sc.pairs.iter().zip(&distances) {
+            if d < sc.min_distance {
+                let name = |i: usize| &self.model.links[sc.capsules[i].link].name;
+                return Err(self.invalid(
+                    "q0",
+                    format!("{q0:?}"),
+                    &format!(
+                        "is in self-collision: the capsules of {:?} and {:?} are {d:.4} m apart, \
+                         below self_collision.min_distance = {} (move q0, or skip the pair)",
+                        name(a),
+                        name(b),
+                        sc.min_distance
+                    ),
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// The pairs to check: every two capsules but adjacent ones (no capsule-carrying link

@@ -544,10 +544,10 @@ impl MotionGenerator {
             too_close = world_distance.is_some_and(|d| d < self.objective.world().min_distance);
         }
         let mut limited = self.motion.limited(&u[..n]);
-        for j in 0..n {
+        for (j, &x) in u[..n].iter().enumerate() {
             // Held by a distance limit to a point outside the box (braking harder than ā to
             // stay clear): that joint is held too.
-            if u[j] < self.motion.lower[j] || u[j] > self.motion.upper[j] {
+            if x < self.motion.lower[j] || x > self.motion.upper[j] {
                 limited |= 1 << j;
             }
         }
@@ -681,8 +681,8 @@ impl MotionGenerator {
             )
         };
         solved.ok()?;
-        for j in 0..n {
-            x[j] = self.motion.clamp(j, x[j]);
+        for (j, v) in x[..n].iter_mut().enumerate() {
+            *v = self.motion.clamp(j, *v);
         }
         Some(x)
     }

@@ -161,6 +161,22 @@ pub enum WorldError {
     /// `min_distance` is not finite and ≥ 0.
     #[error("min_distance = {0}: must be finite and ≥ 0")]
     BadMinDistance(f64),
+    /// An obstacle within `min_distance` of a capsule that no joint moves (the robot's base):
+    /// the robot could never get clear of it.
+    #[error(
+        "obstacle {id:?} is {distance:.4} m from the capsule of {link:?}, which no joint moves \
+         (min_distance {min_distance} m): the robot could never get clear of it"
+    )]
+    EnclosesBase {
+        /// The obstacle.
+        id: String,
+        /// The link of the fixed capsule.
+        link: String,
+        /// Their distance (m).
+        distance: f64,
+        /// The world's `min_distance` (m).
+        min_distance: f64,
+    },
 }
 
 /// A pose from a position and a unit quaternion `[x, y, z, w]` (norm within 1e-6 of 1).

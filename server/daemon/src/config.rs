@@ -209,6 +209,16 @@ impl ServerConfig {
             Some(path) => World::load(&dir.join(path))?,
             None => World::default(),
         };
+        for robot in &robots {
+            if let Err(e) = robot.check_world(&world) {
+                let file = raw.world.as_deref().unwrap_or("world");
+                return Err(invalid(
+                    "world",
+                    format!("{file:?}"),
+                    &format!("robot {}: {e}", robot.name),
+                ));
+            }
+        }
         if let Err(e) = tracing_subscriber::EnvFilter::try_new(&raw.log_level) {
             return Err(invalid(
                 "log_level",

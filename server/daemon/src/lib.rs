@@ -724,6 +724,14 @@ impl Daemon {
                 );
             }
         }
+        for robot in &self.config.robots {
+            if let Err(e) = robot.check_world(&world) {
+                return error(
+                    ControlErrorKind::InvalidValue,
+                    format!("robot {}: {e}; nothing changed", robot.name),
+                );
+            }
+        }
         let world = Arc::new(world);
         self.world = Arc::clone(&world);
         self.reap_finished();
