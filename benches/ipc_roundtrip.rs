@@ -209,6 +209,7 @@ fn raw_server(name: &str, cpu: Option<usize>) {
         limited: 0,
         flags: 0,
         world_distance: f64::NAN,
+        self_distance: f64::NAN,
     };
     while !stop.load(std::sync::atomic::Ordering::Relaxed) {
         if let Some(active) = server.receive().unwrap() {

@@ -253,6 +253,7 @@ fn bad_inputs_get_clear_errors_and_others_keep_being_served() {
         &encode(&ControlRequest::Reset {
             session: session.info().session,
             q0: vec![9.0; 6],
+            too_close: false,
         }),
         ControlErrorKind::InvalidValue,
     );

@@ -265,10 +265,13 @@ typedef struct rdk_answer_info {
   // 1 when the stream had paused (a time step beyond the session's max_dt) and this tick
   // restarted at rest.
   uint8_t paused;
-  // 1 when `world_distance` is below the world's `min_distance`.
+  // 1 when `world_distance` is below the world's `min_distance` or `self_distance` below the
+  // robot's `self_collision.min_distance` (already that close before: this answer moves the
+  // pair apart, never closer).
   uint8_t too_close;
-  // Zero.
-  uint8_t reserved;
+  // 1 when a distance limit changed this answer (the solver's would have brought a pair
+  // below its limit).
+  uint8_t distance_limited;
   // Bit j set when joint j is held at its velocity or acceleration bound this tick.
   uint32_t limited;
   // The number of joints written to `joints_out`.
@@ -278,6 +281,9 @@ typedef struct rdk_answer_info {
   // The smallest robot–obstacle distance at the answer (m; negative: overlap); NaN when the
   // daemon's world has no obstacles.
   double world_distance;
+  // The smallest distance of a checked self-collision pair at the answer (m; negative:
+  // overlap); NaN when the robot has no checked pair.
+  double self_distance;
 } rdk_answer_info;
 
 // Loss parameters of a task (the paper's §IV).
@@ -624,10 +630,19 @@ int32_t rdk_session_configure(struct rdk_session *session,
                               uint32_t count);
 
 // Restarts the session at rest at `q0` (`len` must equal the DoF); drops an update in flight.
+// Refused (`RDK_E_REFUSED`) when a distance is below its limit at `q0`; see
+// `rdk_session_reset_too_close`.
 //
 // # Safety
 // `session` is NULL or a live handle; `q0` has `len` readable doubles.
 int32_t rdk_session_reset(struct rdk_session *session, const double *q0, uint32_t len);
+
+// As `rdk_session_reset`, but takes `q0` even where a distance is below its limit: the answers
+// from there move such pairs apart, never closer, with `too_close` set until they are clear.
+//
+// # Safety
+// `session` is NULL or a live handle; `q0` has `len` readable doubles.
+int32_t rdk_session_reset_too_close(struct rdk_session *session, const double *q0, uint32_t len);
 
 // The newest telemetry sample since the last call: 0 with it in `out`, `RDK_PENDING` when none
 // has come (the first call subscribes; the daemon publishes about every 100 ms).

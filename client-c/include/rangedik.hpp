@@ -266,9 +266,14 @@ class Session {
   void configure(const std::vector<rdk_change>& changes) {
     check(rdk_session_configure(s_, changes.data(), static_cast<uint32_t>(changes.size())));
   }
-  /// Restarts at rest at `q0`.
+  /// Restarts at rest at `q0` (throws RDK_E_REFUSED where a distance is below its limit).
   void reset(View<const double> q0) {
     check(rdk_session_reset(s_, q0.data(), static_cast<uint32_t>(q0.size())));
+  }
+  /// Restarts at rest at `q0` even where a distance is below its limit: the answers from there
+  /// move the pair apart, never closer, with `too_close` set until they are clear.
+  void reset_too_close(View<const double> q0) {
+    check(rdk_session_reset_too_close(s_, q0.data(), static_cast<uint32_t>(q0.size())));
   }
   /// The newest telemetry sample since the last call; false if none has come.
   bool telemetry(rdk_telemetry& out) {

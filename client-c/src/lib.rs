@@ -181,10 +181,13 @@ pub struct rdk_answer_info {
     /// 1 when the stream had paused (a time step beyond the session's max_dt) and this tick
     /// restarted at rest.
     pub paused: u8,
-    /// 1 when `world_distance` is below the world's `min_distance`.
+    /// 1 when `world_distance` is below the world's `min_distance` or `self_distance` below the
+    /// robot's `self_collision.min_distance` (already that close before: this answer moves the
+    /// pair apart, never closer).
     pub too_close: u8,
-    /// Zero.
-    pub reserved: u8,
+    /// 1 when a distance limit changed this answer (the solver's would have brought a pair
+    /// below its limit).
+    pub distance_limited: u8,
     /// Bit j set when joint j is held at its velocity or acceleration bound this tick.
     pub limited: u32,
     /// The number of joints written to `joints_out`.
@@ -194,6 +197,9 @@ pub struct rdk_answer_info {
     /// The smallest robot–obstacle distance at the answer (m; negative: overlap); NaN when the
     /// daemon's world has no obstacles.
     pub world_distance: f64,
+    /// The smallest distance of a checked self-collision pair at the answer (m; negative:
+    /// overlap); NaN when the robot has no checked pair.
+    pub self_distance: f64,
 }
 
 /// The goal for one end effector: a pose and, per DoF in the goal frame (x, y, z in m, then
@@ -1291,11 +1297,14 @@ unsafe fn deliver(answer: &Answer, joints_out: *mut f64, info: *mut rdk_answer_i
             deadline_missed: answer.deadline_missed,
             paused: u8::from(answer.flags & rangedik_client::protocol::ANSWER_PAUSED != 0),
             too_close: u8::from(answer.flags & rangedik_client::protocol::ANSWER_TOO_CLOSE != 0),
-            reserved: 0,
+            distance_limited: u8::from(
+                answer.flags & rangedik_client::protocol::ANSWER_DISTANCE_LIMITED != 0,
+            ),
             limited: answer.limited,
             dof: joints.len() as u32,
             look_at_angle: answer.look_at_angle,
             world_distance: answer.world_distance,
+            self_distance: answer.self_distance,
         };
     }
 }
@@ -1569,6 +1578,8 @@ pub unsafe extern "C" fn rdk_session_configure(
 }
 
 /// Restarts the session at rest at `q0` (`len` must equal the DoF); drops an update in flight.
+/// Refused (`RDK_E_REFUSED`) when a distance is below its limit at `q0`; see
+/// `rdk_session_reset_too_close`.
 ///
 /// # Safety
 /// `session` is NULL or a live handle; `q0` has `len` readable doubles.
@@ -1578,6 +1589,28 @@ pub unsafe extern "C" fn rdk_session_reset(
     q0: *const f64,
     len: u32,
 ) -> i32 {
+    // SAFETY: the caller's contract, passed on.
+    unsafe { reset(session, q0, len, false) }
+}
+
+/// As `rdk_session_reset`, but takes `q0` even where a distance is below its limit: the answers
+/// from there move such pairs apart, never closer, with `too_close` set until they are clear.
+///
+/// # Safety
+/// `session` is NULL or a live handle; `q0` has `len` readable doubles.
+#[no_mangle]
+pub unsafe extern "C" fn rdk_session_reset_too_close(
+    session: *mut rdk_session,
+    q0: *const f64,
+    len: u32,
+) -> i32 {
+    // SAFETY: the caller's contract, passed on.
+    unsafe { reset(session, q0, len, true) }
+}
+
+/// # Safety
+/// As `rdk_session_reset`.
+unsafe fn reset(session: *mut rdk_session, q0: *const f64, len: u32, too_close: bool) -> i32 {
     with_session(session, |s| {
         if q0.is_null() {
             return Err(fail(RDK_E_NULL, "q0 is NULL"));
@@ -1587,7 +1620,11 @@ pub unsafe extern "C" fn rdk_session_reset(
         }
         // SAFETY: the caller's contract.
         let q0 = unsafe { std::slice::from_raw_parts(q0, len as usize) };
-        s.session.reset(q0)?;
+        if too_close {
+            s.session.reset_too_close(q0)?;
+        } else {
+            s.session.reset(q0)?;
+        }
         Ok(RDK_OK)
     })
 }

@@ -16,8 +16,8 @@ use pyo3::types::PyDict;
 
 use rangedik_client::protocol::{
     Answer as WireAnswer, ChainGoal, ControlErrorKind, ErrorCode, GoalUpdate, LossParams,
-    SolverChoice, Status, Task, WaitStrategy, ANSWER_PAUSED, ANSWER_TOO_CLOSE, FLAG_LOOK_AT,
-    MAX_CHAINS, MAX_DOF,
+    SolverChoice, Status, Task, WaitStrategy, ANSWER_DISTANCE_LIMITED, ANSWER_PAUSED,
+    ANSWER_TOO_CLOSE, FLAG_LOOK_AT, MAX_CHAINS, MAX_DOF,
 };
 
 create_exception!(
@@ -631,8 +631,10 @@ impl Session {
         self.open()?.session.configure(changes).map_err(to_py)
     }
 
-    /// Restarts the session at rest at `q0`.
-    fn reset(&mut self, q0: Vec<f64>) -> PyResult<()> {
+    /// Restarts the session at rest at `q0`. Refused where a distance is below its limit,
+    /// unless `too_close` is true: then the answers from there move the pair apart, flagged.
+    #[pyo3(signature = (q0, too_close = false))]
+    fn reset(&mut self, q0: Vec<f64>, too_close: bool) -> PyResult<()> {
         let dof = self.info()?.robot.joints.len();
         if q0.len() != dof {
             return Err(PyValueError::new_err(format!(
@@ -641,7 +643,12 @@ impl Session {
             )));
         }
         self.in_flight = false;
-        self.open()?.session.reset(&q0).map_err(to_py)
+        let session = &self.open()?.session;
+        if too_close {
+            session.reset_too_close(&q0).map_err(to_py)
+        } else {
+            session.reset(&q0).map_err(to_py)
+        }
     }
 
     /// How waits wait for answers: "spin", "hybrid" (default) or "block".
@@ -1040,10 +1047,25 @@ impl Answer {
         self.wire.world_distance
     }
 
-    /// True when `world_distance` is below the world's `min_distance`.
+    /// The smallest distance of a checked self-collision pair at the answer (m; negative:
+    /// overlap); NaN when the robot has no checked pair.
+    #[getter]
+    fn self_distance(&self) -> f64 {
+        self.wire.self_distance
+    }
+
+    /// True when `world_distance` is below the world's `min_distance` or `self_distance` below
+    /// the robot's `self_collision.min_distance` (it was already that close: this answer moves
+    /// the pair apart, never closer).
     #[getter]
     fn too_close(&self) -> bool {
         self.wire.flags & ANSWER_TOO_CLOSE != 0
+    }
+
+    /// True when a distance limit changed this answer.
+    #[getter]
+    fn distance_limited(&self) -> bool {
+        self.wire.flags & ANSWER_DISTANCE_LIMITED != 0
     }
 
     fn __repr__(&self) -> String {

@@ -713,11 +713,24 @@ impl Session<'_> {
         })
     }
 
-    /// Restarts the session at rest at `q0`.
+    /// Restarts the session at rest at `q0`. Refused when a distance is below its limit there
+    /// (two checked capsules, or a capsule and an obstacle); see [`Session::reset_too_close`].
     pub fn reset(&self, q0: &[f64]) -> Result<(), Error> {
         self.client.expect_done(&ControlRequest::Reset {
             session: self.info.session,
             q0: q0.to_vec(),
+            too_close: false,
+        })
+    }
+
+    /// Restarts the session at rest at `q0` even where a distance is below its limit: the
+    /// answers from there move such pairs apart, never closer, flagged
+    /// [`crate::protocol::ANSWER_TOO_CLOSE`] until they are clear.
+    pub fn reset_too_close(&self, q0: &[f64]) -> Result<(), Error> {
+        self.client.expect_done(&ControlRequest::Reset {
+            session: self.info.session,
+            q0: q0.to_vec(),
+            too_close: true,
         })
     }
 

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 /// The protocol version; every hot-path message carries it.
-pub const PROTOCOL_VERSION: u32 = 5;
+pub const PROTOCOL_VERSION: u32 = 6;
 /// Joint slots in a message.
 pub const MAX_DOF: usize = 16;
 /// End-effector slots in a message.
@@ -209,7 +209,7 @@ impl ErrorCode {
 /// The answer to a [`GoalUpdate`].
 #[derive(Debug, Clone, Copy, PartialEq, ZeroCopySend)]
 #[repr(C)]
-#[type_name("rangedik::Answer.v4")]
+#[type_name("rangedik::Answer.v5")]
 pub struct Answer {
     /// [`PROTOCOL_VERSION`].
     pub protocol_version: u32,
@@ -253,17 +253,28 @@ pub struct Answer {
     pub limited: u32,
     /// [`ANSWER_PAUSED`] when the time step since the last update was beyond the session's
     /// `max_dt`: the stream paused, and this tick restarted at rest. [`ANSWER_TOO_CLOSE`] when
-    /// `world_distance` is below the world's `min_distance`.
+    /// `world_distance` is below the world's `min_distance` or `self_distance` below the robot's
+    /// `self_collision.min_distance`. [`ANSWER_DISTANCE_LIMITED`] when a distance limit changed
+    /// this answer.
     pub flags: u32,
     /// The smallest distance from a robot capsule to an obstacle of the daemon's world at `q`
     /// (m; negative when they overlap); NaN when the world has no obstacles.
     pub world_distance: f64,
+    /// The smallest distance between two capsules of a checked self-collision pair at `q` (m;
+    /// negative when they overlap); NaN when the robot has no checked pair.
+    pub self_distance: f64,
 }
 
 /// [`Answer::flags`]: the stream had paused; this tick restarted at rest at the last answer.
 pub const ANSWER_PAUSED: u32 = 1;
-/// [`Answer::flags`]: the robot is closer to an obstacle than the world's `min_distance`.
+/// [`Answer::flags`]: a distance is below its limit — to an obstacle (the world's
+/// `min_distance`) or between two of the robot's capsules (`self_collision.min_distance`). It was
+/// already that close before this answer (an obstacle moved in, a reset there): the answer moves
+/// it apart and never closer.
 pub const ANSWER_TOO_CLOSE: u32 = 2;
+/// [`Answer::flags`]: the distance limits changed this answer: the solver's answer would have
+/// brought a pair below its limit (or closer, while too close).
+pub const ANSWER_DISTANCE_LIMITED: u32 = 4;
 
 impl Answer {
     /// The status, if the value is known.
@@ -433,6 +444,9 @@ pub enum ControlRequest {
         session: u64,
         /// Start configuration.
         q0: Vec<f64>,
+        /// Take `q0` even where a distance is below its limit (the answers from there move it
+        /// apart, flagged [`ANSWER_TOO_CLOSE`]); otherwise such a reset is refused.
+        too_close: bool,
     },
     /// Close a session.
     Close {
@@ -656,7 +670,7 @@ mod tests {
         assert_eq!(offset_of!(GoalUpdate, joint_lower), 896);
         assert_eq!(
             size_of::<Answer>(),
-            24 + 128 + 16 + 8 + 192 + 4 + 8 + 4 + 8 + 8 + 8
+            24 + 128 + 16 + 8 + 192 + 4 + 8 + 4 + 8 + 8 + 8 + 8
         );
         assert_eq!(offset_of!(Answer, q), 24);
         assert_eq!(offset_of!(Answer, dof), 152);
@@ -669,6 +683,7 @@ mod tests {
         assert_eq!(offset_of!(Answer, limited), 392);
         assert_eq!(offset_of!(Answer, flags), 396);
         assert_eq!(offset_of!(Answer, world_distance), 400);
+        assert_eq!(offset_of!(Answer, self_distance), 408);
         assert_eq!(size_of::<Telemetry>(), 8 + 8 + 8 + 8 + 40 + 24 + 80);
         assert_eq!(offset_of!(Telemetry, session), 8);
         assert_eq!(offset_of!(Telemetry, status_counts), 32);
@@ -703,11 +718,11 @@ mod tests {
             [0.0, 0.0, 0.0, 0.1, 0.1, f64::INFINITY],
         );
         let bytes = bytes_of(&update);
-        // Header: version 5, flags 0, session 7, sequence 42, timestamp 1e6 ns, dof 6, mask 0.
+        // Header: version 6, flags 0, session 7, sequence 42, timestamp 1e6 ns, dof 6, mask 0.
         assert_eq!(
             &bytes[..40],
             &[
-                5, 0, 0, 0, 0, 0, 0, 0, 7, 0, 0, 0, 0, 0, 0, 0, 42, 0, 0, 0, 0, 0, 0, 0, 0x40,
+                6, 0, 0, 0, 0, 0, 0, 0, 7, 0, 0, 0, 0, 0, 0, 0, 42, 0, 0, 0, 0, 0, 0, 0, 0x40,
                 0x42, 0x0f, 0, 0, 0, 0, 0, 6, 0, 0, 0, 0, 0, 0, 0
             ]
         );
@@ -717,7 +732,7 @@ mod tests {
         // The whole message, pinned by hash: a change here is a protocol version bump.
         assert_eq!(
             fnv1a(&bytes),
-            0x21ab_c7c4_b290_7686,
+            0x2583_1e38_99a5_6565,
             "GoalUpdate layout changed: bump PROTOCOL_VERSION"
         );
 
@@ -740,19 +755,21 @@ mod tests {
             worker_cpu: 0,
             look_at_angle: 0.125,
             limited: 0b10_0001,
-            flags: ANSWER_PAUSED,
+            flags: ANSWER_PAUSED | ANSWER_DISTANCE_LIMITED,
             world_distance: 0.5,
+            self_distance: 0.25,
         };
         answer.q[..6].copy_from_slice(&[0.0, -1.5, 1.5, -1.5, -1.5, 0.0]);
         let bytes = bytes_of(&answer);
-        assert_eq!(&bytes[..8], &[5, 0, 0, 0, 2, 0, 0, 0]);
+        assert_eq!(&bytes[..8], &[6, 0, 0, 0, 2, 0, 0, 0]);
         assert_eq!(&bytes[152..160], &[6, 0, 0, 0, 3, 0, 0, 0]);
         assert_eq!(&bytes[384..392], &0.125f64.to_le_bytes());
-        assert_eq!(&bytes[392..400], &[0x21, 0, 0, 0, 1, 0, 0, 0]);
+        assert_eq!(&bytes[392..400], &[0x21, 0, 0, 0, 5, 0, 0, 0]);
         assert_eq!(&bytes[400..408], &0.5f64.to_le_bytes());
+        assert_eq!(&bytes[408..416], &0.25f64.to_le_bytes());
         assert_eq!(
             fnv1a(&bytes),
-            0x579a_d255_ce5e_683a,
+            0xf945_e7dd_de5f_f340,
             "Answer layout changed: bump PROTOCOL_VERSION"
         );
     }
@@ -789,6 +806,16 @@ mod tests {
         let mut max_dt = vec![2, 2, 1, 9];
         max_dt.extend_from_slice(&0.1f64.to_le_bytes());
         assert_eq!(encode(&configure(Change::MaxDt(0.1))), max_dt);
+        // Protocol 6: a reset says whether it may start too close.
+        let mut reset = vec![3, 2, 1];
+        reset.extend_from_slice(&0.5f64.to_le_bytes());
+        reset.push(1);
+        let request = ControlRequest::Reset {
+            session: 2,
+            q0: vec![0.5],
+            too_close: true,
+        };
+        assert_eq!(encode(&request), reset);
     }
 
     #[test]
@@ -828,7 +855,7 @@ mod tests {
                                        session in proptest::num::u64::ANY, w in 0.0f64..100.0) {
             for message in [
                 ControlRequest::OpenSession { protocol_version: PROTOCOL_VERSION, robot: robot.clone(), q0: Some(q.clone()) },
-                ControlRequest::Reset { session, q0: q.clone() },
+                ControlRequest::Reset { session, q0: q.clone(), too_close: w > 0.5 },
                 ControlRequest::Configure { session, changes: vec![Change::Weight(Task::Jerk, w), Change::BudgetMicros(w)] },
             ] {
                 proptest::prop_assert_eq!(decode::<ControlRequest>(&encode(&message)), Ok(message));

@@ -81,7 +81,14 @@ class Answer:
     def world_distance(self) -> float:
         """Smallest robot–obstacle distance (m); NaN without obstacles."""
     @property
-    def too_close(self) -> bool: ...
+    def self_distance(self) -> float:
+        """Smallest distance of a checked self-collision pair (m); NaN without pairs."""
+    @property
+    def too_close(self) -> bool:
+        """A distance below its limit (world or self); this answer moves it apart."""
+    @property
+    def distance_limited(self) -> bool:
+        """A distance limit changed this answer."""
 
 @final
 class Goal:
@@ -163,7 +170,7 @@ class Session:
         look_at_cone: Optional[float] = None,
         manipulability_goal: Optional[float] = None,
     ) -> None: ...
-    def reset(self, q0: Sequence[float]) -> None: ...
+    def reset(self, q0: Sequence[float], too_close: bool = False) -> None: ...
     def set_wait(self, wait: str) -> None: ...
     def telemetry(self, timeout: float = 0.5) -> Optional[Dict[str, object]]: ...
     def close(self) -> None: ...

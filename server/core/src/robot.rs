@@ -316,6 +316,20 @@ impl Robot {
         Ok(())
     }
 
+    /// The distance limits at `q` in `world`: the smallest self and world distances, and
+    /// whether both keep their `min_distance`.
+    pub fn clearance_at(
+        &self,
+        q: &[f64],
+        world: &crate::world::World,
+    ) -> crate::clearance::Measure {
+        let mut objective = self.objective();
+        objective.set_world(world);
+        let mut clearance =
+            crate::clearance::Clearance::new(objective.self_collision(), objective.world());
+        objective.measure_clearance(q, &mut clearance, &[])
+    }
+
     /// The link names of each checked collision pair.
     pub fn collision_pair_names(&self) -> Vec<(String, String)> {
         let sc = &self.self_collision;

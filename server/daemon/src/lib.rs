@@ -504,7 +504,11 @@ impl Daemon {
                 q0,
             } => self.open(protocol_version, &robot, q0, requester),
             ControlRequest::Configure { session, changes } => self.configure(session, &changes),
-            ControlRequest::Reset { session, q0 } => {
+            ControlRequest::Reset {
+                session,
+                q0,
+                too_close,
+            } => {
                 let s = match live_session(&mut self.sessions, session) {
                     Ok(s) => s,
                     Err((kind, message)) => return error(kind, message),
@@ -513,8 +517,16 @@ impl Daemon {
                 if let Err(e) = robot.model.check_configuration(&q0) {
                     return bad_q0(robot, e);
                 }
+                if let Some(refusal) = too_close_q0(robot, &q0, &self.world, too_close) {
+                    return refusal;
+                }
                 let pool = self.pool.as_ref();
-                match apply(session, s, pool, |applied| Command::Reset { q0, applied }) {
+                let reset = |applied| Command::Reset {
+                    q0,
+                    too_close,
+                    applied,
+                };
+                match apply(session, s, pool, reset) {
                     Ok(()) => ControlResponse::Done,
                     Err((kind, message)) => error(kind, message),
                 }
@@ -585,6 +597,9 @@ impl Daemon {
         let q0 = q0.unwrap_or_else(|| r.q0.clone());
         if let Err(e) = r.model.check_configuration(&q0) {
             return bad_q0(&r, e);
+        }
+        if let Some(refusal) = too_close_q0(&r, &q0, &self.world, false) {
+            return refusal;
         }
         let Some(pool) = &self.pool else {
             return error(ControlErrorKind::Internal, "the worker pool is not running");
@@ -828,6 +843,27 @@ fn apply(
             ),
         )),
     }
+}
+
+/// A refusal of a start configuration closer than a distance limit (unless `allowed`).
+fn too_close_q0(
+    robot: &Robot,
+    q0: &[f64],
+    world: &World,
+    allowed: bool,
+) -> Option<ControlResponse> {
+    let m = robot.clearance_at(q0, world);
+    (!allowed && !m.holds).then(|| {
+        error(
+            ControlErrorKind::InvalidValue,
+            format!(
+                "q0: too close: smallest self-collision distance {:.4} m (min_distance {}), to \
+                 an obstacle {:.4} m (min_distance {}); a reset with too_close takes it, and the \
+                 answers from there move the pair apart",
+                m.own, robot.self_collision.min_distance, m.world, world.min_distance
+            ),
+        )
+    })
 }
 
 /// A refusal of the start configuration `q0` for `robot`, naming the joint.

@@ -40,6 +40,8 @@ pub enum Command {
     Reset {
         /// The configuration.
         q0: Vec<f64>,
+        /// Whether it may be closer than a distance limit.
+        too_close: bool,
         /// Signalled once applied.
         applied: SyncSender<()>,
     },
@@ -173,8 +175,16 @@ impl SessionWorker {
                 let _ = applied.send(());
                 result.map(|()| Flow::Continue)
             }
-            Command::Reset { q0, applied } => {
-                let result = self.generator.reset(&q0);
+            Command::Reset {
+                q0,
+                too_close,
+                applied,
+            } => {
+                let result = if too_close {
+                    self.generator.reset_too_close(&q0)
+                } else {
+                    self.generator.reset(&q0)
+                };
                 self.last_timestamp = 0;
                 let _ = applied.send(());
                 result.map(|()| Flow::Continue).map_err(SessionError::from)
@@ -492,6 +502,7 @@ mod tests {
         let q0 = Robot::builtin_ur5().q0;
         let flow = worker.apply(Command::Reset {
             q0: q0.clone(),
+            too_close: false,
             applied,
         });
         assert_eq!(flow.unwrap(), Flow::Continue);

@@ -151,8 +151,14 @@ pub fn answer_to_wire(
                 wire::ANSWER_TOO_CLOSE
             } else {
                 0
+            }
+            | if a.distance_limited {
+                wire::ANSWER_DISTANCE_LIMITED
+            } else {
+                0
             },
         world_distance: a.world_distance.unwrap_or(f64::NAN),
+        self_distance: a.self_distance.unwrap_or(f64::NAN),
     }
 }
 

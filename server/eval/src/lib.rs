@@ -165,7 +165,8 @@ pub struct Run {
 }
 
 /// An exact IK solution of the path's first pose from the robot's `q0` (then from a few
-/// deterministic perturbations of it): the start configuration shared by all methods.
+/// deterministic perturbations of it) that keeps the self-collision limit: the start
+/// configuration shared by all methods.
 pub fn start_configuration(scene: &Scene, path: &AppPath) -> Result<Vec<f64>, EvalError> {
     let robot = &scene.robot;
     let (p, q, _) = path.rows[0].chains[0];
@@ -177,7 +178,7 @@ pub fn start_configuration(scene: &Scene, path: &AppPath) -> Result<Vec<f64>, Ev
     let mut ik = DlsIk::new(robot.model.clone(), 0, settings);
     let mut rng = Rng::new(path.seed);
     let mut best = f64::INFINITY;
-    for attempt in 0..8 {
+    for attempt in 0..16 {
         let mut seed_q = robot.q0.clone();
         if attempt > 0 {
             for v in &mut seed_q {
@@ -185,7 +186,12 @@ pub fn start_configuration(scene: &Scene, path: &AppPath) -> Result<Vec<f64>, Ev
             }
         }
         let out = ik.solve(&mut seed_q, &goal, &[0.0; 6]);
-        if out.converged {
+        let clear = || {
+            robot
+                .clearance_at(&seed_q, &rangedik_core::world::World::default())
+                .holds
+        };
+        if out.converged && clear() {
             return Ok(seed_q);
         }
         best = best.min(out.residual);
