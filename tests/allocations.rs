@@ -14,9 +14,10 @@ use std::cell::{Cell, RefCell};
 use common::alloc::Recording;
 use common::{robot, ROBOTS};
 use rangedik_core::goals::circle_goal;
-use rangedik_core::goals::Goals;
+use rangedik_core::goals::{Goals, PoseGoal};
 use rangedik_core::kinematics::KinematicState;
 use rangedik_core::settings::{SolverMethod, MAX_RESTARTS};
+use rangedik_core::world::{Obstacle, Shape, World};
 
 thread_local! {
     static COUNTING: Cell<bool> = const { Cell::new(false) };
@@ -107,6 +108,46 @@ fn newton_step_allocates_nothing_and_panoc_only_its_lipschitz_workspace() {
             "{name}/{method:?}: the goals held at {held} of 100 ticks"
         );
     }
+}
+
+#[test]
+fn a_step_held_by_the_distance_limits_allocates_nothing() {
+    // The tool asked into the UR5's own body, and a sphere over the way: the ticks where the
+    // limits correct the answer (rows, QP, exact checks, path search) allocate nothing either.
+    let robot = robot("ur5");
+    let mut kin = KinematicState::new(&robot.model);
+    kin.update(&robot.model, &robot.q0);
+    let start = kin.pose(robot.model.chains[0].ee_link).translation.vector;
+    let inside = nalgebra::Vector3::new(-0.1, 0.1, 0.1);
+    let mut generator = robot.motion_generator();
+    let mut world = World::default();
+    world
+        .add(Obstacle {
+            id: "ball".into(),
+            shape: Shape::Sphere { radius: 0.05 },
+            pose: nalgebra::Isometry3::translation(0.25, 0.25, 0.3),
+        })
+        .unwrap();
+    generator.set_world(&world);
+    let free = f64::INFINITY;
+    let mut limited = 0;
+    for k in 0..1500 {
+        let p = start + (inside - start) * (k as f64 / 1000.0).min(1.0);
+        let goal = PoseGoal::with_tolerances(
+            0,
+            [p.x, p.y, p.z],
+            [0.0, 0.0, 0.0, 1.0],
+            [0.0, 0.0, 0.0, free, free, free],
+        )
+        .unwrap();
+        let goals = Goals::pose(goal);
+        let sizes = allocations_of(|| {
+            let a = generator.step(&goals, 1e-3).unwrap();
+            limited += usize::from(a.distance_limited);
+        });
+        assert!(sizes.is_empty(), "tick {k}: allocated {sizes:?}");
+    }
+    assert!(limited > 100, "the limits acted at {limited} ticks only");
 }
 
 #[test]

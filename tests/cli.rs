@@ -168,10 +168,17 @@ fn track_holds_the_motion_bounds_through_a_30_cm_goal_step_at_1_khz() {
         .skip(1)
         .map(|l| l.split(',').filter_map(|x| x.parse().ok()).collect())
         .collect();
+    let column = csv
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|c| c == "limited")
+        .unwrap();
     let limited: usize = csv
         .lines()
         .skip(1)
-        .map(|l| l.rsplit(',').next().unwrap().parse::<usize>().unwrap())
+        .map(|l| l.split(',').nth(column).unwrap().parse::<usize>().unwrap())
         .filter(|&n| n > 0)
         .count();
     assert_eq!(limited as u64, summary["limited_ticks"].as_u64().unwrap());
@@ -202,7 +209,8 @@ fn track_writes_the_documented_csv() {
     let mut lines = csv.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "t,q0,q1,q2,q3,q4,q5,solve_us,iterations,status,evaluations,limited"
+        "t,q0,q1,q2,q3,q4,q5,solve_us,iterations,status,evaluations,limited,self_distance,\
+         world_distance,distance_limited"
     );
     assert_eq!(lines.count(), 300);
 

@@ -26,6 +26,9 @@ const AGREE: f64 = 1e-5;
 /// limit at the previous answer is at or above it now; every pair below it is no closer. The
 /// answer's reported distances and flag agree with parry3d's.
 struct Invariant {
+    /// The last answer's distances and the world they were measured in (reused when the next
+    /// tick's world is the same).
+    last: Option<(Vec<f64>, Vec<f64>, World)>,
     self_limit: f64,
     checked_ticks: usize,
     too_close_ticks: usize,
@@ -36,6 +39,7 @@ struct Invariant {
 impl Invariant {
     fn new(robot: &Robot) -> Self {
         Self {
+            last: None,
             self_limit: robot.self_collision.min_distance,
             checked_ticks: 0,
             too_close_ticks: 0,
@@ -59,15 +63,22 @@ impl Invariant {
                 "tick {tick}: joint {j} = {x}"
             );
         }
+        let (own_before, world_before) = match self.last.take() {
+            Some((own, obstacles, w)) if w == *world => (own, obstacles),
+            _ => (
+                self_distances(robot, previous),
+                world_distances(robot, world, previous),
+            ),
+        };
         let pairs = [
             (
-                self_distances(robot, previous),
+                own_before,
                 self_distances(robot, q),
                 self.self_limit,
                 "self",
             ),
             (
-                world_distances(robot, world, previous),
+                world_before,
                 world_distances(robot, world, q),
                 world.min_distance,
                 "world",
@@ -101,6 +112,8 @@ impl Invariant {
         if too_close {
             assert!(answer.too_close, "tick {tick}: too close but not flagged");
         }
+        let [(_, own_now, ..), (_, world_now, ..)] = pairs;
+        self.last = Some((own_now, world_now, world.clone()));
         self.too_close_ticks += usize::from(answer.too_close);
         self.checked_ticks += 1;
         self.closest_self = self.closest_self.min(own);

@@ -87,7 +87,7 @@ pub fn segment_segment(
     let g = (5.0_f64.sqrt() - 1.0) / 2.0;
     let (mut m1, mut m2) = (hi - g * (hi - lo), lo + g * (hi - lo));
     let (mut f1, mut f2) = (at(m1), at(m2));
-    for _ in 0..80 {
+    for _ in 0..64 {
         if f1 <= f2 {
             hi = m2;
             m2 = m1;

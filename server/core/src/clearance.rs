@@ -18,6 +18,7 @@ use super::tasks::self_collision::{
     add_distance_gradient, add_point_gradient, placed_distance, PlacedCapsule, SelfCollision,
 };
 use super::tasks::world_collision::WorldCollision;
+use super::world::MAX_OBSTACLES;
 
 /// One checked pair: a self-collision pair (its index) or a moving capsule and an obstacle.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -79,14 +80,22 @@ pub struct Clearance {
 }
 
 impl Clearance {
-    /// Scratch for these tasks (capacity for every pair; more obstacles later grow it once).
+    /// Scratch for these tasks, with room for every pair of the fullest world (so that no tick
+    /// allocates).
     pub fn new(own: &SelfCollision, world: &WorldCollision) -> Self {
+        let pairs = Self::most_pairs(own, world);
         Self {
             own: Vec::with_capacity(own.capsules.len()),
             world: Vec::with_capacity(world.capsules.len()),
-            below: Vec::with_capacity(own.pairs.len() + 8),
-            rows: Vec::with_capacity(own.pairs.len() + 8),
+            below: Vec::with_capacity(pairs),
+            rows: Vec::with_capacity(pairs),
         }
+    }
+
+    /// How many pairs there can be: every checked self pair, every moving capsule with each of
+    /// [`MAX_OBSTACLES`] obstacles.
+    pub fn most_pairs(own: &SelfCollision, world: &WorldCollision) -> usize {
+        own.pairs.len() + world.capsules.len() * MAX_OBSTACLES
     }
 
     /// Whether there is anything to keep apart.
@@ -182,8 +191,8 @@ impl Clearance {
     }
 
     /// At the configuration `kin` holds, every pair closer than its limit plus `reach`, with its
-    /// distance gradient, into [`Clearance::row_list`]: the pairs a move of at most `reach`
-    /// (of any capsule point) could bring below their limit.
+    /// distance gradient, into [`Clearance::row_list`] (closest to its limit first): the pairs a
+    /// move of at most `reach` (of any capsule point) could bring below their limit.
     pub fn rows(
         &mut self,
         kin: &KinematicState,
@@ -247,6 +256,9 @@ impl Clearance {
                 });
             }
         }
+        // Closest to its limit first (a QP that takes only so many rows takes these).
+        self.rows
+            .sort_unstable_by(|a, b| (a.distance - a.limit).total_cmp(&(b.distance - b.limit)));
     }
 
     /// The largest distance any capsule end point moves from the last [`Clearance::measure`]'s

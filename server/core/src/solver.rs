@@ -302,7 +302,10 @@ impl MotionGenerator {
         Ok(Self {
             distance_limits: DistanceLimits::default(),
             qp: LeastDistance::new(n),
-            floors: Vec::with_capacity(clearance.below().len() + 16),
+            floors: Vec::with_capacity(Clearance::most_pairs(
+                objective.self_collision(),
+                objective.world(),
+            )),
             floors_epoch: None,
             clearance,
             cache: PANOCCache::new(n, settings.tolerance, settings.lbfgs_memory),
@@ -645,7 +648,8 @@ impl MotionGenerator {
                 (row.limit + margin - row.distance).min(0.0)
             };
             if qp.push(g, at_q1 + rhs).is_err() {
-                break; // the closest pairs come first in no order; the exact check covers the rest
+                // The rows come closest first; the exact check covers the far ones left out.
+                break;
             }
         }
         let mut target = *u;

@@ -163,13 +163,20 @@ pub fn track(generator: &mut MotionGenerator, rows: &[GoalRow]) -> Vec<TrackedRo
     out
 }
 
-/// The output CSV: `t,q0,…,q{n-1},solve_us,iterations,status,evaluations`.
+/// The output CSV: `t,q0,…,q{n-1},solve_us,iterations,status,evaluations,limited,`
+/// `self_distance,world_distance,distance_limited` (distances in m, empty where the robot has no
+/// checked pair or the world no obstacle; `distance_limited` 1 where a distance limit changed
+/// the answer).
 pub fn to_csv(rows: &[TrackedRow], dof: usize) -> String {
     let mut s = String::from("t");
     for i in 0..dof {
         let _ = write!(s, ",q{i}");
     }
-    s.push_str(",solve_us,iterations,status,evaluations,limited\n");
+    s.push_str(
+        ",solve_us,iterations,status,evaluations,limited,self_distance,world_distance,\
+         distance_limited\n",
+    );
+    let distance = |d: Option<f64>| d.map(|d| format!("{d:.6}")).unwrap_or_default();
     for r in rows {
         let _ = write!(s, "{}", r.t);
         for q in r.answer.joints() {
@@ -177,12 +184,15 @@ pub fn to_csv(rows: &[TrackedRow], dof: usize) -> String {
         }
         let _ = writeln!(
             s,
-            ",{:.3},{},{},{},{}",
+            ",{:.3},{},{},{},{},{},{},{}",
             r.answer.solve_time.as_secs_f64() * 1e6,
             r.answer.iterations,
             r.answer.status.as_str(),
             r.answer.evaluations,
-            r.answer.limited.count_ones()
+            r.answer.limited.count_ones(),
+            distance(r.answer.self_distance),
+            distance(r.answer.world_distance),
+            u8::from(r.answer.distance_limited)
         );
     }
     s
@@ -226,8 +236,12 @@ pub struct TrackSummary {
     pub limited_ticks: usize,
     /// The smallest robot–obstacle distance over the answered rows (m; NaN without a world).
     pub world_distance_min: f64,
-    /// Answered rows closer to an obstacle than the world's `min_distance`.
+    /// Answered rows closer than a `min_distance` (to an obstacle, or between two capsules).
     pub too_close_ticks: usize,
+    /// The smallest self-collision distance over the answered rows (m; NaN without pairs).
+    pub self_distance_min: f64,
+    /// Answered rows a distance limit changed.
+    pub distance_limited_ticks: usize,
 }
 
 impl std::fmt::Display for TrackSummary {
@@ -254,14 +268,21 @@ impl std::fmt::Display for TrackSummary {
             self.max_acceleration_ratio,
             self.limited_ticks
         )?;
-        if self.world_distance_min.is_finite() {
+        if self.self_distance_min.is_finite() {
             write!(
                 f,
-                "; closest obstacle {:.4} m, {} ticks below min_distance",
-                self.world_distance_min, self.too_close_ticks
+                "; closest self-collision pair {:.4} m",
+                self.self_distance_min
             )?;
         }
-        Ok(())
+        if self.world_distance_min.is_finite() {
+            write!(f, "; closest obstacle {:.4} m", self.world_distance_min)?;
+        }
+        write!(
+            f,
+            "; {} ticks held by a distance limit, {} below a min_distance",
+            self.distance_limited_ticks, self.too_close_ticks
+        )
     }
 }
 
@@ -335,6 +356,11 @@ pub fn summarize(rows: &[TrackedRow], goals: &[GoalRow], motion: &MotionLimits) 
         .filter_map(|r| r.answer.world_distance)
         .fold(f64::NAN, f64::min);
     s.too_close_ticks = rows.iter().filter(|r| r.answer.too_close).count();
+    s.self_distance_min = rows
+        .iter()
+        .filter_map(|r| r.answer.self_distance)
+        .fold(f64::NAN, f64::min);
+    s.distance_limited_ticks = rows.iter().filter(|r| r.answer.distance_limited).count();
     let (mut pos_sum, mut pos_n, mut rot_sum, mut rot_n) = (0.0, 0usize, 0.0, 0usize);
     let mut times = Vec::with_capacity(rows.len());
     for (r, g) in rows.iter().zip(goals) {
