@@ -658,7 +658,14 @@ fn random_scene(name: &str, seed: u64, ticks: usize) -> Invariant {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 6, ..ProptestConfig::default() })]
+    // 6 random scenes a run (RANGEDIK_PROPTEST_CASES=N for a longer soak).
+    #![proptest_config(ProptestConfig {
+        cases: std::env::var("RANGEDIK_PROPTEST_CASES")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(6),
+        ..ProptestConfig::default()
+    })]
 
     #[test]
     fn random_goals_obstacles_and_updates_keep_the_invariant(seed in any::<u64>(), robot in 0usize..3) {

@@ -231,14 +231,26 @@ impl LeastDistance {
                     *u = z;
                     break;
                 }
-                let mut alpha = f64::INFINITY;
+                if z[best.1] <= 0.0 && u[best.1] == 0.0 {
+                    // The entering column cannot move off zero (degenerate, to rounding): left
+                    // out for good, or it would enter again and again.
+                    passive[best.1] = false;
+                    barred[best.1] = true;
+                    break;
+                }
+                // Step from u towards z until the first passive entry reaches zero; that one
+                // (at least) leaves the passive set, so this loop ends in at most |P| turns.
+                let (mut alpha, mut leaving) = (f64::INFINITY, usize::MAX);
                 for k in (0..m).filter(|&k| passive[k] && z[k] <= 0.0) {
-                    alpha = alpha.min(u[k] / (u[k] - z[k]));
+                    let a = u[k] / (u[k] - z[k]);
+                    if a < alpha {
+                        (alpha, leaving) = (a, k);
+                    }
                 }
                 for k in 0..m {
                     if passive[k] {
                         u[k] += alpha * (z[k] - u[k]);
-                        if u[k] <= 1e-14 {
+                        if k == leaving || u[k] <= 1e-14 {
                             u[k] = 0.0;
                             passive[k] = false;
                         }
@@ -381,6 +393,47 @@ mod tests {
         qp.push(&[-1.0], 0.0).unwrap(); // x ≤ 0
         let mut x = [0.0; 1];
         assert_eq!(qp.solve(&[0.0], identity, &mut x), Err(QpError::Infeasible));
+    }
+
+    #[test]
+    fn degenerate_problems_end() {
+        // Repeated rows, rows that are sums of others, a joint whose box is a point, a row
+        // parallel to a box edge: the active set meets dependent columns and ties; every solve
+        // ends (Ok, or an error the caller falls back from), and an Ok answer is feasible.
+        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
+        let mut rnd = move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        for case in 0..500 {
+            let n = 2 + case % 5;
+            let mut qp = LeastDistance::new(n);
+            let mut rows: Vec<(Vec<f64>, f64)> = Vec::new();
+            for r in 0..(2 + case % 7) {
+                let a: Vec<f64> = match r % 3 {
+                    0 => (0..n).map(|_| rnd()).collect(),
+                    1 if !rows.is_empty() => rows[0].0.clone(),
+                    _ => (0..n).map(|j| if j == 0 { 1.0 } else { 0.0 }).collect(),
+                };
+                let b = if r % 3 == 1 { 0.0 } else { -0.1 * rnd().abs() };
+                qp.push(&a, b).unwrap();
+                rows.push((a, b));
+            }
+            let mut lower: Vec<f64> = (0..n).map(|_| -0.5).collect();
+            let upper: Vec<f64> = (0..n).map(|_| 0.5).collect();
+            lower[n - 1] = 0.5; // a point
+            qp.push_box(&lower, &upper).unwrap();
+            let t: Vec<f64> = (0..n).map(|_| 2.0 * rnd()).collect();
+            let mut x = vec![0.0; n];
+            if qp.solve(&t, identity, &mut x).is_ok() {
+                for (a, b) in &rows {
+                    let ax: f64 = a.iter().zip(&x).map(|(a, x)| a * x).sum();
+                    assert!(ax >= b - 1e-7, "case {case}: {ax} < {b}");
+                }
+            }
+        }
     }
 
     #[test]

@@ -9,7 +9,10 @@
 //!
 //! It never returns NaN or a configuration outside the joint limits: a solve that fails
 //! numerically keeps the previous solution and says so in its status; rejected goals leave the
-//! state untouched.
+//! state untouched. Nor one that breaks a distance limit ([`DistanceLimits`]): the answer keeps
+//! every checked capsule pair and every capsule–obstacle pair at least their `min_distance`
+//! apart, and a pair already closer never closer (`keep_clear`, on [`crate::clearance`] and
+//! [`crate::least_distance`]).
 
 use std::cell::RefCell;
 use std::time::{Duration, Instant};
