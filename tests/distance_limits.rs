@@ -658,12 +658,12 @@ fn random_scene(name: &str, seed: u64, ticks: usize) -> Invariant {
 }
 
 proptest! {
-    // 6 random scenes a run (RANGEDIK_PROPTEST_CASES=N for a longer soak).
+    // 12 random scenes a run (RANGEDIK_PROPTEST_CASES=N for a longer soak: 150 passed).
     #![proptest_config(ProptestConfig {
         cases: std::env::var("RANGEDIK_PROPTEST_CASES")
             .ok()
             .and_then(|v| v.parse().ok())
-            .unwrap_or(6),
+            .unwrap_or(12),
         ..ProptestConfig::default()
     })]
 

@@ -165,8 +165,9 @@ pub struct Run {
 }
 
 /// An exact IK solution of the path's first pose from the robot's `q0` (then from a few
-/// deterministic perturbations of it) that keeps the self-collision limit: the start
-/// configuration shared by all methods.
+/// deterministic perturbations of it), the first that keeps the self-collision limit, or if
+/// none of 16 does, the clearest: the start configuration shared by all methods (RangedIK's
+/// runs then start too close, and move the pair apart).
 pub fn start_configuration(scene: &Scene, path: &AppPath) -> Result<Vec<f64>, EvalError> {
     let robot = &scene.robot;
     let (p, q, _) = path.rows[0].chains[0];
@@ -178,6 +179,7 @@ pub fn start_configuration(scene: &Scene, path: &AppPath) -> Result<Vec<f64>, Ev
     let mut ik = DlsIk::new(robot.model.clone(), 0, settings);
     let mut rng = Rng::new(path.seed);
     let mut best = f64::INFINITY;
+    let mut clearest: Option<(f64, Vec<f64>)> = None;
     for attempt in 0..16 {
         let mut seed_q = robot.q0.clone();
         if attempt > 0 {
@@ -186,15 +188,20 @@ pub fn start_configuration(scene: &Scene, path: &AppPath) -> Result<Vec<f64>, Ev
             }
         }
         let out = ik.solve(&mut seed_q, &goal, &[0.0; 6]);
-        let clear = || {
-            robot
-                .clearance_at(&seed_q, &rangedik_core::world::World::default())
-                .holds
-        };
-        if out.converged && clear() {
-            return Ok(seed_q);
+        if out.converged {
+            let m = robot.clearance_at(&seed_q, &rangedik_core::world::World::default());
+            if m.holds {
+                return Ok(seed_q);
+            }
+            if clearest.as_ref().is_none_or(|(d, _)| m.own > *d) {
+                clearest = Some((m.own, seed_q));
+            }
+            continue;
         }
         best = best.min(out.residual);
+    }
+    if let Some((_, q)) = clearest {
+        return Ok(q);
     }
     Err(EvalError::Unreachable {
         robot: robot.name.clone(),
@@ -227,8 +234,8 @@ pub fn run_method(scene: &Scene, method: Method, path: &AppPath, q_start: &[f64]
             };
             let mut generator = robot.motion_generator();
             generator
-                .reset(q_start)
-                .expect("the start configuration is within the limits");
+                .reset_too_close(q_start)
+                .expect("the start configuration is within the joint limits");
             for r in track::track(&mut generator, &rows) {
                 if r.rejection.is_some()
                     || r.answer.status == rangedik_core::solver::Status::NumericalFailure

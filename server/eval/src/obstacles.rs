@@ -147,8 +147,8 @@ fn trajectory(
         Method::RangedIk | Method::RelaxedIk => {
             let mut generator = robot.motion_generator();
             generator
-                .reset(q_start)
-                .expect("the start is within the limits");
+                .reset_too_close(q_start)
+                .expect("the start is within the joint limits");
             for (k, row) in path.rows.iter().enumerate() {
                 if let Some(frame) = frame {
                     generator.set_world(&world_at(frame, k, ticks));
