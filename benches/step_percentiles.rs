@@ -12,9 +12,10 @@
 //! (the cost of the world-collision tasks), and with the three beside the tool moved into the
 //! circle's way (what avoiding them costs).
 //!
-//! Run: `cargo bench -p rangedik-core --bench step_percentiles [-- ROBOT... SOLVER... [world]]`
-//! (`world-clear` or `world-inway` alone: one variant, e.g. under `valgrind --tool=callgrind`).
-//! (robots `ur5`, `sawyer`, `panda`; solvers `newton`, `panoc`; default all).
+//! Run: `cargo bench -p rangedik-core --bench step_percentiles [-- ROBOT... SOLVER... [world]
+//! [limits-off]]` (`world-clear` or `world-inway` alone: one variant, e.g. under
+//! `valgrind --tool=callgrind`; `limits-off`: without the hard distance limits, the soft tasks
+//! alone). (robots `ur5`, `sawyer`, `panda`; solvers `newton`, `panoc`; default all).
 
 use std::path::Path;
 use std::time::Instant;
@@ -24,6 +25,7 @@ use rangedik_core::goals::circle_goal;
 use rangedik_core::kinematics::KinematicState;
 use rangedik_core::robot::Robot;
 use rangedik_core::settings::SolverMethod;
+use rangedik_core::solver::DistanceLimits;
 use rangedik_core::stats::quantiles;
 use rangedik_core::world::{Obstacle, Shape, World};
 
@@ -54,20 +56,25 @@ fn main() {
             }
             let mut robot = shipped.clone();
             robot.solver.method = method;
+            let limits = if picked.iter().any(|p| p == "limits-off") {
+                DistanceLimits::Off
+            } else {
+                DistanceLimits::default()
+            };
             // `world-clear` or `world-inway` runs that variant alone (for instruction counts).
             let variant = |v: &str| picked.iter().any(|p| p == "world" || p == v);
             if picked.iter().any(|p| p.starts_with("world")) {
                 if picked.iter().any(|p| p == "world") {
-                    run(name, &robot, None);
+                    run(name, &robot, None, limits);
                 }
                 if variant("world-clear") {
-                    run(name, &robot, Some(&sixteen_obstacles(&robot, 0.25)));
+                    run(name, &robot, Some(&sixteen_obstacles(&robot, 0.25)), limits);
                 }
                 if variant("world-inway") {
-                    run(name, &robot, Some(&sixteen_obstacles(&robot, 0.05)));
+                    run(name, &robot, Some(&sixteen_obstacles(&robot, 0.05)), limits);
                 }
             } else {
-                run(name, &robot, None);
+                run(name, &robot, None, limits);
             }
         }
     }
@@ -160,13 +167,14 @@ fn sixteen_obstacles(robot: &Robot, near: f64) -> World {
     world
 }
 
-fn run(name: &str, robot: &Robot, world: Option<&World>) {
+fn run(name: &str, robot: &Robot, world: Option<&World>, limits: DistanceLimits) {
     {
         let mut kin = KinematicState::new(&robot.model);
         kin.update(&robot.model, &robot.q0);
         let start = *kin.pose(robot.model.chains[0].ee_link);
         let goal = |k: usize| circle_goal(&start, 0.1, 0.006, [0.02, 0.02, 0.05, 0.2, 0.2, 0.2], k);
         let mut generator = robot.motion_generator();
+        generator.set_distance_limits(limits);
         if let Some(world) = world {
             generator.set_world(world);
         }

@@ -297,3 +297,104 @@ fn serve_refuses_bad_arguments_and_configs_with_clear_errors() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn track_keeps_the_distance_limits_into_the_body_and_at_a_world_file() {
+    // The tool asked (position exact, rotation free) from its start into the UR5's own
+    // shoulder, at 1 kHz, past a sphere of a world file: every output row keeps both limits.
+    let dir = std::env::temp_dir().join(format!("rangedik-limits-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let (start, inside) = ([0.4869, 0.10915, 0.431859], [-0.1, 0.1, 0.1]);
+    let mut goals = String::from("t,x,y,z,qx,qy,qz,qw,tol_x,tol_y,tol_z,tol_rx,tol_ry,tol_rz\n");
+    for k in 0..1500 {
+        let s = (k as f64 / 1000.0).min(1.0);
+        let p: Vec<f64> = (0..3)
+            .map(|i| start[i] + (inside[i] - start[i]) * s)
+            .collect();
+        goals += &format!(
+            "{:.6},{},{},{},0,0,0,1,0,0,0,inf,inf,inf\n",
+            k as f64 * 0.001,
+            p[0],
+            p[1],
+            p[2]
+        );
+    }
+    let (goals_csv, out_csv, world) = (
+        dir.join("into_body.csv"),
+        dir.join("out.csv"),
+        dir.join("world.toml"),
+    );
+    std::fs::write(&goals_csv, goals).unwrap();
+    std::fs::write(
+        &world,
+        "min_distance = 0.03\n[[obstacle]]\nid = \"ball\"\nshape = \"sphere\"\n\
+         position = [0.25, 0.2, 0.3]\nradius = 0.05\n",
+    )
+    .unwrap();
+    let track = || {
+        rangedik(&[
+            "track",
+            "--robot",
+            "config/robots/ur5.toml",
+            "--goals",
+            goals_csv.to_str().unwrap(),
+            "--out",
+            out_csv.to_str().unwrap(),
+            "--world",
+            world.to_str().unwrap(),
+            "--json",
+        ])
+    };
+    let run = track();
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
+    let csv = std::fs::read_to_string(&out_csv).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let column = |name: &str| header.iter().position(|c| *c == name).unwrap();
+    let (own, obstacle, limited) = (
+        column("self_distance"),
+        column("world_distance"),
+        column("distance_limited"),
+    );
+    let (mut closest_self, mut closest_world, mut limited_rows) = (f64::INFINITY, f64::INFINITY, 0);
+    for line in csv.lines().skip(1) {
+        let cells: Vec<&str> = line.split(',').collect();
+        let (d_self, d_world): (f64, f64) = (
+            cells[own].parse().unwrap(),
+            cells[obstacle].parse().unwrap(),
+        );
+        assert!(d_self >= 0.02 - 1e-6, "{line}");
+        assert!(d_world >= 0.03 - 1e-6, "{line}");
+        closest_self = closest_self.min(d_self);
+        closest_world = closest_world.min(d_world);
+        limited_rows += usize::from(cells[limited] == "1");
+    }
+    println!("track: closest self {closest_self:.5} m, world {closest_world:.5} m, {limited_rows} rows limited");
+    assert!(
+        limited_rows > 100,
+        "the limits acted at {limited_rows} rows"
+    );
+    assert_eq!(summary["distance_limited_ticks"], limited_rows);
+    assert!((summary["self_distance_min"].as_f64().unwrap() - closest_self).abs() < 1e-6);
+    assert_eq!(summary["too_close_ticks"], 0);
+
+    // A world file around the base is refused, naming it.
+    std::fs::write(
+        &world,
+        "[[obstacle]]\nid = \"pillar\"\nshape = \"sphere\"\nposition = [0.0, 0.0, 0.05]\n\
+         radius = 0.05\n",
+    )
+    .unwrap();
+    let run = track();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    assert!(!run.status.success());
+    assert!(
+        stderr.contains("pillar") && stderr.contains("base_link"),
+        "{stderr}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}

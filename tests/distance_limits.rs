@@ -14,6 +14,7 @@ use proptest::prelude::*;
 use rangedik_core::goals::{GoalError, Goals, PoseGoal};
 use rangedik_core::kinematics::KinematicState;
 use rangedik_core::robot::Robot;
+use rangedik_core::settings::SolverMethod;
 use rangedik_core::solver::{Answer, DistanceLimits, MotionGenerator};
 use rangedik_core::world::{Obstacle, Shape, World, WorldError};
 
@@ -155,13 +156,16 @@ fn run_to_point(robot: &Robot, limits: DistanceLimits, point: Vector3<f64>) -> (
     let mut previous = robot.q0.clone();
     let mut answers = Vec::new();
     let mut closest = f64::INFINITY;
+    let (mut probe, mut pairs) = (robot.objective(), Vec::new());
     for k in 0..2000 {
         let s = (k as f64 / 1500.0).min(1.0);
         let answer = g
             .step(&position_goal(start + (point - start) * s), 1e-3)
             .unwrap();
         if limits == DistanceLimits::Off {
-            closest = closest.min(smallest(&self_distances(robot, answer.joints())));
+            // Only to show that the scene reaches into the body: the solver's own distances.
+            probe.pair_distances(answer.joints(), &mut pairs);
+            closest = closest.min(smallest(&pairs));
         } else {
             invariant.check(robot, &world, &previous, &answer, k);
             closest = invariant.closest_self;
@@ -202,6 +206,13 @@ fn goals_inside_the_robots_own_body_stop_the_arm_at_min_distance() {
         assert!(limited > 0, "{name}: the limits never acted");
         assert!(!last.too_close);
     }
+    // Every optimizer: the same with PANOC (the limits act on whatever the solver answers).
+    let mut r = robot("ur5");
+    r.solver.method = SolverMethod::Panoc;
+    let (hard, answers) = run_to_point(&r, DistanceLimits::Qp, Vector3::new(-0.1, 0.1, 0.1));
+    let limited = answers.iter().filter(|a| a.distance_limited).count();
+    println!("ur5 with PANOC: closest self distance {hard:.4} m, {limited} ticks limited");
+    assert!(hard >= r.self_collision.min_distance - AGREE && limited > 0);
 }
 
 /// A tool circle (radius 0.1 m in the base's y–z plane, 4 s a turn at 1 kHz) from where the tool
@@ -354,6 +365,20 @@ fn a_box_cutting_into_a_circle_is_never_entered() {
     );
 }
 
+/// The middle of the UR5's forearm capsule at q0.
+fn forearm_middle(r: &Robot) -> nalgebra::Point3<f64> {
+    let mut kin = KinematicState::new(&r.model);
+    kin.update(&r.model, &r.q0);
+    let forearm = r
+        .self_collision
+        .capsules
+        .iter()
+        .find(|c| r.model.links[c.link].name == "forearm_link")
+        .expect("the UR5 has a forearm capsule");
+    let link = kin.pose(forearm.link);
+    nalgebra::center(&(link * forearm.start), &(link * forearm.end))
+}
+
 /// The UR5 holding its q0 pose; a sphere flies at `speed` towards the middle of its forearm and
 /// stops with its centre on the forearm's axis. The invariant at every tick, the last answer's
 /// distance to the sphere.
@@ -361,16 +386,7 @@ fn sphere_into_still_arm(speed: f64) -> (Invariant, f64) {
     let r = robot("ur5");
     let q0 = r.q0.clone();
     let hold = position_goal(tool_position(&r, &q0));
-    let mut kin = KinematicState::new(&r.model);
-    kin.update(&r.model, &q0);
-    let forearm = r
-        .self_collision
-        .capsules
-        .iter()
-        .find(|c| r.model.links[c.link].name == "forearm_link")
-        .unwrap();
-    let link = kin.pose(forearm.link);
-    let middle = nalgebra::center(&(link * forearm.start), &(link * forearm.end)).coords;
+    let middle = forearm_middle(&r).coords;
     let from = middle + Vector3::new(0.0, 0.4, 0.0);
     let mut g = generator(&r, DistanceLimits::Qp);
     let mut invariant = Invariant::new(&r);
@@ -416,16 +432,7 @@ fn a_world_update_that_encloses_a_link_is_flagged_and_left() {
     let r = robot("ur5");
     let mut g = generator(&r, DistanceLimits::Qp);
     let hold = position_goal(tool_position(&r, &r.q0));
-    let mut kin = KinematicState::new(&r.model);
-    kin.update(&r.model, &r.q0);
-    let wrist = r
-        .self_collision
-        .capsules
-        .iter()
-        .find(|c| r.model.links[c.link].name == "forearm_link")
-        .unwrap();
-    let link = kin.pose(wrist.link);
-    let centre = nalgebra::center(&(link * wrist.start), &(link * wrist.end));
+    let centre = forearm_middle(&r);
     let world = world_of(
         0.02,
         vec![obstacle(
@@ -658,12 +665,13 @@ fn random_scene(name: &str, seed: u64, ticks: usize) -> Invariant {
 }
 
 proptest! {
-    // 12 random scenes a run (RANGEDIK_PROPTEST_CASES=N for a longer soak: 150 passed).
+    // 12 random scenes a run in release, 4 in a debug build (~10 s each there);
+    // RANGEDIK_PROPTEST_CASES=N for a longer soak (150 passed in release).
     #![proptest_config(ProptestConfig {
         cases: std::env::var("RANGEDIK_PROPTEST_CASES")
             .ok()
             .and_then(|v| v.parse().ok())
-            .unwrap_or(12),
+            .unwrap_or(if cfg!(debug_assertions) { 4 } else { 12 }),
         ..ProptestConfig::default()
     })]
 

@@ -343,6 +343,16 @@ mod tests {
         f64::from(u8::from(i == j))
     }
 
+    /// Uniform numbers in [−1, 1) from an xorshift generator.
+    fn uniform(mut seed: u64) -> impl FnMut() -> f64 {
+        move || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        }
+    }
+
     #[test]
     fn unconstrained_returns_the_target() {
         let mut qp = LeastDistance::new(3);
@@ -400,13 +410,7 @@ mod tests {
         // Repeated rows, rows that are sums of others, a joint whose box is a point, a row
         // parallel to a box edge: the active set meets dependent columns and ties; every solve
         // ends (Ok, or an error the caller falls back from), and an Ok answer is feasible.
-        let mut seed = 0x2545_f491_4f6c_dd1d_u64;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = uniform(0x2545_f491_4f6c_dd1d);
         for case in 0..500 {
             let n = 2 + case % 5;
             let mut qp = LeastDistance::new(n);
@@ -442,13 +446,7 @@ mod tests {
         // feasibility, and W (x − t) a non-negative combination of the active rows' normals
         // (checked by projecting it on their cone with a second, independent NNLS-free test:
         // every feasible direction d with aₖ·d ≥ 0 for active k does not decrease the cost).
-        let mut seed = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut rnd = move || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rnd = uniform(0x9e37_79b9_7f4a_7c15);
         for case in 0..300 {
             let n = 2 + case % 6;
             let mut qp = LeastDistance::new(n);
