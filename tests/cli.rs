@@ -386,7 +386,7 @@ fn track_keeps_the_distance_limits_into_the_body_and_at_a_world_file() {
     std::fs::write(
         &world,
         "[[obstacle]]\nid = \"pillar\"\nshape = \"sphere\"\nposition = [0.0, 0.0, 0.05]\n\
-         radius = 0.05\n",
+         radius = 0.08\n",
     )
     .unwrap();
     let run = track();

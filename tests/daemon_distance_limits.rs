@@ -168,7 +168,7 @@ fn the_daemons_answers_keep_the_distance_limits() {
     // One around the base, which no joint moves: refused, naming the base, nothing changed.
     match client.add_obstacle(
         "pillar",
-        ObstacleShape::Sphere { radius: 0.05 },
+        ObstacleShape::Sphere { radius: 0.08 },
         [0.0, 0.0, 0.05],
         IDENTITY,
     ) {

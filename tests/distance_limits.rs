@@ -541,15 +541,32 @@ fn bad_distance_inputs_are_clear_errors() {
         let e = load(&bad).unwrap_err().to_string();
         assert!(e.contains("self_collision.min_distance"), "{v}: {e}");
     }
-    // A world update around the base.
+    // A world update around the base is refused; a floor the base stands on is not.
     let r = robot("ur5");
     let world = world_of(
         0.02,
         vec![obstacle(
             "pillar",
-            Shape::Sphere { radius: 0.05 },
+            Shape::Sphere { radius: 0.08 },
             Isometry3::translation(0.0, 0.0, 0.05),
         )],
+    );
+    let floor = world_of(
+        0.02,
+        vec![obstacle("floor", Shape::HalfSpace, Isometry3::identity())],
+    );
+    r.check_world(&floor).unwrap();
+    let raised = world_of(
+        0.02,
+        vec![obstacle(
+            "floor",
+            Shape::HalfSpace,
+            Isometry3::translation(0.0, 0.0, 0.005),
+        )],
+    );
+    assert!(
+        r.check_world(&raised).is_err(),
+        "a floor over the base's origin"
     );
     let e = r.check_world(&world).unwrap_err();
     assert!(

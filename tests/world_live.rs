@@ -151,10 +151,6 @@ fn live_world_updates_reach_every_session_at_its_next_tick() {
 
     // Removed: the next tick has no world again; a session opened now starts without it.
     client.clear_world().unwrap();
-    // (A floor 0.2 m under the base is within 0.5 m of it: the default distance again.)
-    client
-        .update_world(vec![WorldChange::MinDistance(0.02)])
-        .unwrap();
     assert!(tick(&mut a, 501).world_distance.is_nan());
     assert!(tick(&mut b, 502).world_distance.is_nan());
     client

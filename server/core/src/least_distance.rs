@@ -220,7 +220,11 @@ impl LeastDistance {
             }
             passive[best.1] = true;
             let mut z = [0.0; MAX_ROWS];
-            loop {
+            // Each turn that does not end the loop drops a passive column: at most P + 1 turns.
+            for turn in 0..=P + 1 {
+                if turn == P + 1 {
+                    return Err(QpError::IterationCap);
+                }
                 if !self.passive_least_squares(&passive, &mut z) {
                     // The new column is dependent on the passive set: leave it out for good.
                     passive[best.1] = false;

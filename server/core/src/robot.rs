@@ -287,28 +287,43 @@ impl Robot {
             .expect("a loaded robot's q0 is within its limits")
     }
 
-    /// Checks that the robot can keep its distance limit to every obstacle of `world`: no
-    /// obstacle is within the world's `min_distance` of a capsule that no joint moves.
+    /// Checks that no obstacle of `world` encloses the robot's base: the base frame's origin,
+    /// or the axis of a capsule no joint moves, inside an obstacle (a floor or a table the base
+    /// stands on may touch it).
     pub fn check_world(&self, world: &crate::world::World) -> Result<(), crate::world::WorldError> {
+        use crate::tasks::self_collision::{Capsule, PlacedCapsule};
         let mut kin = crate::kinematics::KinematicState::new(&self.model);
         kin.update(&self.model, &self.q0);
+        // The base origin as a point capsule, then each fixed capsule's axis (radius 0).
+        let origin = Capsule {
+            link: 0,
+            start: nalgebra::Point3::origin(),
+            end: nalgebra::Point3::origin(),
+            radius: 0.0,
+        };
+        let fixed = self
+            .self_collision
+            .capsules
+            .iter()
+            .filter(|c| self.model.links[c.link].movers == 0)
+            .map(|c| Capsule { radius: 0.0, ..*c });
+        let axes: Vec<(String, PlacedCapsule)> = std::iter::once(origin)
+            .chain(fixed)
+            .map(|c| (self.model.links[c.link].name.clone(), c.place(&kin)))
+            .collect();
         let base_from_world = self.base.inverse();
         for obstacle in &world.obstacles {
             let placed = crate::world::PlacedObstacle::new(
                 &obstacle.shape,
                 &(base_from_world * obstacle.pose),
             );
-            for c in &self.self_collision.capsules {
-                if self.model.links[c.link].movers != 0 {
-                    continue;
-                }
-                let distance = placed.distance(&c.place(&kin)).distance;
-                if distance < world.min_distance {
+            for (link, axis) in &axes {
+                let d = placed.distance(axis).distance;
+                if d < -1e-9 {
                     return Err(crate::world::WorldError::EnclosesBase {
                         id: obstacle.id.clone(),
-                        link: self.model.links[c.link].name.clone(),
-                        distance,
-                        min_distance: world.min_distance,
+                        link: link.clone(),
+                        depth: -d,
                     });
                 }
             }

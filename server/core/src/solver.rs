@@ -280,6 +280,10 @@ const STAY_HALVINGS: usize = 3;
 /// check usually passes the QP's answer as it is. Raised tenfold once if it does not.
 const LINEARISATION_MARGIN: f64 = 1e-4;
 
+/// The smallest share of the largest joint's, in the direction that moves too-close pairs
+/// apart, for which a joint is sent to its edge of the box when escaping.
+const ESCAPE_SHARE: f64 = 1e-3;
+
 /// Bisections of [`MotionGenerator::search_path`] (the path to 1/256 of its length).
 const PATH_BISECTIONS: usize = 8;
 
@@ -657,10 +661,15 @@ impl MotionGenerator {
         }
         let mut target = *u;
         if escaping {
+            // Joints that move the too-close pairs apart go to that edge of the box; a joint
+            // whose share is rounding noise (one that moves both capsules of a self pair alike:
+            // exactly 0, ±1e-16 in floating point) keeps the solver's answer.
+            let largest = escape[..n].iter().fold(0.0_f64, |m, e| m.max(e.abs()));
             for j in 0..n {
-                target[j] = if escape[j] > 0.0 {
+                let share = escape[j] / largest;
+                target[j] = if share > ESCAPE_SHARE {
                     self.motion.upper[j]
-                } else if escape[j] < 0.0 {
+                } else if share < -ESCAPE_SHARE {
                     self.motion.lower[j]
                 } else {
                     u[j]

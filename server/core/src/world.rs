@@ -161,21 +161,20 @@ pub enum WorldError {
     /// `min_distance` is not finite and ≥ 0.
     #[error("min_distance = {0}: must be finite and ≥ 0")]
     BadMinDistance(f64),
-    /// An obstacle within `min_distance` of a capsule that no joint moves (the robot's base):
-    /// the robot could never get clear of it.
+    /// An obstacle around the robot's base: the base frame's origin, or the axis of a capsule
+    /// no joint moves, inside it. No joint could take the base out (a floor or table the base
+    /// stands on touches it, and is fine).
     #[error(
-        "obstacle {id:?} is {distance:.4} m from the capsule of {link:?}, which no joint moves \
-         (min_distance {min_distance} m): the robot could never get clear of it"
+        "obstacle {id:?} encloses the base: the axis of {link:?}, which no joint moves, is \
+         {depth:.4} m inside it; the robot could never get clear of it"
     )]
     EnclosesBase {
         /// The obstacle.
         id: String,
-        /// The link of the fixed capsule.
+        /// The base link (or the link of the fixed capsule).
         link: String,
-        /// Their distance (m).
-        distance: f64,
-        /// The world's `min_distance` (m).
-        min_distance: f64,
+        /// How far inside (m).
+        depth: f64,
     },
 }
 

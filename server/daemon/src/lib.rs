@@ -598,9 +598,6 @@ impl Daemon {
         if let Err(e) = r.model.check_configuration(&q0) {
             return bad_q0(&r, e);
         }
-        if let Some(refusal) = too_close_q0(&r, &q0, &self.world, false) {
-            return refusal;
-        }
         let Some(pool) = &self.pool else {
             return error(ControlErrorKind::Internal, "the worker pool is not running");
         };

@@ -145,8 +145,10 @@ impl SessionWorker {
     pub fn new(spec: &SessionSpec) -> Result<Self, SessionError> {
         let mut generator = spec.robot.motion_generator();
         generator.set_settings(solver_for_budget(spec.robot.solver, spec.budget_us))?;
-        generator.reset(&spec.q0)?;
         generator.set_world(&spec.world);
+        // A session may open too close (a world that came later, a large min_distance): its
+        // answers move the pairs apart, flagged, as after a reset asked with too_close.
+        generator.reset_too_close(&spec.q0)?;
         Ok(Self {
             id: spec.id,
             generator,
