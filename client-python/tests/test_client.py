@@ -193,3 +193,26 @@ def test_the_collision_world_changes_live(daemon):
         client.set_min_distance(0.02)
         answer = s.solve(START, DOWN, SPIN_FREE, timeout=1.0)
         assert math.isnan(answer.world_distance) and not answer.too_close
+
+
+# A UR5 configuration with its wrist inside its shoulder (self-collision distance -35 mm).
+IN_COLLISION = [0.4913553, -3.6558834, 2.7541482, -0.6342941, -1.2469375, 0.0]
+
+
+def test_distance_limits_reset_too_close_and_self_distance(session):
+    answer = session.solve(START, DOWN, tolerances=SPIN_FREE, timeout=1.0)
+    assert answer.self_distance >= 0.02 and not answer.too_close and not answer.distance_limited
+    # A reset into collision is refused with the daemon's reason; asked for, it is taken, and
+    # the answers from there are flagged and never closer until the pair is clear.
+    with pytest.raises(rangedik.RefusedError, match="too close"):
+        session.reset(IN_COLLISION)
+    session.reset(IN_COLLISION, too_close=True)
+    session.configure(budget_us=200_000)
+    goal = [-0.1, 0.1, 0.1]
+    distances = []
+    for _ in range(50):
+        answer = session.solve(goal, DOWN, tolerances=[0, 0, 0] + [math.inf] * 3, timeout=2.0)
+        distances.append(answer.self_distance)
+        assert answer.too_close == (answer.self_distance < 0.02)
+    assert distances[0] < 0.0
+    assert all(b >= a - 1e-9 or a >= 0.02 for a, b in zip(distances, distances[1:]))
