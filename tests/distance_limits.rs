@@ -480,7 +480,10 @@ fn ur5_in_collision() -> Vec<f64> {
     let (_, answers) = run_to_point(&r, DistanceLimits::Off, Vector3::new(-0.1, 0.1, 0.1));
     let q = answers.last().unwrap().joints().to_vec();
     assert!(smallest(&self_distances(&r, &q)) < 0.0);
-    println!("UR5 in self-collision at {q:?} ({:.4} m)", smallest(&self_distances(&r, &q)));
+    println!(
+        "UR5 in self-collision at {q:?} ({:.4} m)",
+        smallest(&self_distances(&r, &q))
+    );
     q
 }
 
