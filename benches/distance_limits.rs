@@ -14,9 +14,10 @@
 
 use std::time::Instant;
 
+#[path = "../tests/common/scenes.rs"]
+mod scenes;
+
 use nalgebra::{Isometry3, Vector3};
-use rangedik_core::goals::{Goals, PoseGoal};
-use rangedik_core::kinematics::KinematicState;
 use rangedik_core::robot::Robot;
 use rangedik_core::solver::{Answer, DistanceLimits, MotionGenerator};
 use rangedik_core::stats::quantiles;
@@ -24,6 +25,7 @@ use rangedik_core::world::{Obstacle, Shape, World};
 use rangedik_eval::apps::{generate, App};
 use rangedik_eval::scene::Scene;
 use rangedik_eval::{start_configuration, track};
+use scenes::{forearm_middle, position_goal, tool, INTO_THE_BODY};
 
 fn main() {
     let picked: Vec<String> = std::env::args()
@@ -112,25 +114,6 @@ fn robot(name: &str) -> Robot {
     Robot::builtin(name).expect("a shipped robot")
 }
 
-fn tool(robot: &Robot, q: &[f64]) -> Vector3<f64> {
-    let mut kin = KinematicState::new(&robot.model);
-    kin.update(&robot.model, q);
-    kin.pose(robot.model.chains[0].ee_link).translation.vector
-}
-
-fn position_goal(p: Vector3<f64>) -> Goals {
-    let free = f64::INFINITY;
-    Goals::pose(
-        PoseGoal::with_tolerances(
-            0,
-            [p.x, p.y, p.z],
-            [0.0, 0.0, 0.0, 1.0],
-            [0.0, 0.0, 0.0, free, free, free],
-        )
-        .expect("a valid goal"),
-    )
-}
-
 /// One scene's figures for one mechanism.
 struct Figures {
     closest_self: f64,
@@ -213,11 +196,8 @@ fn where_they_act() {
             f.jerk,
         );
     };
-    for (name, point) in [
-        ("ur5", Vector3::new(-0.1, 0.1, 0.1)),
-        ("panda", Vector3::new(-0.1, 0.0, 0.1)),
-        ("sawyer", Vector3::new(0.0, 0.0, 0.1)),
-    ] {
+    for (name, point) in INTO_THE_BODY {
+        let point = Vector3::from(point);
         let r = robot(name);
         let start = tool(&r, &r.q0);
         for limits in modes {
@@ -228,16 +208,7 @@ fn where_they_act() {
     }
     let r = robot("ur5");
     let hold = tool(&r, &r.q0);
-    let mut kin = KinematicState::new(&r.model);
-    kin.update(&r.model, &r.q0);
-    let forearm = r
-        .self_collision
-        .capsules
-        .iter()
-        .find(|c| r.model.links[c.link].name == "forearm_link")
-        .expect("the UR5 has a forearm capsule");
-    let link = kin.pose(forearm.link);
-    let middle = nalgebra::center(&(link * forearm.start), &(link * forearm.end)).coords;
+    let middle = forearm_middle(&r).coords;
     for limits in modes {
         let world = |k: usize| {
             let travelled = (0.5e-3 * k as f64).min(0.4);

@@ -6,6 +6,8 @@
 
 #[path = "common/daemon.rs"]
 mod daemon_process;
+#[path = "common/scenes.rs"]
+mod scenes;
 
 use std::time::Duration;
 
@@ -15,22 +17,11 @@ use rangedik_client::protocol::{
     Answer, ChainGoal, Change, ObstacleShape, ANSWER_DISTANCE_LIMITED, ANSWER_TOO_CLOSE,
 };
 use rangedik_client::{Error, Session};
-use rangedik_core::goals::{Goals, PoseGoal};
-use rangedik_core::kinematics::KinematicState;
 use rangedik_core::robot::Robot;
-use rangedik_core::solver::DistanceLimits;
+use scenes::{forearm_middle, tool, ur5_in_collision, INTO_THE_BODY};
 
 const IDENTITY: [f64; 4] = [0.0, 0.0, 0.0, 1.0];
 const FREE: f64 = f64::INFINITY;
-/// The point the tool is asked to, through the UR5's own shoulder.
-const INSIDE: [f64; 3] = [-0.1, 0.1, 0.1];
-
-fn tool(robot: &Robot, q: &[f64]) -> Vector3<f64> {
-    let mut kin = KinematicState::new(&robot.model);
-    kin.update(&robot.model, q);
-    kin.pose(robot.model.chains[0].ee_link).translation.vector
-}
-
 /// Asks for `p` (position exact, rotation free), stamped tick `k` at 1 kHz.
 fn go_to(session: &mut Session, p: Vector3<f64>, k: u64) -> Answer {
     let mut goal = session.goal();
@@ -40,23 +31,6 @@ fn go_to(session: &mut Session, p: Vector3<f64>, k: u64) -> Answer {
         .send_stamped(&goal, 1_000_000 * (k + 1))
         .expect("sent");
     session.wait(Duration::from_secs(5)).expect("an answer")
-}
-
-/// The UR5 with its wrist inside its shoulder: the tool pulled through its own body by the
-/// solver with the limits off (in this process).
-fn in_collision(robot: &Robot) -> Vec<f64> {
-    let mut g = robot.motion_generator();
-    g.set_distance_limits(DistanceLimits::Off);
-    let (start, inside) = (tool(robot, &robot.q0), Vector3::from(INSIDE));
-    let mut q = Vec::new();
-    for k in 0..1500 {
-        let p = start + (inside - start) * (k as f64 / 1000.0).min(1.0);
-        let goal =
-            PoseGoal::with_tolerances(0, p.into(), IDENTITY, [0.0, 0.0, 0.0, FREE, FREE, FREE])
-                .unwrap();
-        q = g.step(&Goals::pose(goal), 1e-3).unwrap().joints().to_vec();
-    }
-    q
 }
 
 #[test]
@@ -71,7 +45,7 @@ fn the_daemons_answers_keep_the_distance_limits() {
     s.configure(vec![Change::BudgetMicros(200_000.0)]).unwrap();
 
     // The tool asked into the body: every answer keeps the self-collision limit.
-    let (start, inside) = (tool(&robot, &robot.q0), Vector3::from(INSIDE));
+    let (start, inside) = (tool(&robot, &robot.q0), Vector3::from(INTO_THE_BODY[0].1));
     let mut closest = f64::INFINITY;
     let mut limited = 0;
     let mut probe = robot.objective();
@@ -98,7 +72,7 @@ fn the_daemons_answers_keep_the_distance_limits() {
 
     // A reset into collision is refused and changes nothing; asked for, it is taken, and the
     // answers from there are flagged and move the pair apart until it is clear.
-    let q = in_collision(&robot);
+    let q = ur5_in_collision(&robot);
     match s.reset(&q) {
         Err(Error::Refused { message, .. }) => {
             assert!(message.contains("too close"), "{message}")
@@ -128,16 +102,7 @@ fn the_daemons_answers_keep_the_distance_limits() {
 
     // A sphere put around the forearm: flagged at once, never closer, clear in the end.
     s.reset(&robot.q0).unwrap();
-    let mut kin = KinematicState::new(&robot.model);
-    kin.update(&robot.model, &robot.q0);
-    let forearm = robot
-        .self_collision
-        .capsules
-        .iter()
-        .find(|c| robot.model.links[c.link].name == "forearm_link")
-        .unwrap();
-    let link = kin.pose(forearm.link);
-    let middle = nalgebra::center(&(link * forearm.start), &(link * forearm.end));
+    let middle = forearm_middle(&robot);
     client
         .add_obstacle(
             "around",

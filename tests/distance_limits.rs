@@ -6,6 +6,8 @@
 mod common;
 #[path = "common/geometry.rs"]
 mod geometry;
+#[path = "common/scenes.rs"]
+mod scenes;
 
 use common::{robot, Rng};
 use geometry::{self_distances, smallest, world_distances};
@@ -17,6 +19,7 @@ use rangedik_core::robot::Robot;
 use rangedik_core::settings::SolverMethod;
 use rangedik_core::solver::{Answer, DistanceLimits, MotionGenerator};
 use rangedik_core::world::{Obstacle, Shape, World, WorldError};
+use scenes::{forearm_middle, position_goal, tool, INTO_THE_BODY};
 
 const FREE: f64 = f64::INFINITY;
 /// The test's geometry and the solver's agree to rounding (1e-12 seen for segments; parry3d's
@@ -122,23 +125,6 @@ impl Invariant {
     }
 }
 
-fn position_goal(p: Vector3<f64>) -> Goals {
-    let goal = PoseGoal::with_tolerances(
-        0,
-        [p.x, p.y, p.z],
-        [0.0, 0.0, 0.0, 1.0],
-        [0.0, 0.0, 0.0, FREE, FREE, FREE],
-    )
-    .unwrap();
-    Goals::pose(goal)
-}
-
-fn tool_position(robot: &Robot, q: &[f64]) -> Vector3<f64> {
-    let mut kin = KinematicState::new(&robot.model);
-    kin.update(&robot.model, q);
-    kin.pose(robot.model.chains[0].ee_link).translation.vector
-}
-
 fn generator(robot: &Robot, limits: DistanceLimits) -> MotionGenerator {
     let mut g = robot.motion_generator();
     g.set_distance_limits(limits);
@@ -150,7 +136,7 @@ fn generator(robot: &Robot, limits: DistanceLimits) -> MotionGenerator {
 /// the run and the answers.
 fn run_to_point(robot: &Robot, limits: DistanceLimits, point: Vector3<f64>) -> (f64, Vec<Answer>) {
     let mut g = generator(robot, limits);
-    let start = tool_position(robot, &robot.q0);
+    let start = tool(robot, &robot.q0);
     let world = World::default();
     let mut invariant = Invariant::new(robot);
     let mut previous = robot.q0.clone();
@@ -178,13 +164,8 @@ fn run_to_point(robot: &Robot, limits: DistanceLimits, point: Vector3<f64>) -> (
 
 #[test]
 fn goals_inside_the_robots_own_body_stop_the_arm_at_min_distance() {
-    // Points the tool reaches exactly without the limits, through the arm's own body (found by a
-    // scan of a grid around each base: the deepest of them).
-    for (name, point) in [
-        ("ur5", Vector3::new(-0.1, 0.1, 0.1)),
-        ("panda", Vector3::new(-0.1, 0.0, 0.1)),
-        ("sawyer", Vector3::new(0.0, 0.0, 0.1)),
-    ] {
+    for (name, point) in INTO_THE_BODY {
+        let point = Vector3::from(point);
         let r = robot(name);
         let limit = r.self_collision.min_distance;
         let (soft, _) = run_to_point(&r, DistanceLimits::Off, point);
@@ -194,7 +175,7 @@ fn goals_inside_the_robots_own_body_stop_the_arm_at_min_distance() {
         );
         let (hard, answers) = run_to_point(&r, DistanceLimits::Qp, point);
         let last = answers.last().unwrap();
-        let error = (tool_position(&r, last.joints()) - point).norm();
+        let error = (tool(&r, last.joints()) - point).norm();
         let limited = answers.iter().filter(|a| a.distance_limited).count();
         println!(
             "{name}: closest self distance {soft:.4} m without the limits, {hard:.4} m with them \
@@ -209,7 +190,7 @@ fn goals_inside_the_robots_own_body_stop_the_arm_at_min_distance() {
     // Every optimizer: the same with PANOC (the limits act on whatever the solver answers).
     let mut r = robot("ur5");
     r.solver.method = SolverMethod::Panoc;
-    let (hard, answers) = run_to_point(&r, DistanceLimits::Qp, Vector3::new(-0.1, 0.1, 0.1));
+    let (hard, answers) = run_to_point(&r, DistanceLimits::Qp, Vector3::from(INTO_THE_BODY[0].1));
     let limited = answers.iter().filter(|a| a.distance_limited).count();
     println!("ur5 with PANOC: closest self distance {hard:.4} m, {limited} ticks limited");
     assert!(hard >= r.self_collision.min_distance - AGREE && limited > 0);
@@ -272,7 +253,7 @@ fn circle_cut_by(name: &str, shape: Shape, min_distance: f64) -> (f64, f64, usiz
         .collect();
     // The obstacle under the circle's lowest point, first at a trial depth, then moved so that
     // the run without it brings a capsule 3 cm closer than min_distance.
-    let bottom = tool_position(&r, &free_path[3000]);
+    let bottom = tool(&r, &free_path[3000]);
     let half = match shape {
         Shape::Box { half_extents } => half_extents[2],
         _ => 0.0,
@@ -318,7 +299,7 @@ fn circle_cut_by(name: &str, shape: Shape, min_distance: f64) -> (f64, f64, usiz
         invariant.check(&r, &world, &previous, &answer, k);
         if free_clearance[k] >= min_distance + 0.01 {
             // Where the way is clear, the tool is where it is without the world.
-            let e = (tool_position(&r, answer.joints()) - tool_position(&r, &free_path[k])).norm();
+            let e = (tool(&r, answer.joints()) - tool(&r, &free_path[k])).norm();
             worst_clear_error = worst_clear_error.max(e);
         }
         previous = answer.joints().to_vec();
@@ -365,27 +346,13 @@ fn a_box_cutting_into_a_circle_is_never_entered() {
     );
 }
 
-/// The middle of the UR5's forearm capsule at q0.
-fn forearm_middle(r: &Robot) -> nalgebra::Point3<f64> {
-    let mut kin = KinematicState::new(&r.model);
-    kin.update(&r.model, &r.q0);
-    let forearm = r
-        .self_collision
-        .capsules
-        .iter()
-        .find(|c| r.model.links[c.link].name == "forearm_link")
-        .expect("the UR5 has a forearm capsule");
-    let link = kin.pose(forearm.link);
-    nalgebra::center(&(link * forearm.start), &(link * forearm.end))
-}
-
 /// The UR5 holding its q0 pose; a sphere flies at `speed` towards the middle of its forearm and
 /// stops with its centre on the forearm's axis. The invariant at every tick, the last answer's
 /// distance to the sphere.
 fn sphere_into_still_arm(speed: f64) -> (Invariant, f64) {
     let r = robot("ur5");
     let q0 = r.q0.clone();
-    let hold = position_goal(tool_position(&r, &q0));
+    let hold = position_goal(tool(&r, &q0));
     let middle = forearm_middle(&r).coords;
     let from = middle + Vector3::new(0.0, 0.4, 0.0);
     let mut g = generator(&r, DistanceLimits::Qp);
@@ -431,7 +398,7 @@ fn an_obstacle_moving_into_a_still_arm_never_gets_closer_once_too_close() {
 fn a_world_update_that_encloses_a_link_is_flagged_and_left() {
     let r = robot("ur5");
     let mut g = generator(&r, DistanceLimits::Qp);
-    let hold = position_goal(tool_position(&r, &r.q0));
+    let hold = position_goal(tool(&r, &r.q0));
     let centre = forearm_middle(&r);
     let world = world_of(
         0.02,
@@ -475,15 +442,13 @@ fn a_world_update_that_encloses_a_link_is_flagged_and_left() {
 
 /// A UR5 configuration with the wrist inside the shoulder (the tool pulled to a point through its
 /// own body without the limits).
+/// A UR5 configuration in self-collision, checked here.
 fn ur5_in_collision() -> Vec<f64> {
     let r = robot("ur5");
-    let (_, answers) = run_to_point(&r, DistanceLimits::Off, Vector3::new(-0.1, 0.1, 0.1));
-    let q = answers.last().unwrap().joints().to_vec();
-    assert!(smallest(&self_distances(&r, &q)) < 0.0);
-    println!(
-        "UR5 in self-collision at {q:?} ({:.4} m)",
-        smallest(&self_distances(&r, &q))
-    );
+    let q = scenes::ur5_in_collision(&r);
+    let d = smallest(&self_distances(&r, &q));
+    assert!(d < 0.0);
+    println!("UR5 in self-collision at {q:?} ({d:.4} m)");
     q
 }
 
@@ -501,7 +466,7 @@ fn a_reset_into_collision_is_refused_unless_asked_for() {
     assert_eq!(g.q(), &r.q0[..], "a refused reset changes nothing");
     // Asked for, it is taken, and the answers from there move the pair apart, flagged.
     g.reset_too_close(&q).unwrap();
-    let hold = position_goal(tool_position(&r, &q));
+    let hold = position_goal(tool(&r, &q));
     let world = World::default();
     let mut invariant = Invariant::new(&r);
     let mut previous = q.clone();
@@ -595,7 +560,7 @@ fn random_scene(name: &str, seed: u64, ticks: usize) -> Invariant {
     let r = robot(name);
     let mut rng = Rng(seed);
     let mut g = generator(&r, DistanceLimits::Qp);
-    let start = tool_position(&r, &r.q0);
+    let start = tool(&r, &r.q0);
     let reach = start.norm().max(0.3);
     let mut target = start;
     let mut world = World {

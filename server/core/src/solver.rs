@@ -352,6 +352,13 @@ impl MotionGenerator {
         self.floors_epoch = None;
     }
 
+    /// The pairs below their limit at the last measure become the floors (no allocation: the
+    /// floors have room for every pair).
+    fn keep_floors(&mut self) {
+        self.floors.clear();
+        self.floors.extend_from_slice(self.clearance.below());
+    }
+
     /// The distance limits at `q` with these floors (the kinematics end at `q`).
     fn measure_at(&mut self, q: &[f64], floors: &[Below]) -> Measure {
         self.objective
@@ -461,8 +468,7 @@ impl MotionGenerator {
             // of the pairs already too close are their distances at the last answer now.
             let q1 = self.history[0];
             self.measure_at(&q1[..n], &[]);
-            self.floors.clear();
-            self.floors.extend_from_slice(self.clearance.below());
+            self.keep_floors();
             self.floors_epoch = Some(self.objective.geometry_epoch());
         }
         // On the way to a target beyond the bounds, the target is solved as from rest at the
@@ -538,8 +544,7 @@ impl MotionGenerator {
                 distance_limited = true;
             }
             self.floors = floors;
-            self.floors.clear();
-            self.floors.extend_from_slice(self.clearance.below());
+            self.keep_floors();
             too_close = !self.floors.is_empty();
             let own = &self.objective.self_collision().pairs;
             self_distance = (!own.is_empty()).then_some(m.own);
