@@ -294,9 +294,12 @@ mod tests {
 
     const P: LossParams = LossParams::GROOVE;
 
+    /// Five-point central difference (error O(h⁴)): the narrow walls (a range 0.05 wide,
+    /// n = 4) have third derivatives large enough that the three-point one's O(h²) error
+    /// exceeds the check's tolerance (a proptest case found it).
     fn fd(f: impl Fn(f64) -> f64, x: f64) -> f64 {
-        let h = 1e-6 * (1.0 + x.abs());
-        (f(x + h) - f(x - h)) / (2.0 * h)
+        let h = 1e-5 * (1.0 + x.abs());
+        (f(x - 2.0 * h) - 8.0 * f(x - h) + 8.0 * f(x + h) - f(x + 2.0 * h)) / (12.0 * h)
     }
 
     fn check_derivative(f: impl Fn(f64) -> (f64, f64), x: f64) {
