@@ -51,6 +51,57 @@ pub enum LossError {
 /// Value, first and second derivative of a loss at `χ`.
 pub type Jet = (f64, f64, f64);
 
+/// Below this, [`exp_neg`] is its Taylor polynomial.
+const EXP_SERIES_BELOW: f64 = 0.0625;
+
+/// `exp(−t)` for `t ≥ 0`. Below 1/16 (where the losses' Gaussians and walls spend most calls:
+/// a pose error under 3.5 mm, a joint's per-tick velocity under 0.035 rad) the Taylor
+/// polynomial of degree 9, whose remainder `t¹⁰/10!` is below 1e-18 there (under 0.01 ulp of
+/// a result near 1), at a fifth of libm's instructions; above, libm's.
+#[inline]
+pub fn exp_neg(t: f64) -> f64 {
+    if t < EXP_SERIES_BELOW {
+        // Horner in −t on the coefficients 1/k!.
+        const C: [f64; 10] = [
+            1.0,
+            1.0,
+            1.0 / 2.0,
+            1.0 / 6.0,
+            1.0 / 24.0,
+            1.0 / 120.0,
+            1.0 / 720.0,
+            1.0 / 5040.0,
+            1.0 / 40320.0,
+            1.0 / 362880.0,
+        ];
+        let x = -t;
+        let mut p = C[9];
+        for &c in C[..9].iter().rev() {
+            p = p * x + c;
+        }
+        p
+    } else {
+        (-t).exp()
+    }
+}
+
+/// `x^k` for an even `k ≥ 0` (the losses' exponents are even), by squaring, inline.
+#[inline]
+pub fn powi_even(x: f64, k: i32) -> f64 {
+    debug_assert!(k >= 0 && k % 2 == 0);
+    let mut base = x * x;
+    let mut e = k / 2;
+    let mut r = 1.0;
+    while e > 0 {
+        if e & 1 == 1 {
+            r *= base;
+        }
+        base *= base;
+        e >>= 1;
+    }
+    r
+}
+
 /// Eq. 6: `f = −exp(−(χ − g)²/2c²)`.
 #[inline]
 pub fn gaussian(chi: f64, g: f64, c: f64) -> (f64, f64) {
@@ -63,7 +114,7 @@ pub fn gaussian(chi: f64, g: f64, c: f64) -> (f64, f64) {
 pub fn gaussian_jet(chi: f64, g: f64, c: f64) -> Jet {
     let d = chi - g;
     let c2 = c * c;
-    let e = (-d * d / (2.0 * c2)).exp();
+    let e = exp_neg(d * d / (2.0 * c2));
     (-e, d / c2 * e, e / c2 * (1.0 - d * d / c2))
 }
 
@@ -78,7 +129,7 @@ pub fn polynomial(chi: f64, g: f64, a2: f64, m: i32) -> (f64, f64) {
 #[inline]
 pub fn polynomial_jet(chi: f64, g: f64, a2: f64, m: i32) -> Jet {
     let d = chi - g;
-    let dm2 = d.powi(m - 2);
+    let dm2 = powi_even(d, m - 2);
     let mf = f64::from(m);
     (
         a2 * dm2 * d * d,
@@ -120,12 +171,12 @@ pub fn scaled(chi: f64, l: f64, u: f64, one_sided_width: f64) -> (f64, f64) {
 fn wall_unit(x: f64, n: i32, b: f64) -> Jet {
     let xb = x / b;
     let nf = f64::from(n);
-    let xbn2 = xb.powi(n - 2);
+    let xbn2 = powi_even(xb, n - 2);
     let xbn1 = xbn2 * xb;
     let t = xbn1 * xb;
     // Deep inside the range `exp(−t) = 1 − t` to within t²/2 < 5e-25: skip the exponential
     // (the common case for the smoothness tasks, evaluated for every joint at every step).
-    let e = if t < 1e-12 { 1.0 - t } else { (-t).exp() };
+    let e = if t < 1e-12 { 1.0 - t } else { exp_neg(t) };
     let d1 = nf * xbn1 / b;
     (
         1.0 - e,
@@ -310,6 +361,26 @@ mod tests {
             (d - numeric).abs() <= 1e-5 * scale,
             "derivative at {x}: analytic {d}, numeric {numeric}"
         );
+    }
+
+    #[test]
+    fn exp_neg_matches_libm_to_an_ulp_and_powi_even_matches_powi() {
+        let mut worst: f64 = 0.0;
+        for k in 0..=200_000 {
+            let t = 0.07 * f64::from(k) / 200_000.0;
+            let (got, want) = (exp_neg(t), (-t).exp());
+            worst = worst.max((got - want).abs() / want);
+        }
+        assert!(worst <= 2.3e-16, "relative error {worst:e}");
+        for x in [-1.7, -0.3, 0.0, 1e-3, 0.9, 1.05, 2.5] {
+            for k in [0, 2, 4, 10, 18, 20, 38, 64] {
+                let (got, want) = (powi_even(x, k), x.powi(k));
+                assert!(
+                    (got - want).abs() <= 1e-14 * want.abs().max(1e-300),
+                    "{x}^{k}"
+                );
+            }
+        }
     }
 
     #[test]

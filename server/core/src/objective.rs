@@ -50,6 +50,9 @@ pub struct Objective {
 #[derive(Clone, Copy, PartialEq)]
 enum Memo {
     Empty,
+    /// `memo_value` is the value at `memo_q`.
+    Value,
+    /// `memo_value` and `memo_grad` are the value and gradient at `memo_q`.
     ValueAndGradient,
 }
 
@@ -245,6 +248,20 @@ impl Objective {
         }
     }
 
+    /// `F(q)` alone: the kinematics and each task's value, without the Jacobians, the
+    /// manipulability gradient or the losses' derivatives (a Newton solver's final check).
+    pub fn value(&mut self, q: &[f64]) -> f64 {
+        let n = self.model.dof();
+        if self.memo != Memo::Empty && q == &self.memo_q[..n] {
+            return self.memo_value;
+        }
+        let value = self.evaluate(q, false, None, None);
+        self.memo_q[..n].copy_from_slice(q);
+        self.memo_value = value;
+        self.memo = Memo::Value;
+        value
+    }
+
     /// `F(q)`, `∇F(q)` into `grad`, and the Gauss–Newton model of the Hessian into `hess`:
     /// `Σ w max(f''(χ), 0) ∇χ ∇χᵀ` — exact for the curvature of each loss, without the
     /// second derivatives of the task functions (small near the optimum, where the pose tasks'
@@ -310,7 +327,9 @@ impl Objective {
             if pose_goal.is_none() && !manip {
                 continue;
             }
-            kin.jacobian(model, chain.ee_link, jacobian);
+            if manip || with_grad {
+                kin.jacobian(model, chain.ee_link, jacobian);
+            }
             if let Some(goal) = pose_goal {
                 let ee = kin.pose(chain.ee_link);
                 pose::add_terms(&mut terms, ee, jacobian, chain, goal, settings);

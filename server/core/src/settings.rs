@@ -491,6 +491,10 @@ pub struct SolverSettings {
     pub method: SolverMethod,
     /// Newton: converged when the largest joint step of a Newton step is below this (rad or m).
     pub step_tolerance: f64,
+    /// Newton: a Newton step whose largest joint move is below this ends the solve, its end
+    /// checked by the objective's value alone (no derivatives there); 0: every step's end gets
+    /// the derivatives, until a step is below `step_tolerance` (rad or m).
+    pub final_step: f64,
     /// PANOC only: its tolerance on ‖γ · fixed-point residual‖.
     pub tolerance: f64,
     /// Iteration cap per tick.
@@ -509,6 +513,7 @@ impl Default for SolverSettings {
         Self {
             method: SolverMethod::Newton,
             step_tolerance: 1e-7,
+            final_step: 5e-5,
             tolerance: 1e-6,
             max_iterations: 100,
             time_budget_us: 0.0,
@@ -535,6 +540,14 @@ impl SolverSettings {
                 "solver.max_iterations",
                 0,
                 "must be at least 1",
+            ));
+        }
+        if !(self.final_step.is_finite() && self.final_step >= 0.0) {
+            let why = "must be finite and ≥ 0";
+            return Err(SettingsError::new(
+                "solver.final_step",
+                self.final_step,
+                why,
             ));
         }
         let budget = self.time_budget_us;
