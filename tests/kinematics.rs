@@ -104,7 +104,11 @@ fn check_fixture(file: &str, ees: &[&str]) {
         );
         let m = chain_manipulability(&jac, chain);
         if chain.vars.len() >= 6 {
-            assert_eq!(m, manipulability(&jac));
+            let full = manipulability(&jac);
+            assert!(
+                (m - full).abs() <= 1e-12 * full.max(1e-300),
+                "{m} vs {full}"
+            );
         }
         assert_nearly_equal(
             sample.manipulability,

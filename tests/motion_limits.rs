@@ -408,12 +408,25 @@ fn a_goal_out_of_reach_is_approached_within_the_limits_and_reported() {
             &acceleration,
             |_| 1.0,
         );
-        // It comes to rest, stretched out, without oscillating.
+        // It comes to rest, stretched out, without oscillating: over the last 0.1 s it moves
+        // less than 0.1 mrad (a mean speed under 1e-3 rad/s), and no tick of it faster than
+        // 0.01 rad/s. (Stretched out, the optimum is flat along the arm's singular direction:
+        // a tick's answer can move a few µrad as the solve lands elsewhere on that floor.)
+        let speed = |a: &Answer, b: &Answer| {
+            (0..r.model.dof())
+                .map(|j| (a.q[j] - b.q[j]).abs() / 0.001)
+                .fold(0.0, f64::max)
+        };
         let last = &answers[2999];
-        let speed = (0..r.model.dof())
-            .map(|j| (last.q[j] - answers[2998].q[j]).abs() / 0.001)
+        let mean = speed(last, &answers[2899]) / 100.0;
+        let fastest = (2900..3000)
+            .map(|k| speed(&answers[k], &answers[k - 1]))
             .fold(0.0, f64::max);
-        assert!(speed < 1e-3, "{label}: still moving at {speed} rad/s");
+        eprintln!(
+            "{label}: over the last 0.1 s, mean speed {mean:.2e}, fastest tick {fastest:.2e} rad/s"
+        );
+        assert!(mean < 1e-3, "{label}: still moving at {mean} rad/s");
+        assert!(fastest < 1e-2, "{label}: a tick at {fastest} rad/s");
         let changes = direction_changes(&answers, 0.001, 0.05);
         assert!(
             changes.iter().all(|&c| c <= 3),

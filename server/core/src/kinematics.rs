@@ -81,7 +81,9 @@ impl KinematicState {
         );
     }
 
-    /// Geometric Jacobian of a point `point` (base frame) rigidly attached to link `link`.
+    /// Geometric Jacobian of a point `point` (base frame) rigidly attached to link `link`. Only
+    /// the first `model.dof()` columns are written: the others stay as they are (zero in a
+    /// [`Jacobian::zeros`] buffer).
     pub fn jacobian_at(
         &self,
         model: &RobotModel,
@@ -89,15 +91,16 @@ impl KinematicState {
         point: &Point3<f64>,
         out: &mut Jacobian,
     ) {
-        out.fill(0.0);
         let movers = model.links[link].movers;
         for j in 0..model.dof() {
             if movers & (1 << j) == 0 {
+                out.fixed_view_mut::<6, 1>(0, j).fill(0.0);
                 continue;
             }
             let z = self.axes[j];
             if self.prismatic[j] {
                 out.fixed_view_mut::<3, 1>(0, j).copy_from(&z);
+                out.fixed_view_mut::<3, 1>(3, j).fill(0.0);
             } else {
                 let linear = z.cross(&(point - self.axis_points[j]));
                 out.fixed_view_mut::<3, 1>(0, j).copy_from(&linear);

@@ -253,6 +253,57 @@ pub fn swamp_groove_jet(chi: f64, l: f64, u: f64, g: f64, p: &LossParams) -> Jet
     (f1 + f2, d1 + d2, s1 + s2)
 }
 
+/// One weighted loss with the constants its jets need worked out once, for the tasks scored
+/// many times an evaluation with one parameter set and a goal centred at 0 (the smoothness
+/// tasks: per joint, a Groove at 0 or a Swamp Groove over `[−h, h]` preferring 0).
+#[derive(Clone, Copy, Debug)]
+pub struct Centred {
+    weight: f64,
+    inv_c2: f64,
+    a1: f64,
+    a2: f64,
+    m: i32,
+    n: i32,
+    b: f64,
+}
+
+impl Centred {
+    /// `weight` times the losses of `p`.
+    pub fn new(p: &LossParams, weight: f64) -> Self {
+        Self {
+            weight,
+            inv_c2: 1.0 / (p.c * p.c),
+            a1: p.a1,
+            a2: p.a2,
+            m: p.m,
+            n: p.n,
+            b: p.b(),
+        }
+    }
+
+    /// `w f`, `w f'`, `w f''` at `χ` of the Groove at 0 (`h = ∞`) or of the Swamp Groove over
+    /// `[−h, h]` preferring 0: [`Goal::Specific`]`(0)` and [`Goal::RangePreferred`]`(−h, h, 0)`.
+    #[inline]
+    pub fn jet(&self, chi: f64, h: f64) -> Jet {
+        let d2 = chi * chi;
+        let e = exp_neg(0.5 * d2 * self.inv_c2);
+        let dm2 = powi_even(chi, self.m - 2);
+        let mf = f64::from(self.m);
+        let a2 = self.a2;
+        let mut f = -e + a2 * dm2 * d2;
+        let mut df = chi * self.inv_c2 * e + a2 * mf * dm2 * chi;
+        let mut d2f = e * self.inv_c2 * (1.0 - d2 * self.inv_c2) + a2 * mf * (mf - 1.0) * dm2;
+        if h.is_finite() {
+            let dx = 1.0 / h;
+            let (w, dw, d2w) = wall_unit(chi * dx, self.n, self.b);
+            f += self.a1 * w;
+            df += self.a1 * dw * dx;
+            d2f += self.a1 * d2w * dx * dx;
+        }
+        (self.weight * f, self.weight * df, self.weight * d2f)
+    }
+}
+
 /// A task's goal, and so the loss it is scored with.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Goal {
@@ -379,6 +430,25 @@ mod tests {
                     (got - want).abs() <= 1e-14 * want.abs().max(1e-300),
                     "{x}^{k}"
                 );
+            }
+        }
+    }
+
+    proptest! {
+        #[test]
+        fn centred_jets_are_the_goals_jets(
+            chi in -0.3f64..0.3, h in 1e-4f64..0.5, w in 0.1f64..5.0,
+            c in 0.05f64..1.0, m in prop::sample::select(vec![2, 4]),
+            n in prop::sample::select(vec![2, 4, 10, 20]),
+        ) {
+            let p = LossParams { c, m, n, ..P };
+            let centred = Centred::new(&p, w);
+            for (goal, h) in [(Goal::RangePreferred(-h, h, 0.0), h), (Goal::Specific(0.0), f64::INFINITY)] {
+                let (f, d, s) = goal.jet(chi, &p);
+                let (cf, cd, cs) = centred.jet(chi, h);
+                for (got, want) in [(cf, w * f), (cd, w * d), (cs, w * s)] {
+                    prop_assert!((got - want).abs() <= 1e-12 * want.abs().max(1.0), "{got} vs {want}");
+                }
             }
         }
     }

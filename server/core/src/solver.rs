@@ -189,10 +189,9 @@ fn cholesky(hess: &Hessian, idx: &[usize], mu: f64, l: &mut [[f64; MAX_DOF]; MAX
             if r == c {
                 v += mu;
             }
-            let (row_r, row_c) = (l[r], l[c]);
-            v -= row_r[..c]
+            v -= l[r][..c]
                 .iter()
-                .zip(&row_c[..c])
+                .zip(&l[c][..c])
                 .map(|(a, b)| a * b)
                 .sum::<f64>();
             if r == c {

@@ -37,7 +37,24 @@ pub fn manipulability(jacobian: &Jacobian) -> f64 {
 pub fn chain_manipulability(jacobian: &Jacobian, chain: &Chain) -> f64 {
     let k = chain.vars.len();
     if k >= 6 {
-        return manipulability(jacobian);
+        // J Jᵀ over the chain's columns only (the others are zero).
+        let mut a = Matrix6::<f64>::zeros();
+        for &j in &chain.vars {
+            let c = jacobian.fixed_view::<6, 1>(0, j);
+            a.ger(1.0, &c, &c, 1.0);
+        }
+        return match a.cholesky() {
+            Some(chol) => {
+                let l = chol.l_dirty();
+                let m: f64 = (0..6).map(|i| l[(i, i)]).product();
+                if m * m < SINGULAR_DET {
+                    0.0
+                } else {
+                    m
+                }
+            }
+            None => 0.0,
+        };
     }
     // Jᵀ J over the chain's columns, padded with the identity to 6 × 6 (same determinant).
     let mut a = Matrix6::<f64>::identity();
@@ -152,7 +169,7 @@ pub fn add_terms(
     let m = if terms.wants_gradient() {
         manipulability_and_gradient(kin, chain, jacobian, scratch)
     } else {
-        manipulability(jacobian)
+        chain_manipulability(jacobian, chain)
     };
     let (f, df, d2f) = weighted_jet(&goal, m, settings.weights[kind], &settings.losses[kind]);
     terms.add_value(kind, f);

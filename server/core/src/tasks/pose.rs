@@ -120,16 +120,23 @@ pub fn add_terms(
             .to_rotation_matrix()
             .transpose()
             .into_inner();
-        let rows_p = rgt * jacobian.fixed_rows::<3>(0);
-        let rows_r = (jl_inv * rgt) * jacobian.fixed_rows::<3>(3);
-        let mut row = [0.0; MAX_DOF];
-        for (i, &k) in curv.iter().enumerate() {
+        let rgt_r = jl_inv * rgt;
+        // The rows over the first n columns only (J has MAX_DOF).
+        let n = terms.dof();
+        let mut rows = [[0.0; MAX_DOF]; 6];
+        // Filled column by column, the rows indexed by the column.
+        #[allow(clippy::needless_range_loop)]
+        for j in 0..n {
+            let lin = rgt * jacobian.fixed_view::<3, 1>(0, j);
+            let ang = rgt_r * jacobian.fixed_view::<3, 1>(3, j);
+            for i in 0..3 {
+                rows[i][j] = lin[i];
+                rows[i + 3][j] = ang[i];
+            }
+        }
+        for (row, &k) in rows.iter().zip(&curv) {
             if k > 0.0 {
-                let m = if i < 3 { &rows_p } else { &rows_r };
-                for (j, r) in row.iter_mut().enumerate().take(terms.dof()) {
-                    *r = m[(i % 3, j)];
-                }
-                terms.add_curvature(k, &row);
+                terms.add_curvature(k, row);
             }
         }
     }

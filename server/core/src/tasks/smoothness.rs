@@ -9,8 +9,8 @@
 //! term's curvature by `dt⁻⁶`: at 1 kHz the greedy, one-tick jerk minimisation is then an
 //! unstable recursion, `q` flying off along `3q₁ − 3q₂ + q₃`.)
 
-use super::{weighted_jet, Terms};
-use crate::losses::Goal;
+use super::Terms;
+use crate::losses::Centred;
 use crate::model::MAX_DOF;
 use crate::settings::{TaskKind, TaskSettings};
 
@@ -40,9 +40,10 @@ pub struct Smoothness {
     velocity_limits: [f64; MAX_DOF],
     urdf_velocity_limits: [f64; MAX_DOF],
     acceleration_limits: [f64; MAX_DOF],
-    /// This tick's velocity and acceleration goals in per-tick units.
-    velocity_goals: [Goal; MAX_DOF],
-    acceleration_goals: [Goal; MAX_DOF],
+    /// This tick's velocity and acceleration ranges `[−h, h]` in per-tick units, preferring 0
+    /// (`h = ∞`: a Groove at 0, the limit being unknown).
+    velocity_widths: [f64; MAX_DOF],
+    acceleration_widths: [f64; MAX_DOF],
 }
 
 impl Smoothness {
@@ -59,8 +60,8 @@ impl Smoothness {
             velocity_limits: [f64::INFINITY; MAX_DOF],
             urdf_velocity_limits: [f64::INFINITY; MAX_DOF],
             acceleration_limits: [f64::INFINITY; MAX_DOF],
-            velocity_goals: [Goal::Free; MAX_DOF],
-            acceleration_goals: [Goal::Free; MAX_DOF],
+            velocity_widths: [f64::INFINITY; MAX_DOF],
+            acceleration_widths: [f64::INFINITY; MAX_DOF],
         };
         s.urdf_velocity_limits[..velocity_limits.len()].copy_from_slice(velocity_limits);
         s.acceleration_limits[..acceleration_limits.len()].copy_from_slice(acceleration_limits);
@@ -104,16 +105,8 @@ impl Smoothness {
                 self.velocity_limits[i] * dt,
                 self.acceleration_limits[i] * tau_a * tau_a,
             );
-            self.velocity_goals[i] = if v.is_finite() {
-                Goal::RangePreferred(-v, v, 0.0)
-            } else {
-                Goal::Specific(0.0)
-            };
-            self.acceleration_goals[i] = if a.is_finite() {
-                Goal::RangePreferred(-a, a, 0.0)
-            } else {
-                Goal::Specific(0.0)
-            };
+            self.velocity_widths[i] = v;
+            self.acceleration_widths[i] = a;
         }
     }
 
@@ -130,20 +123,28 @@ impl Smoothness {
         let [h1, h2, h3] = history;
         let (w, loss) = (&settings.weights, &settings.losses);
         let (kv, ka, kj) = (TaskKind::Velocity, TaskKind::Acceleration, TaskKind::Jerk);
+        let on = [w[kv] != 0.0, w[ka] != 0.0, w[kj] != 0.0];
+        let losses = [
+            Centred::new(&loss[kv], w[kv]),
+            Centred::new(&loss[ka], w[ka]),
+            Centred::new(&loss[kj], w[kj]),
+        ];
         for i in 0..terms.dof() {
             let (v, a, j) = tick_differences(q[i], h1[i], h2[i], h3[i]);
             let (mut slope, mut curvature) = (0.0, 0.0);
-            let mut term = |terms: &mut Terms, kind: TaskKind, goal: &Goal, x: f64| {
-                if w[kind] != 0.0 {
-                    let (f, df, d2f) = weighted_jet(goal, x, w[kind], &loss[kind]);
+            let widths = [
+                self.velocity_widths[i],
+                self.acceleration_widths[i],
+                f64::INFINITY,
+            ];
+            for (k, (x, kind)) in [(v, kv), (a, ka), (j, kj)].into_iter().enumerate() {
+                if on[k] {
+                    let (f, df, d2f) = losses[k].jet(x, widths[k]);
                     terms.add_value(kind, f);
                     slope += df;
                     curvature += d2f.max(0.0);
                 }
-            };
-            term(terms, kv, &self.velocity_goals[i], v);
-            term(terms, ka, &self.acceleration_goals[i], a);
-            term(terms, kj, &Goal::Specific(0.0), j);
+            }
             terms.add_gradient_at(i, slope);
             terms.add_diagonal(i, curvature);
         }
