@@ -113,25 +113,44 @@ impl Clearance {
         &self.rows
     }
 
-    fn place(&mut self, kin: &KinematicState, own: &SelfCollision, world: &WorldCollision) {
-        own.place(kin, &mut self.own);
+    /// Places the capsules at the configuration `kin` holds: the self-collision ones (copied
+    /// from `placed` when the caller has them there already), and the world ones only when
+    /// there are obstacles to measure them against.
+    fn place(
+        &mut self,
+        kin: &KinematicState,
+        own: &SelfCollision,
+        world: &WorldCollision,
+        placed: Option<&[PlacedCapsule]>,
+    ) {
+        match placed {
+            Some(placed) => {
+                self.own.clear();
+                self.own.extend_from_slice(placed);
+            }
+            None => own.place(kin, &mut self.own),
+        }
         self.world.clear();
-        self.world
-            .extend(world.capsules.iter().map(|c| c.place(kin)));
+        if !world.obstacles.is_empty() {
+            self.world
+                .extend(world.capsules.iter().map(|c| c.place(kin)));
+        }
     }
 
     /// At the configuration `kin` holds: the smallest self and world distances, and whether
     /// every pair keeps its floor — its limit, or for a pair in `floors` (pairs that were below
     /// their limit) the smaller of that and its distance there. The pairs below their limit
-    /// here are kept for [`Clearance::below`].
+    /// here are kept for [`Clearance::below`]. `placed`: the self-collision capsules already
+    /// placed there, if the caller has them.
     pub fn measure(
         &mut self,
         kin: &KinematicState,
         own: &SelfCollision,
         world: &WorldCollision,
         floors: &[Below],
+        placed: Option<&[PlacedCapsule]>,
     ) -> Measure {
-        self.place(kin, own, world);
+        self.place(kin, own, world, placed);
         self.below.clear();
         let floor_of = |pair: Pair, limit: f64| {
             floors
@@ -201,7 +220,7 @@ impl Clearance {
         world: &WorldCollision,
         reach: f64,
     ) {
-        self.place(kin, own, world);
+        self.place(kin, own, world, None);
         self.rows.clear();
         let n = model.dof();
         let limit = own.min_distance;

@@ -4,7 +4,7 @@
 //! first, then angular rows; column `j` belongs to joint variable `j` and is zero for variables
 //! that do not move the point in question. Only the first `model.dof()` columns are meaningful.
 
-use nalgebra::{Isometry3, Point3, SMatrix, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, Quaternion, SMatrix, Translation3, UnitQuaternion, Vector3};
 
 use crate::model::{Motion, RobotModel, MAX_DOF};
 
@@ -49,11 +49,13 @@ impl KinematicState {
                 (Motion::Revolute(axis), Some(v)) => {
                     self.axes[v] = joint_frame.rotation * axis.into_inner();
                     self.axis_points[v] = Point3::from(joint_frame.translation.vector);
-                    joint_frame
-                        * Isometry3::from_parts(
-                            Translation3::identity(),
-                            UnitQuaternion::from_axis_angle(&axis, q[v]),
-                        )
+                    // The joint frame turned about its axis: the translation stays, the
+                    // rotation is R ⊗ (cos(q/2), sin(q/2) a).
+                    let (s, c) = (0.5 * q[v]).sin_cos();
+                    let turn = Quaternion::from_parts(c, axis.into_inner() * s);
+                    let rotation =
+                        UnitQuaternion::new_unchecked(joint_frame.rotation.into_inner() * turn);
+                    Isometry3::from_parts(joint_frame.translation, rotation)
                 }
                 (Motion::Prismatic(axis), Some(v)) => {
                     self.axes[v] = joint_frame.rotation * axis.into_inner();

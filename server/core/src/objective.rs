@@ -13,7 +13,7 @@ use crate::clearance::{Below, Clearance, Measure};
 use crate::goals::{Goals, MAX_CHAINS};
 use crate::kinematics::{Jacobian, KinematicState};
 use crate::model::{RobotModel, MAX_DOF};
-use crate::settings::{TaskLosses, TaskSettings};
+use crate::settings::{TaskKind, TaskLosses, TaskSettings};
 use crate::tasks::look_at::{self, look_at_angle, Camera};
 use crate::tasks::self_collision::{PlacedCapsule, SelfCollision};
 use crate::tasks::smoothness::Smoothness;
@@ -45,6 +45,9 @@ pub struct Objective {
     evaluations: u64,
     /// Bumped whenever the collision geometry changes (the world, a `min_distance`).
     geometry_epoch: u64,
+    /// Whether `placed` holds the self-collision capsules at `memo_q` (the last evaluation ran
+    /// the self-collision task there).
+    placed_at_memo: bool,
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -96,6 +99,7 @@ impl Objective {
             memo: Memo::Empty,
             evaluations: 0,
             geometry_epoch: 0,
+            placed_at_memo: false,
             model,
         }
     }
@@ -129,6 +133,7 @@ impl Objective {
         if self.memo == Memo::Empty || &self.memo_q[..q.len()] != q {
             self.kin.update(&self.model, q);
             self.memo = Memo::Empty;
+            self.placed_at_memo = false;
         }
     }
 
@@ -140,7 +145,8 @@ impl Objective {
         floors: &[Below],
     ) -> Measure {
         self.kinematics_at(q);
-        clearance.measure(&self.kin, &self.self_collision, &self.world, floors)
+        let placed = (self.memo != Memo::Empty && self.placed_at_memo).then_some(&self.placed[..]);
+        clearance.measure(&self.kin, &self.self_collision, &self.world, floors, placed)
     }
 
     /// The distance limits' rows at `q` ([`Clearance::rows`]) for moves of up to `reach`.
@@ -298,6 +304,8 @@ impl Objective {
         parts: Option<&mut TaskLosses>,
     ) -> f64 {
         self.evaluations += 1;
+        self.placed_at_memo = self.settings.weights[TaskKind::SelfCollision] != 0.0
+            && !self.self_collision.pairs.is_empty();
         // Disjoint borrows of the fields: the model is read through its `Arc`, never cloned.
         let Self {
             model,
