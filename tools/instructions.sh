@@ -10,6 +10,9 @@
 #                                               figure committed in benches/instructions.tsv; fails
 #                                               when one is more than 5 % above it
 #   tools/instructions.sh --bless               rewrites benches/instructions.tsv from a fresh count
+#   tools/instructions.sh --apps                the eval's paper applications (`rangedik eval
+#                                               --quick`, RangedIK runs only: 300 goal poses at
+#                                               30 Hz, seed 0) on each eval scene
 #
 # Needs valgrind (apt-get install valgrind). The counts are of this machine's build: the
 # compiler, its flags and libm's variant for the CPU can move them by a little; the gate's 5 %
@@ -48,7 +51,43 @@ count() {
   echo $((total / steps))
 }
 
+# count_eval SCENE.toml APP: prints the instructions per step of the RangedIK runs of one eval
+# application (with writing, the obstacle study's RangedIK run too: writing among obstacles).
+count_eval() {
+  local scene=$1 app=$2 dir
+  dir=$(mktemp -d)
+  valgrind --tool=callgrind --callgrind-out-file="$dir/out" \
+    --toggle-collect='rangedik_core::solver::MotionGenerator::step' \
+    "$binary" eval --quick --scene "$scene" --apps "$app" --methods ranged-ik --out "$dir/eval" \
+    > "$dir/log" 2>&1 || { cat "$dir/log" >&2; rm -rf "$dir"; return 1; }
+  local total steps
+  total=$(sed -n 's/.*Collected : \([0-9]*\).*/\1/p' "$dir/log")
+  # The calls of `step`: the `calls=` lines under each `cfn=` naming it in callgrind's output.
+  steps=$(awk '
+    /^fn=\([0-9]+\) .*MotionGenerator::step$/ { match($0, /^fn=\([0-9]+\)/); step = substr($0, 5, RLENGTH - 5) }
+    /^cfn=/ {
+      if (match($0, /^cfn=\([0-9]+\)/)) { id = substr($0, 6, RLENGTH - 6) }
+      if ($0 ~ /MotionGenerator::step$/) { step = id }
+      current = id
+      next
+    }
+    /^calls=/ && current == step && step != "" { split($1, c, "="); n += c[2] }
+    END { print n + 0 }' "$dir/out")
+  rm -rf "$dir"
+  [ -n "$total" ] && [ "$steps" -gt 0 ] || { echo "instructions.sh: no count for $app" >&2; return 1; }
+  echo "$((total / steps)) $steps"
+}
+
 case "${1:-}" in
+  --apps)
+    printf '%-8s %-10s %6s %24s\n' robot app steps instructions_per_step
+    for robot in ur5 sawyer; do
+      for app in writing spraying wiping filling; do
+        read -r n steps <<< "$(count_eval "config/eval/$robot.toml" "$app")"
+        printf '%-8s %-10s %6s %24s\n' "$robot" "$app" "$steps" "$n"
+      done
+    done
+    ;;
   --check | --bless)
     [ "$1" = --bless ] && printf '# robot\tstream\trows\tinstructions_per_step\n' > "$figures.new"
     failed=0

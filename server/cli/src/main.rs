@@ -12,7 +12,7 @@ use rangedik_core::settings::SolverMethod;
 use rangedik_core::tasks::manipulability::chain_manipulability;
 use rangedik_eval::apps::App;
 use rangedik_eval::scene::Scene;
-use rangedik_eval::{track, EvalSettings};
+use rangedik_eval::{track, EvalSettings, Method};
 
 #[derive(Parser)]
 #[command(
@@ -83,29 +83,36 @@ enum Command {
     },
     /// Reproduce the paper's evaluation: four applications × robots × three methods, with
     /// Markdown tables, a CSV of every run and SVG plots in --out.
-    Eval {
-        /// Output folder (created if missing).
-        #[arg(long)]
-        out: PathBuf,
-        /// Scene files (robot + board + filling cubes); default: the embedded UR5 and Sawyer.
-        #[arg(long)]
-        scene: Vec<PathBuf>,
-        /// Number of seeds (0, 1, ...); default 10.
-        #[arg(long)]
-        seeds: Option<u64>,
-        /// Goal poses per application run; default 2000.
-        #[arg(long)]
-        poses: Option<usize>,
-        /// CI mode: 1 seed, 300 poses per application.
-        #[arg(long)]
-        quick: bool,
-        /// Only these applications (comma-separated).
-        #[arg(long, value_enum, value_delimiter = ',')]
-        apps: Vec<App>,
-        /// The solver of the RangedIK and RelaxedIK-mode runs (default: newton).
-        #[arg(long, value_enum)]
-        solver: Option<SolverMethod>,
-    },
+    Eval(EvalArgs),
+}
+
+/// The arguments of `rangedik eval`.
+#[derive(clap::Args)]
+struct EvalArgs {
+    /// Output folder (created if missing).
+    #[arg(long)]
+    out: PathBuf,
+    /// Scene files (robot + board + filling cubes); default: the embedded UR5 and Sawyer.
+    #[arg(long)]
+    scene: Vec<PathBuf>,
+    /// Number of seeds (0, 1, ...); default 10.
+    #[arg(long)]
+    seeds: Option<u64>,
+    /// Goal poses per application run; default 2000.
+    #[arg(long)]
+    poses: Option<usize>,
+    /// CI mode: 1 seed, 300 poses per application.
+    #[arg(long)]
+    quick: bool,
+    /// Only these applications (comma-separated).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    apps: Vec<App>,
+    /// The solver of the RangedIK and RelaxedIK-mode runs (default: newton).
+    #[arg(long, value_enum)]
+    solver: Option<SolverMethod>,
+    /// Only these methods (comma-separated; default all three).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    methods: Vec<Method>,
 }
 
 fn parse_q(text: &str) -> Result<Vec<f64>> {
@@ -232,15 +239,17 @@ fn run_track(
     Ok(())
 }
 
-fn run_eval(
-    out: PathBuf,
-    scenes: Vec<PathBuf>,
-    seeds: Option<u64>,
-    poses: Option<usize>,
-    quick: bool,
-    apps: Vec<App>,
-    method: Option<SolverMethod>,
-) -> Result<()> {
+fn run_eval(args: EvalArgs) -> Result<()> {
+    let EvalArgs {
+        out,
+        scene: scenes,
+        seeds,
+        poses,
+        quick,
+        apps,
+        solver: method,
+        methods,
+    } = args;
     let mut settings = if quick {
         EvalSettings::quick()
     } else {
@@ -260,6 +269,9 @@ fn run_eval(
     }
     if !apps.is_empty() {
         settings.apps = apps;
+    }
+    if !methods.is_empty() {
+        settings.methods = methods;
     }
     let mut scenes = if scenes.is_empty() {
         Scene::builtin()
@@ -309,7 +321,8 @@ fn run_eval(
     // Writing among obstacles, whenever writing is evaluated.
     if settings.apps.contains(&App::Writing) {
         use rangedik_eval::obstacles;
-        let study = obstacles::run_study(&scenes, &settings.seeds, settings.poses)?;
+        let study =
+            obstacles::run_study(&scenes, &settings.seeds, settings.poses, &settings.methods)?;
         write("obstacles.md", obstacles::markdown(&study))?;
         write("obstacles.csv", obstacles::csv(&study))?;
         plots.extend(obstacles::plot(&study, &out)?);
@@ -389,14 +402,6 @@ fn main() -> Result<()> {
             json,
             world,
         } => run_track(robot, goals, out, q0, json, world),
-        Command::Eval {
-            out,
-            scene,
-            seeds,
-            poses,
-            quick,
-            apps,
-            solver,
-        } => run_eval(out, scene, seeds, poses, quick, apps, solver),
+        Command::Eval(args) => run_eval(args),
     }
 }

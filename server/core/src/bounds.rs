@@ -185,6 +185,15 @@ pub fn stopping_speed(distance: f64, a: f64, dt: f64) -> f64 {
     w
 }
 
+/// How far a joint moving at `w` goes, this tick's move and then braking by `ā·dt` per tick
+/// (`a`): `dt·((m + 1)·w − ā·dt·m(m + 1)/2)` with `m = ⌊w/(ā·dt)⌋` whole ticks of braking —
+/// the distance whose [`stopping_speed`] is `w`.
+pub fn distance_to_stop(w: f64, a: f64, dt: f64) -> f64 {
+    let step = a * dt;
+    let m = (w / step).floor().max(0.0);
+    dt * ((m + 1.0) * w - step * m * (m + 1.0) / 2.0)
+}
+
 /// Joint `j`'s box and whether its lower and upper edges are motion bounds.
 fn joint_box(s: &MotionState, j: usize) -> (f64, f64, bool, bool) {
     let (q1, q2, dt, dt1) = (s.q1[j], s.q2[j], s.dt, s.previous_dt);
@@ -201,8 +210,14 @@ fn joint_box(s: &MotionState, j: usize) -> (f64, f64, bool, bool) {
     } else {
         (f64::NEG_INFINITY, f64::INFINITY)
     };
-    // Stoppable before the limits at ā (no cap where ā or the limit is unknown).
+    // Stoppable before the limits at ā (no cap where ā or the limit is unknown). With more
+    // room than the velocity bound needs to stop (a margin of 1e-9 of it for rounding), the
+    // stopping speed is above the bound, which holds: no need to find it.
+    let free_room = distance_to_stop(v_max, a_max, dt) * (1.0 + 1e-9);
     let stoppable = |room: f64| {
+        if room > free_room {
+            return f64::INFINITY;
+        }
         let v = stopping_speed(room.max(0.0), a_max, dt);
         if v.is_nan() {
             f64::INFINITY
@@ -375,6 +390,11 @@ mod tests {
         ] {
             let w = stopping_speed(distance, a, dt);
             let d = stopping_distance(w, a, dt);
+            let closed = distance_to_stop(w, a, dt);
+            assert!(
+                (closed - d).abs() <= 1e-12 * d.max(1e-12),
+                "{distance} {a} {dt}: closed form {closed}, simulated {d}"
+            );
             assert!(
                 d <= distance * (1.0 + 1e-12) + 1e-15,
                 "{distance} {a} {dt}: {d}"

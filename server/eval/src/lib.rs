@@ -34,6 +34,7 @@ use scene::Scene;
 
 /// A compared method (§V-B).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+#[cfg_attr(feature = "clap", derive(clap::ValueEnum))]
 pub enum Method {
     /// Our motion generator with the tolerances as ranged-goal tasks.
     RangedIk,

@@ -90,11 +90,12 @@ pub fn world_at(frame: &BoardFrame, k: usize, ticks: usize) -> World {
     world
 }
 
-/// Runs the study over `scenes` and `seeds`, `poses` ticks each.
+/// Runs the study over `scenes`, `seeds` and `methods`, `poses` ticks each.
 pub fn run_study(
     scenes: &[Scene],
     seeds: &[u64],
     poses: usize,
+    methods: &[Method],
 ) -> Result<Vec<ObstacleRun>, EvalError> {
     let mut out = Vec::new();
     for scene in scenes {
@@ -105,7 +106,7 @@ pub fn run_study(
             let frame = BoardFrame::new(&scene.board, path.facing.expect("writing has a board"));
             let free = trajectory(scene, Method::RangedIk, &path, &q_start, None);
             let free_error = position_errors(scene, &path, &free).0;
-            for method in Method::ALL {
+            for &method in methods {
                 let q = trajectory(scene, method, &path, &q_start, Some(&frame));
                 let distances = distances(scene, &frame, &q);
                 let (mean, max) = position_errors(scene, &path, &q);
