@@ -140,17 +140,19 @@ impl Clearance {
     /// At the configuration `kin` holds: the smallest self and world distances, and whether
     /// every pair keeps its floor — its limit, or for a pair in `floors` (pairs that were below
     /// their limit) the smaller of that and its distance there. The pairs below their limit
-    /// here are kept for [`Clearance::below`]. `placed`: the self-collision capsules already
-    /// placed there, if the caller has them.
+    /// here are kept for [`Clearance::below`]. `known`: the self-collision capsules already
+    /// placed there and the pair distances computed there (NaN where not), if the caller has
+    /// them.
     pub fn measure(
         &mut self,
         kin: &KinematicState,
         own: &SelfCollision,
         world: &WorldCollision,
         floors: &[Below],
-        placed: Option<&[PlacedCapsule]>,
+        known: Option<(&[PlacedCapsule], &[f64])>,
     ) -> Measure {
-        self.place(kin, own, world, placed);
+        self.place(kin, own, world, known.map(|(placed, _)| placed));
+        let known_distance = |i: usize| known.map_or(f64::NAN, |(_, d)| d[i]);
         self.below.clear();
         let floor_of = |pair: Pair, limit: f64| {
             floors
@@ -171,7 +173,10 @@ impl Clearance {
             if bound >= limit && bound >= m.own {
                 continue;
             }
-            let d = placed_distance(pa, pb).distance;
+            let d = match known_distance(i) {
+                d if d.is_nan() => placed_distance(pa, pb).distance,
+                d => d,
+            };
             m.own = m.own.min(d);
             if d < limit {
                 let pair = Pair::Own(i);

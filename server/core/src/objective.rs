@@ -30,6 +30,9 @@ pub struct Objective {
     settings: TaskSettings,
     self_collision: SelfCollision,
     placed: Vec<PlacedCapsule>,
+    /// The self-collision pairs' distances where the last evaluation computed them (NaN
+    /// elsewhere), at `memo_q` when `placed_at_memo`.
+    pair_distances: Vec<f64>,
     world: WorldCollision,
     camera: Option<Camera>,
     smoothness: Smoothness,
@@ -87,6 +90,7 @@ impl Objective {
             smoothness,
             settings,
             placed: Vec::with_capacity(self_collision.capsules.len()),
+            pair_distances: Vec::with_capacity(self_collision.pairs.len()),
             world: WorldCollision::new(&model, &self_collision.capsules, Isometry3::identity()),
             self_collision,
             camera,
@@ -145,7 +149,8 @@ impl Objective {
         floors: &[Below],
     ) -> Measure {
         self.kinematics_at(q);
-        let placed = (self.memo != Memo::Empty && self.placed_at_memo).then_some(&self.placed[..]);
+        let placed = (self.memo != Memo::Empty && self.placed_at_memo)
+            .then_some((&self.placed[..], &self.pair_distances[..]));
         clearance.measure(&self.kin, &self.self_collision, &self.world, floors, placed)
     }
 
@@ -315,6 +320,7 @@ impl Objective {
             settings,
             self_collision,
             placed,
+            pair_distances,
             world,
             camera,
             smoothness,
@@ -348,7 +354,7 @@ impl Objective {
         }
         smoothness.add_terms(&mut terms, q, history, settings);
         joint_range::add_terms(&mut terms, q, &goals.joints, settings);
-        self_collision.add_terms(&mut terms, kin, model, settings, placed);
+        self_collision.add_terms(&mut terms, kin, model, settings, placed, pair_distances);
         world.add_terms(&mut terms, kin, model, settings);
         if let (Some(camera), Some(target)) = (camera.as_ref(), goals.look_at.as_ref()) {
             look_at::add_terms(&mut terms, kin, model, camera, target, settings, scratch);

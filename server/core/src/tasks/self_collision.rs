@@ -238,7 +238,9 @@ impl SelfCollision {
     }
 
     /// Adds every checked pair's task at the configuration `kin` holds: `w f(d)`, and as asked
-    /// `w f'(d) ∇d` and `w f''⁺(d) ∇d ∇dᵀ`. `placed` is scratch for the placed capsules.
+    /// `w f'(d) ∇d` and `w f''⁺(d) ∇d ∇dᵀ`. `placed` is scratch for the placed capsules;
+    /// `distances` gets each pair's distance where it was computed (NaN where the bounding
+    /// spheres were beyond the loss's reach).
     pub fn add_terms(
         &self,
         terms: &mut Terms,
@@ -246,7 +248,9 @@ impl SelfCollision {
         model: &RobotModel,
         settings: &TaskSettings,
         placed: &mut Vec<PlacedCapsule>,
+        distances: &mut Vec<f64>,
     ) {
+        distances.clear();
         let kind = TaskKind::SelfCollision;
         let (weight, loss) = (settings.weights[kind], &settings.losses[kind]);
         if weight == 0.0 || self.pairs.is_empty() {
@@ -262,9 +266,11 @@ impl SelfCollision {
             let (pa, pb) = (&placed[a], &placed[b]);
             if pa.distance_lower_bound(pb) > flat_beyond {
                 terms.add_value(kind, -weight);
+                distances.push(f64::NAN);
                 continue;
             }
             let d = placed_distance(pa, pb);
+            distances.push(d.distance);
             let (f, df, d2f) = weighted_jet(&goal, d.distance, weight, loss);
             terms.add_value(kind, f);
             if terms.wants_gradient() && df != 0.0 {
