@@ -17,6 +17,7 @@
 //! ```
 
 pub mod bounds;
+pub mod capsule_fit;
 pub mod clearance;
 pub mod goals;
 pub mod kinematics;
