@@ -84,6 +84,89 @@ enum Command {
     /// Reproduce the paper's evaluation: four applications × robots × three methods, with
     /// Markdown tables, a CSV of every run and SVG plots in --out.
     Eval(EvalArgs),
+    /// Set up a robot from its URDF.
+    Robot {
+        #[command(subcommand)]
+        command: RobotCommand,
+    },
+}
+
+/// `rangedik robot …`.
+#[derive(Subcommand)]
+enum RobotCommand {
+    /// Write a robot config from a URDF: capsules fitted to the collision geometry, the
+    /// self-collision pairs to skip found by sampling, a start configuration.
+    Init(InitArgs),
+}
+
+/// The arguments of `rangedik robot init`.
+#[derive(clap::Args)]
+struct InitArgs {
+    /// The URDF file.
+    urdf: PathBuf,
+    /// The robot config to write.
+    #[arg(long)]
+    out: PathBuf,
+    /// The base link (default: the URDF's root).
+    #[arg(long)]
+    base: Option<String>,
+    /// A tip link; several make several chains (default: the leaf with the most movable
+    /// joints).
+    #[arg(long = "tip")]
+    tips: Vec<String>,
+    /// Where `package://NAME/...` mesh paths are: NAME=DIR (then ROS_PACKAGE_PATH, then a folder
+    /// named NAME above the URDF).
+    #[arg(long = "package", value_parser = parse_package)]
+    packages: Vec<(String, PathBuf)>,
+    /// Random configurations for the self-collision pairs.
+    #[arg(long, default_value_t = 10_000)]
+    samples: usize,
+    /// The self-collision min_distance (m).
+    #[arg(long, default_value_t = 0.02)]
+    min_distance: f64,
+}
+
+fn parse_package(text: &str) -> Result<(String, PathBuf), String> {
+    let (name, dir) = text
+        .split_once('=')
+        .ok_or_else(|| format!("--package takes NAME=DIR, got `{text}`"))?;
+    Ok((name.to_owned(), PathBuf::from(dir)))
+}
+
+fn robot_init(args: InitArgs) -> Result<()> {
+    if !(args.min_distance.is_finite() && args.min_distance >= 0.0) {
+        bail!("--min-distance must be finite and ≥ 0");
+    }
+    let options = rangedik_setup::init::InitOptions {
+        urdf: args.urdf,
+        out: args.out.clone(),
+        base: args.base,
+        tips: args.tips,
+        packages: rangedik_setup::geometry::Packages::with_environment(args.packages),
+        samples: args.samples,
+        min_distance: args.min_distance,
+    };
+    let report = rangedik_setup::init::init(&options)?;
+    // The config is checked as the daemon will load it before anything is written.
+    let check = args.out.with_extension("toml.check");
+    std::fs::write(&check, &report.toml)
+        .with_context(|| format!("cannot write {}", check.display()))?;
+    let loaded = rangedik_core::robot::Robot::load(&check);
+    let _ = std::fs::remove_file(&check);
+    loaded.with_context(|| "the written config does not load (a bug in robot init)")?;
+    std::fs::write(&args.out, &report.toml)
+        .with_context(|| format!("cannot write {}", args.out.display()))?;
+    eprintln!(
+        "wrote {}: {} capsules, {} checked pairs, {} skipped beyond {} adjacent, q0 clearance {:.1} mm, {:.2} s",
+        args.out.display(),
+        report.capsules.len(),
+        report.checked.len(),
+        report.skipped.len(),
+        report.adjacent,
+        report.q0_clearance * 1e3,
+        report.seconds
+    );
+    Ok(())
 }
 
 /// The arguments of `rangedik eval`.
@@ -403,5 +486,8 @@ fn main() -> Result<()> {
             world,
         } => run_track(robot, goals, out, q0, json, world),
         Command::Eval(args) => run_eval(args),
+        Command::Robot {
+            command: RobotCommand::Init(args),
+        } => robot_init(args),
     }
 }

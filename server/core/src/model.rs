@@ -154,7 +154,8 @@ pub struct RobotModel {
     pub chains: Vec<Chain>,
 }
 
-fn isometry_from_pose(pose: &urdf_rs::Pose) -> Isometry3<f64> {
+/// A URDF `<origin>` (xyz, then roll-pitch-yaw about fixed axes) as an isometry.
+pub fn isometry_from_pose(pose: &urdf_rs::Pose) -> Isometry3<f64> {
     let [x, y, z] = pose.xyz.0;
     let [roll, pitch, yaw] = pose.rpy.0;
     Isometry3::from_parts(

@@ -1,0 +1,616 @@
+//! `rangedik robot init`: a robot config from a URDF.
+//!
+//! 1. The chains: from the base (the URDF's root unless given) to each tip (given, or the leaf
+//!    with the most movable joints on its way from the base).
+//! 2. The geometry: each link's collision geometry ([`crate::geometry`]); links moved by the
+//!    same joints form one rigid group, whose points are moved into the frame of its link
+//!    nearest the base, and one capsule is fitted to them ([`fit_capsule`]).
+//! 3. The pairs: every two groups but adjacent ones (the config's own rule: no capsule-carrying
+//!    link between them on the tree) are candidates. Over `samples` random configurations
+//!    (uniform within the limits, continuous joints in [−π, π], a fixed seed) a pair in
+//!    collision in more than 95 % of them is skipped as *always* (MoveIt's threshold), and one
+//!    never closer than `min_distance` as *never*.
+//! 4. q0: MoveIt's rule (each joint at 0 if 0 is within its limits, else mid-range) if it keeps
+//!    every checked pair `min_distance` apart, stays 5 % of each joint's range from its limits
+//!    and has at least half the samples' median translational manipulability
+//!    (`sqrt(det(J_v J_vᵀ))` of the first chain's tip); else the sample that does both
+//!    with the largest translational manipulability; else the clearest sample, and the pairs closer than
+//!    `min_distance` there are skipped as *default* (in collision at q0), loudly.
+//! 5. Acceleration limits: a URDF has none; `5·v̄` (the velocity limit reached in 0.2 s), marked
+//!    for review.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use nalgebra::{Isometry3, Point3};
+use rangedik_core::capsule_fit::{fit_capsule, Fit};
+use rangedik_core::kinematics::{Jacobian, KinematicState};
+use rangedik_core::model::RobotModel;
+use rangedik_core::tasks::self_collision::{placed_distance, Capsule};
+
+use crate::geometry::{collision_points, moved, LinkPoints, Packages};
+use crate::SetupError;
+
+/// What `robot init` is asked for.
+#[derive(Clone, Debug)]
+pub struct InitOptions {
+    /// The URDF file.
+    pub urdf: PathBuf,
+    /// Where the config goes (its `urdf` path is written relative to it where possible).
+    pub out: PathBuf,
+    /// The base link (default: the URDF's root).
+    pub base: Option<String>,
+    /// The tip links (default: the leaf with the most movable joints).
+    pub tips: Vec<String>,
+    /// `package://` lookup.
+    pub packages: Packages,
+    /// Random configurations for the pairs (default 10,000).
+    pub samples: usize,
+    /// The self-collision `min_distance` (m).
+    pub min_distance: f64,
+}
+
+/// Why a pair is not checked.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Skip {
+    /// In collision in more than 95 % of the samples.
+    Always,
+    /// Never closer than `min_distance` in any sample.
+    Never,
+    /// Closer than `min_distance` at q0 (no clear q0 was found).
+    Default,
+}
+
+impl Skip {
+    fn reason(self) -> &'static str {
+        match self {
+            Self::Always => "always: in collision in more than 95 % of the samples",
+            Self::Never => "never: never closer than min_distance in any sample",
+            Self::Default => "default: closer than min_distance at q0 (no clear q0 found; REVIEW)",
+        }
+    }
+}
+
+/// One fitted capsule and how well it fits.
+#[derive(Clone, Debug)]
+pub struct FittedCapsule {
+    /// The link whose frame it is in (its group's link nearest the base).
+    pub link: String,
+    /// The links whose geometry it holds.
+    pub group: Vec<String>,
+    /// The fit, in `link`'s frame.
+    pub fit: Fit,
+    /// How many geometry points it holds.
+    pub points: usize,
+    /// The largest distance of a point outside it (m; ≤ 0 when all are inside).
+    pub worst_outside: f64,
+}
+
+/// What `robot init` made.
+#[derive(Clone, Debug)]
+pub struct InitReport {
+    /// The config text.
+    pub toml: String,
+    /// The capsules.
+    pub capsules: Vec<FittedCapsule>,
+    /// Checked pairs (link names).
+    pub checked: Vec<(String, String)>,
+    /// Skipped pairs beyond the adjacent ones, with why.
+    pub skipped: Vec<(String, String, Skip)>,
+    /// Adjacent pairs (not checked by the config's own rule).
+    pub adjacent: usize,
+    /// The start configuration.
+    pub q0: Vec<f64>,
+    /// The smallest distance of a checked pair at q0 (m; ∞ with none).
+    pub q0_clearance: f64,
+    /// How long it took (s).
+    pub seconds: f64,
+}
+
+/// Builds the robot config (see the module doc); nothing is written.
+pub fn init(options: &InitOptions) -> Result<InitReport, SetupError> {
+    let start = Instant::now();
+    let file = options.urdf.display().to_string();
+    let text = std::fs::read_to_string(&options.urdf).map_err(|e| SetupError::Urdf {
+        file: file.clone(),
+        why: e.to_string(),
+    })?;
+    let robot = urdf_rs::read_from_string(&text).map_err(|e| SetupError::Urdf {
+        file: file.clone(),
+        why: e.to_string(),
+    })?;
+    let base = match &options.base {
+        Some(b) => b.clone(),
+        None => root_link(&robot).ok_or_else(|| SetupError::Urdf {
+            file: file.clone(),
+            why: "no root link (every link is some joint's child)".into(),
+        })?,
+    };
+    let tips = if options.tips.is_empty() {
+        vec![deepest_tip(&robot, &base)
+            .ok_or_else(|| SetupError::Chain(format!("{file}: no movable joint below {base}")))?]
+    } else {
+        options.tips.clone()
+    };
+    let tip_refs: Vec<&str> = tips.iter().map(String::as_str).collect();
+    let model = RobotModel::from_urdf(&robot, &base, &tip_refs)
+        .map_err(|e| SetupError::Chain(format!("{file}: {e}")))?;
+    if model.dof() == 0 {
+        return Err(SetupError::Chain(format!(
+            "{file}: the chain has no movable joint"
+        )));
+    }
+
+    let geometry = collision_points(&robot, &options.urdf, &options.packages)?;
+    let mut capsules = fit_groups(&model, &geometry)?;
+    let capsule_links: Vec<usize> = capsules
+        .iter()
+        .map(|c| model.link_index(&c.link).expect("a model link"))
+        .collect();
+    let solver_capsules: Vec<Capsule> = capsules
+        .iter()
+        .zip(&capsule_links)
+        .map(|(c, &link)| Capsule {
+            link,
+            start: c.fit.start,
+            end: c.fit.end,
+            radius: c.fit.radius,
+        })
+        .collect();
+
+    // Candidate pairs: not adjacent (the config's own rule skips those).
+    let mut candidates = Vec::new();
+    let mut adjacent = 0;
+    for i in 0..capsules.len() {
+        for j in i + 1..capsules.len() {
+            let (a, b) = (capsule_links[i], capsule_links[j]);
+            if model.nearest_ancestor_among(a, b, &capsule_links) {
+                adjacent += 1;
+            } else {
+                candidates.push((i, j));
+            }
+        }
+    }
+
+    // Sampling.
+    let samples = options.samples.max(1);
+    let mut kin = KinematicState::new(&model);
+    let mut jacobian = Jacobian::zeros();
+    let mut rng = 0x5EED_2026_u64;
+    let mut collided = vec![0usize; candidates.len()];
+    let mut closest = vec![f64::INFINITY; candidates.len()];
+    let mut configurations = Vec::with_capacity(samples);
+    for _ in 0..samples {
+        let q: Vec<f64> = model
+            .vars
+            .iter()
+            .map(|v| {
+                let (lo, hi) = sampling_range(v.lower, v.upper);
+                lo + (hi - lo) * uniform(&mut rng)
+            })
+            .collect();
+        kin.update(&model, &q);
+        let distances = pair_distances(&kin, &solver_capsules, &candidates);
+        for (k, d) in distances.iter().enumerate() {
+            if *d < 0.0 {
+                collided[k] += 1;
+            }
+            closest[k] = closest[k].min(*d);
+        }
+        configurations.push(q);
+    }
+    let mut skip: Vec<Option<Skip>> = (0..candidates.len())
+        .map(|k| {
+            if collided[k] * 100 > samples * 95 {
+                Some(Skip::Always)
+            } else if closest[k] >= options.min_distance {
+                Some(Skip::Never)
+            } else {
+                None
+            }
+        })
+        .collect();
+
+    // q0.
+    let score =
+        |q: &[f64], kin: &mut KinematicState, jacobian: &mut Jacobian, skip: &[Option<Skip>]| {
+            kin.update(&model, q);
+            let clearance = pair_distances(kin, &solver_capsules, &candidates)
+                .iter()
+                .zip(skip)
+                .filter(|(_, s)| s.is_none())
+                .map(|(d, _)| *d)
+                .fold(f64::INFINITY, f64::min);
+            let margin = q
+                .iter()
+                .zip(&model.vars)
+                .map(|(x, v)| {
+                    let (lo, hi) = sampling_range(v.lower, v.upper);
+                    ((x - lo).min(hi - x)) / (hi - lo)
+                })
+                .fold(f64::INFINITY, f64::min);
+            let chain = &model.chains[0];
+            kin.jacobian(&model, chain.ee_link, jacobian);
+            (clearance, margin, position_manipulability(jacobian))
+        };
+    let mut manips: Vec<f64> = configurations
+        .iter()
+        .map(|q| score(q, &mut kin, &mut jacobian, &skip).2)
+        .collect();
+    manips.sort_by(f64::total_cmp);
+    let median = manips[manips.len() / 2];
+    let moveit: Vec<f64> = model
+        .vars
+        .iter()
+        .map(|v| {
+            if (v.lower..=v.upper).contains(&0.0) {
+                0.0
+            } else {
+                0.5 * (v.lower + v.upper)
+            }
+        })
+        .collect();
+    let good = |(clearance, margin, manip): (f64, f64, f64)| {
+        clearance >= options.min_distance && margin >= 0.05 && manip >= 0.5 * median
+    };
+    let (q0, q0_rule) = if good(score(&moveit, &mut kin, &mut jacobian, &skip)) {
+        (
+            moveit,
+            "each joint at 0 where 0 is within its limits, else mid-range (MoveIt's rule)",
+        )
+    } else if let Some(q) = configurations
+        .iter()
+        .map(|q| (q, score(q, &mut kin, &mut jacobian, &skip)))
+        .filter(|(_, s)| s.0 >= options.min_distance && s.1 >= 0.05)
+        .max_by(|a, b| a.1 .2.total_cmp(&b.1 .2))
+        .map(|(q, _)| q.clone())
+    {
+        (
+            q,
+            "the sample with the largest translational manipulability among those clear of every checked pair \
+             and 5 % of each range from its limits (MoveIt's rule was not)",
+        )
+    } else {
+        let q = configurations
+            .iter()
+            .max_by(|a, b| {
+                let sa = score(a, &mut kin.clone(), &mut jacobian.clone(), &skip).0;
+                let sb = score(b, &mut kin.clone(), &mut jacobian.clone(), &skip).0;
+                sa.total_cmp(&sb)
+            })
+            .expect("at least one sample")
+            .clone();
+        (
+            q,
+            "the clearest sample (no sample was clear of every checked pair; REVIEW)",
+        )
+    };
+    kin.update(&model, &q0);
+    for (k, d) in pair_distances(&kin, &solver_capsules, &candidates)
+        .iter()
+        .enumerate()
+    {
+        if skip[k].is_none() && *d < options.min_distance {
+            skip[k] = Some(Skip::Default);
+        }
+    }
+    let q0_clearance = pair_distances(&kin, &solver_capsules, &candidates)
+        .iter()
+        .zip(&skip)
+        .filter(|(_, s)| s.is_none())
+        .map(|(d, _)| *d)
+        .fold(f64::INFINITY, f64::min);
+
+    let name_of = |i: usize| capsules[i].link.clone();
+    let checked: Vec<(String, String)> = candidates
+        .iter()
+        .zip(&skip)
+        .filter(|(_, s)| s.is_none())
+        .map(|(&(i, j), _)| (name_of(i), name_of(j)))
+        .collect();
+    let skipped: Vec<(String, String, Skip)> = candidates
+        .iter()
+        .zip(&skip)
+        .filter_map(|(&(i, j), s)| s.map(|s| (name_of(i), name_of(j), s)))
+        .collect();
+    for c in &mut capsules {
+        c.group.sort();
+    }
+    let toml = write_toml(
+        options,
+        &robot.name,
+        &base,
+        &tips,
+        &model,
+        &q0,
+        q0_rule,
+        &capsules,
+        &skipped,
+        samples,
+    );
+    Ok(InitReport {
+        toml,
+        capsules,
+        checked,
+        skipped,
+        adjacent,
+        q0,
+        q0_clearance,
+        seconds: start.elapsed().as_secs_f64(),
+    })
+}
+
+/// `sqrt(det(J_v J_vᵀ))`, the tool's translational manipulability: how far a configuration is
+/// from losing a direction of motion of the tool's position (the full measure of a chain with
+/// fewer than 6 joints mixes in its rotations, and favours a stretched arm).
+fn position_manipulability(jacobian: &Jacobian) -> f64 {
+    let jv = jacobian.fixed_rows::<3>(0);
+    (jv * jv.transpose()).determinant().max(0.0).sqrt()
+}
+
+/// The distance of each candidate pair at the configuration `kin` holds.
+fn pair_distances(
+    kin: &KinematicState,
+    capsules: &[Capsule],
+    pairs: &[(usize, usize)],
+) -> Vec<f64> {
+    let placed: Vec<_> = capsules.iter().map(|c| c.place(kin)).collect();
+    pairs
+        .iter()
+        .map(|&(i, j)| placed_distance(&placed[i], &placed[j]).distance)
+        .collect()
+}
+
+/// The range a joint is sampled in: its limits, or [−π, π] for a continuous joint.
+fn sampling_range(lower: f64, upper: f64) -> (f64, f64) {
+    if lower.is_finite() && upper.is_finite() {
+        (lower, upper)
+    } else {
+        (-std::f64::consts::PI, std::f64::consts::PI)
+    }
+}
+
+/// A deterministic generator in [0, 1) (xorshift64).
+fn uniform(state: &mut u64) -> f64 {
+    *state ^= *state << 13;
+    *state ^= *state >> 7;
+    *state ^= *state << 17;
+    (*state >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// The URDF's root: the link that is no joint's child.
+fn root_link(robot: &urdf_rs::Robot) -> Option<String> {
+    robot
+        .links
+        .iter()
+        .find(|l| !robot.joints.iter().any(|j| j.child.link == l.name))
+        .map(|l| l.name.clone())
+}
+
+/// The leaf below `base` with the most movable joints on its way from `base` (the first such in
+/// the URDF's order).
+fn deepest_tip(robot: &urdf_rs::Robot, base: &str) -> Option<String> {
+    let mut best: Option<(usize, String)> = None;
+    let mut stack = vec![(base.to_owned(), 0usize)];
+    while let Some((link, movable)) = stack.pop() {
+        let children: Vec<&urdf_rs::Joint> = robot
+            .joints
+            .iter()
+            .filter(|j| j.parent.link == link)
+            .collect();
+        if children.is_empty() {
+            if movable > 0 && best.as_ref().is_none_or(|(m, _)| movable > *m) {
+                best = Some((movable, link));
+            }
+            continue;
+        }
+        for j in children.into_iter().rev() {
+            let moves = !matches!(j.joint_type, urdf_rs::JointType::Fixed);
+            stack.push((j.child.link.clone(), movable + usize::from(moves)));
+        }
+    }
+    best.map(|(_, l)| l)
+}
+
+/// One capsule per rigid group of the model's links with geometry, in the frame of the group's
+/// link nearest the base.
+fn fit_groups(
+    model: &RobotModel,
+    geometry: &[LinkPoints],
+) -> Result<Vec<FittedCapsule>, SetupError> {
+    let mut kin = KinematicState::new(model);
+    let zeros: Vec<f64> = model
+        .vars
+        .iter()
+        .map(|v| sampling_range(v.lower, v.upper))
+        .map(|(lo, hi)| (0.0f64).clamp(lo, hi))
+        .collect();
+    kin.update(model, &zeros);
+    // Groups in model order; each keyed by its links' movers.
+    let mut groups: Vec<(u32, usize, Vec<usize>)> = Vec::new();
+    for (i, link) in model.links.iter().enumerate() {
+        if !geometry.iter().any(|g| g.link == link.name) {
+            continue;
+        }
+        match groups.iter_mut().find(|(m, _, _)| *m == link.movers) {
+            Some((_, _, members)) => members.push(i),
+            None => groups.push((link.movers, i, vec![i])),
+        }
+    }
+    let depth = |mut l: usize| {
+        let mut d = 0;
+        while let Some(p) = model.links[l].parent {
+            d += 1;
+            l = p;
+        }
+        d
+    };
+    let mut out = Vec::new();
+    for (_, _, members) in &groups {
+        let root = *members.iter().min_by_key(|&&l| depth(l)).expect("a member");
+        let root_from_base: Isometry3<f64> = kin.pose(root).inverse();
+        let mut points: Vec<Point3<f64>> = Vec::new();
+        for &l in members {
+            let g = geometry
+                .iter()
+                .find(|g| g.link == model.links[l].name)
+                .expect("a link with geometry");
+            points.extend(moved(&g.points, &(root_from_base * kin.pose(l))));
+        }
+        let name = model.links[root].name.clone();
+        let fit = fit_capsule(&points).map_err(|e| SetupError::Geometry {
+            link: name.clone(),
+            what: format!("no capsule fits its collision geometry: {e}"),
+        })?;
+        let worst_outside = points
+            .iter()
+            .map(|p| {
+                rangedik_core::capsule_fit::distance_to_segment(p, &fit.start, &fit.end)
+                    - fit.radius
+            })
+            .fold(f64::NEG_INFINITY, f64::max);
+        out.push(FittedCapsule {
+            link: name,
+            group: members
+                .iter()
+                .map(|&l| model.links[l].name.clone())
+                .collect(),
+            fit,
+            points: points.len(),
+            worst_outside,
+        });
+    }
+    Ok(out)
+}
+
+/// A number as TOML writes it (finite; a few more digits than needed).
+fn num(v: f64) -> String {
+    let s = format!("{v:.9}");
+    let s = s.trim_end_matches('0');
+    let s = s
+        .strip_suffix('.')
+        .map_or(s.to_owned(), |t| format!("{t}.0"));
+    if s == "-0.0" {
+        "0.0".into()
+    } else {
+        s
+    }
+}
+
+fn list(values: &[f64]) -> String {
+    let items: Vec<String> = values.iter().map(|v| num(*v)).collect();
+    format!("[{}]", items.join(", "))
+}
+
+/// The `urdf` value: relative to the config's folder when the URDF is below it, else absolute.
+fn urdf_value(urdf: &Path, out: &Path) -> String {
+    let absolute = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    let urdf = absolute(urdf);
+    let dir = out.parent().map(absolute).unwrap_or_default();
+    urdf.strip_prefix(&dir)
+        .map_or_else(|_| urdf.display().to_string(), |p| p.display().to_string())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn write_toml(
+    options: &InitOptions,
+    name: &str,
+    base: &str,
+    tips: &[String],
+    model: &RobotModel,
+    q0: &[f64],
+    q0_rule: &str,
+    capsules: &[FittedCapsule],
+    skipped: &[(String, String, Skip)],
+    samples: usize,
+) -> String {
+    let mut t = String::new();
+    let _ = writeln!(
+        t,
+        "# {name}: written by `rangedik robot init` from {}.",
+        options.urdf.display()
+    );
+    let _ = writeln!(
+        t,
+        "# Review the lines marked REVIEW; `rangedik robot check` shows the result."
+    );
+    let _ = writeln!(t, "name = \"{name}\"");
+    let _ = writeln!(t, "urdf = \"{}\"", urdf_value(&options.urdf, &options.out));
+    let _ = writeln!(t, "base_link = \"{base}\"");
+    let tip_list: Vec<String> = tips.iter().map(|t| format!("\"{t}\"")).collect();
+    let _ = writeln!(t, "ee_links = [{}]", tip_list.join(", "));
+    let names: Vec<&str> = model.vars.iter().map(|v| v.name.as_str()).collect();
+    let _ = writeln!(t, "# Joints: {}.", names.join(", "));
+    let _ = writeln!(t, "# q0: {q0_rule}.");
+    let _ = writeln!(t, "q0 = {}", list(q0));
+    let accelerations: Vec<f64> = model
+        .vars
+        .iter()
+        .map(|v| {
+            if v.velocity.is_finite() {
+                5.0 * v.velocity
+            } else {
+                10.0
+            }
+        })
+        .collect();
+    let _ = writeln!(
+        t,
+        "# REVIEW: the URDF has no acceleration limits; these are 5 × each velocity limit (the \
+         limit reached in 0.2 s; 10 where the velocity is unlimited)."
+    );
+    let _ = writeln!(t, "acceleration_limits = {}", list(&accelerations));
+    let _ = writeln!(t);
+    let _ = writeln!(t, "[self_collision]");
+    let _ = writeln!(t, "min_distance = {}", num(options.min_distance));
+    let _ = writeln!(
+        t,
+        "# Adjacent capsules (no capsule-carrying link between them) are never checked. Beyond \
+         those, over {samples} random configurations:"
+    );
+    let mut pairs = Vec::new();
+    for (a, b, why) in skipped {
+        let _ = writeln!(t, "#  - {a} / {b}: {}", why.reason());
+        pairs.push(format!("[\"{a}\", \"{b}\"]"));
+    }
+    let _ = writeln!(t, "skip_pairs = [{}]", pairs.join(", "));
+    for c in capsules {
+        let _ = writeln!(t);
+        let hull = if c.fit.hull_volume > 0.0 {
+            format!(
+                "{:.2}× its convex hull's volume",
+                c.fit.volume / c.fit.hull_volume
+            )
+        } else {
+            "flat geometry (no hull volume)".into()
+        };
+        let _ = writeln!(
+            t,
+            "# {}: {} points of {}; {hull}; every point inside (the outermost {:.3} mm inside the surface).",
+            c.group.join(" + "),
+            c.points,
+            if c.group.len() == 1 { "its geometry" } else { "the group's geometry" },
+            (-c.worst_outside * 1e3).max(0.0),
+        );
+        let _ = writeln!(t, "[[capsule]]");
+        let _ = writeln!(t, "link = \"{}\"", c.link);
+        let _ = writeln!(
+            t,
+            "start = {}",
+            list(&[c.fit.start.x, c.fit.start.y, c.fit.start.z])
+        );
+        let _ = writeln!(
+            t,
+            "end = {}",
+            list(&[c.fit.end.x, c.fit.end.y, c.fit.end.z])
+        );
+        // Rounded up so that the written capsule still holds every point.
+        let _ = writeln!(
+            t,
+            "radius = {}",
+            num((c.fit.radius * 1e9).ceil() / 1e9 + 1e-9)
+        );
+    }
+    t
+}

@@ -1,0 +1,355 @@
+//! `rangedik robot init` on a URDF written by the test: a 4-joint arm (one continuous) with a
+//! cylinder, a box, a binary STL mesh found through `package://`, a sphere, and a capsule on a
+//! tool frame fixed below the last joint. The config it writes must load as the daemon loads
+//! it, its capsules must hold the geometry (checked here on the true surfaces, not on the points
+//! the fitting saw), q0 must be clear, and `track` must follow a circle with it. Bad input gets
+//! an error naming what is wrong, and no config.
+
+use std::f64::consts::PI;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use nalgebra::{Point3, Vector3};
+use rangedik_core::robot::Robot;
+
+const URDF: &str = r#"<?xml version="1.0"?>
+<robot name="testarm">
+  <link name="base"><collision><origin xyz="0 0 0.05"/><geometry><cylinder radius="0.08" length="0.1"/></geometry></collision></link>
+  <link name="shoulder"><collision><origin xyz="0 0 0.1"/><geometry><box size="0.1 0.1 0.2"/></geometry></collision></link>
+  <link name="upper"><collision><origin xyz="0 0 0.2"/><geometry><cylinder radius="0.04" length="0.4"/></geometry></collision></link>
+  <link name="forearm"><collision><origin xyz="0 0 0.01" rpy="0 0 0.3"/><geometry><mesh filename="package://testpkg/meshes/forearm.stl" scale="1 1 2"/></geometry></collision></link>
+  <link name="wrist"><collision><geometry><sphere radius="0.04"/></geometry></collision></link>
+  <link name="tool"><collision><origin xyz="0 0 0.05"/><geometry><capsule radius="0.02" length="0.06"/></geometry></collision></link>
+  <joint name="j1" type="revolute"><parent link="base"/><child link="shoulder"/><origin xyz="0 0 0.1"/><axis xyz="0 0 1"/><limit lower="-3" upper="3" velocity="2" effort="10"/></joint>
+  <joint name="j2" type="revolute"><parent link="shoulder"/><child link="upper"/><origin xyz="0 0 0.2"/><axis xyz="0 1 0"/><limit lower="-2" upper="2" velocity="2" effort="10"/></joint>
+  <joint name="j3" type="revolute"><parent link="upper"/><child link="forearm"/><origin xyz="0 0 0.4"/><axis xyz="0 1 0"/><limit lower="-2.5" upper="2.5" velocity="2" effort="10"/></joint>
+  <joint name="j4" type="continuous"><parent link="forearm"/><child link="wrist"/><origin xyz="0 0 0.3"/><axis xyz="0 0 1"/><limit velocity="3" effort="10"/></joint>
+  <joint name="tool_joint" type="fixed"><parent link="wrist"/><child link="tool"/><origin xyz="0 0 0.04"/></joint>
+</robot>
+"#;
+
+/// The STL's box: x, y in ±0.03, z in [0, 0.15] (scaled ×2 in z by the URDF).
+const MESH_BOX: [f64; 6] = [-0.03, 0.03, -0.03, 0.03, 0.0, 0.15];
+
+fn binary_stl(b: [f64; 6]) -> Vec<u8> {
+    let v: Vec<[f32; 3]> = [b[0], b[1]]
+        .iter()
+        .flat_map(|&x| {
+            [b[2], b[3]].into_iter().flat_map(move |y| {
+                [b[4], b[5]]
+                    .into_iter()
+                    .map(move |z| [x as f32, y as f32, z as f32])
+            })
+        })
+        .collect();
+    let faces = [
+        (0, 1, 3),
+        (0, 3, 2),
+        (4, 6, 7),
+        (4, 7, 5),
+        (0, 4, 5),
+        (0, 5, 1),
+        (2, 3, 7),
+        (2, 7, 6),
+        (0, 2, 6),
+        (0, 6, 4),
+        (1, 5, 7),
+        (1, 7, 3),
+    ];
+    let mut out = vec![0u8; 80];
+    out.extend_from_slice(&(faces.len() as u32).to_le_bytes());
+    for (a, b, c) in faces {
+        out.extend_from_slice(&[0u8; 12]);
+        for p in [v[a], v[b], v[c]] {
+            for x in p {
+                out.extend_from_slice(&x.to_le_bytes());
+            }
+        }
+        out.extend_from_slice(&[0, 0]);
+    }
+    out
+}
+
+/// A scratch folder with the URDF (as given) and the package with its mesh.
+fn scene(urdf: &str, mesh: Option<Vec<u8>>) -> (tempdir::Dir, PathBuf) {
+    let dir = tempdir::Dir::new();
+    std::fs::create_dir_all(dir.path().join("testpkg/meshes")).unwrap();
+    if let Some(mesh) = mesh {
+        std::fs::write(dir.path().join("testpkg/meshes/forearm.stl"), mesh).unwrap();
+    }
+    let path = dir.path().join("arm.urdf");
+    std::fs::write(&path, urdf).unwrap();
+    (dir, path)
+}
+
+mod tempdir {
+    use std::path::{Path, PathBuf};
+
+    /// A folder removed when dropped.
+    pub struct Dir(PathBuf);
+
+    impl Dir {
+        pub fn new() -> Self {
+            use std::sync::atomic::{AtomicUsize, Ordering};
+            static N: AtomicUsize = AtomicUsize::new(0);
+            let p = std::env::temp_dir().join(format!(
+                "rangedik-init-{}-{}",
+                std::process::id(),
+                N.fetch_add(1, Ordering::Relaxed)
+            ));
+            std::fs::create_dir_all(&p).unwrap();
+            Self(p)
+        }
+
+        pub fn path(&self) -> &Path {
+            &self.0
+        }
+    }
+
+    impl Drop for Dir {
+        fn drop(&mut self) {
+            let _ = std::fs::remove_dir_all(&self.0);
+        }
+    }
+}
+
+fn init(dir: &Path, urdf: &Path, extra: &[&str]) -> (std::process::Output, PathBuf) {
+    let out = dir.join("arm.toml");
+    let output = Command::new(env!("CARGO_BIN_EXE_rangedik"))
+        .arg("robot")
+        .arg("init")
+        .arg(urdf)
+        .arg("--out")
+        .arg(&out)
+        .arg("--package")
+        .arg(format!("testpkg={}", dir.join("testpkg").display()))
+        .args(["--samples", "2000"])
+        .args(extra)
+        .output()
+        .unwrap();
+    (output, out)
+}
+
+fn distance_to_segment(p: &Point3<f64>, a: &Point3<f64>, b: &Point3<f64>) -> f64 {
+    let ab = b - a;
+    let t = if ab.norm_squared() > 0.0 {
+        ((p - a).dot(&ab) / ab.norm_squared()).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    (p - (a + ab * t)).norm()
+}
+
+/// Dense points on the true surfaces, in the frame of the link that carries each group's
+/// capsule (the tool's geometry in the wrist's frame: the fixed joint's 0.04 m).
+fn true_surfaces() -> Vec<(&'static str, Vec<Point3<f64>>)> {
+    let circle = |r: f64, z: f64, n: usize| -> Vec<Point3<f64>> {
+        (0..n)
+            .map(|k| {
+                let phi = 2.0 * PI * k as f64 / n as f64;
+                Point3::new(r * phi.cos(), r * phi.sin(), z)
+            })
+            .collect()
+    };
+    let sphere = |r: f64, c: Vector3<f64>| -> Vec<Point3<f64>> {
+        let mut out = Vec::new();
+        for i in 0..=90 {
+            let theta = PI * f64::from(i) / 90.0;
+            for k in 0..180 {
+                let phi = 2.0 * PI * f64::from(k) / 180.0;
+                let v = Vector3::new(
+                    theta.sin() * phi.cos(),
+                    theta.sin() * phi.sin(),
+                    theta.cos(),
+                );
+                out.push(Point3::from(c + v * r));
+            }
+        }
+        out
+    };
+    let mut base = circle(0.08, 0.0, 720);
+    base.extend(circle(0.08, 0.1, 720));
+    let mut shoulder = Vec::new();
+    for x in [-0.05, 0.05] {
+        for y in [-0.05, 0.05] {
+            for z in [0.0, 0.2] {
+                shoulder.push(Point3::new(x, y, z));
+            }
+        }
+    }
+    let mut upper = circle(0.04, 0.0, 720);
+    upper.extend(circle(0.04, 0.4, 720));
+    let (c, s) = (0.3f64.cos(), 0.3f64.sin());
+    let mut forearm = Vec::new();
+    for x in [MESH_BOX[0], MESH_BOX[1]] {
+        for y in [MESH_BOX[2], MESH_BOX[3]] {
+            for z in [MESH_BOX[4], MESH_BOX[5]] {
+                // scale (1, 1, 2), then the origin: yaw 0.3, up 0.01.
+                let (x, y, z) = (x, y, 2.0 * z);
+                forearm.push(Point3::new(c * x - s * y, s * x + c * y, z + 0.01));
+            }
+        }
+    }
+    let mut wrist = sphere(0.04, Vector3::zeros());
+    wrist.extend(sphere(0.02, Vector3::new(0.0, 0.0, 0.04 + 0.05 - 0.03)));
+    wrist.extend(sphere(0.02, Vector3::new(0.0, 0.0, 0.04 + 0.05 + 0.03)));
+    vec![
+        ("base", base),
+        ("shoulder", shoulder),
+        ("upper", upper),
+        ("forearm", forearm),
+        ("wrist", wrist),
+    ]
+}
+
+#[test]
+fn init_writes_a_config_whose_capsules_hold_the_geometry_and_that_tracks() {
+    let (dir, urdf) = scene(URDF, Some(binary_stl(MESH_BOX)));
+    let (output, out) = init(dir.path(), &urdf, &[]);
+    let log = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "robot init failed: {log}");
+    let text = std::fs::read_to_string(&out).unwrap();
+    eprintln!("{log}\n{text}");
+
+    let robot = Robot::load(&out).expect("the written config loads");
+    assert_eq!(robot.model.dof(), 4);
+    // Every point of the true surfaces inside its group's capsule.
+    let capsules = &robot.self_collision.capsules;
+    for (link, points) in true_surfaces() {
+        let index = robot.model.link_index(link).unwrap();
+        let capsule = capsules
+            .iter()
+            .find(|c| c.link == index)
+            .unwrap_or_else(|| panic!("no capsule on {link}"));
+        let worst = points
+            .iter()
+            .map(|p| distance_to_segment(p, &capsule.start, &capsule.end) - capsule.radius)
+            .fold(f64::NEG_INFINITY, f64::max);
+        assert!(
+            worst <= 1e-9,
+            "{link}: a point {:.3} mm outside its capsule",
+            worst * 1e3
+        );
+    }
+    assert!(
+        capsules
+            .iter()
+            .all(|c| robot.model.links[c.link].name != "tool"),
+        "the tool is the wrist's group"
+    );
+
+    // q0 is clear: a reset there is not refused.
+    let mut generator = robot.motion_generator();
+    generator
+        .reset(&robot.q0)
+        .expect("q0 keeps every checked pair min_distance apart");
+
+    // `track` follows a 3 cm circle around the tool's position at q0 (position exact, rotation
+    // free: 4 joints).
+    let mut kin = rangedik_core::kinematics::KinematicState::new(&robot.model);
+    kin.update(&robot.model, &robot.q0);
+    let chain = &robot.model.chains[0];
+    let tool = kin.pose(chain.ee_link);
+    let p = tool.translation.vector;
+    let q = tool.rotation.coords;
+    let mut csv = String::from("t,x,y,z,qx,qy,qz,qw,tol_x,tol_y,tol_z,tol_rx,tol_ry,tol_rz\n");
+    for k in 0..90 {
+        let phi = 2.0 * PI * f64::from(k) / 90.0;
+        let (x, y) = (p.x + 0.03 * (phi.cos() - 1.0), p.y + 0.03 * phi.sin());
+        csv.push_str(&format!(
+            "{},{x},{y},{},{},{},{},{},0,0,0,inf,inf,inf\n",
+            f64::from(k) / 30.0,
+            p.z,
+            q.x,
+            q.y,
+            q.z,
+            q.w
+        ));
+    }
+    let goals = dir.path().join("circle.csv");
+    std::fs::write(&goals, csv).unwrap();
+    let track = Command::new(env!("CARGO_BIN_EXE_rangedik"))
+        .args(["track", "--robot"])
+        .arg(&out)
+        .arg("--goals")
+        .arg(&goals)
+        .arg("--out")
+        .arg(dir.path().join("answers.csv"))
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(
+        track.status.success(),
+        "{}",
+        String::from_utf8_lossy(&track.stderr)
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&track.stdout).unwrap();
+    let worst = summary["strict_position_max"].as_f64().unwrap();
+    eprintln!("circle: strict position error max {worst:.2e} m");
+    assert!(worst < 1e-3, "the circle is followed within {worst} m");
+}
+
+#[test]
+fn bad_descriptions_are_errors_naming_what_is_wrong_and_write_nothing() {
+    let line_mesh = {
+        // Every vertex on one line: no solid.
+        let mut stl = vec![0u8; 80];
+        stl.extend_from_slice(&1u32.to_le_bytes());
+        stl.extend_from_slice(&[0u8; 12]);
+        for z in [0.0f32, 0.1, 0.2] {
+            for x in [0.0f32, 0.0, z] {
+                stl.extend_from_slice(&x.to_le_bytes());
+            }
+        }
+        stl.extend_from_slice(&[0, 0]);
+        stl
+    };
+    /// What is wrong, the URDF, the mesh, extra arguments, what the error must say.
+    type Case<'a> = (&'a str, String, Option<Vec<u8>>, Vec<&'a str>, &'a str);
+    let cases: Vec<Case> = vec![
+        (
+            "a missing mesh",
+            URDF.into(),
+            None,
+            vec![],
+            "link forearm: mesh package://testpkg/meshes/forearm.stl: not found",
+        ),
+        (
+            "a degenerate mesh",
+            URDF.into(),
+            Some(line_mesh),
+            vec![],
+            "link forearm: no capsule fits",
+        ),
+        (
+            "an unknown tip",
+            URDF.into(),
+            Some(binary_stl(MESH_BOX)),
+            vec!["--tip", "nowhere"],
+            "nowhere",
+        ),
+        ("not a URDF", "<robot".into(), None, vec![], "arm.urdf"),
+        (
+            "NaN in an origin",
+            URDF.replace(
+                r#"<origin xyz="0 0 0.2"/><geometry><cylinder radius="0.04""#,
+                r#"<origin xyz="0 NaN 0.2"/><geometry><cylinder radius="0.04""#,
+            ),
+            Some(binary_stl(MESH_BOX)),
+            vec![],
+            "link upper",
+        ),
+    ];
+    for (what, urdf_text, mesh, extra, expected) in cases {
+        let (dir, urdf) = scene(&urdf_text, mesh);
+        let (output, out) = init(dir.path(), &urdf, &extra);
+        let log = String::from_utf8_lossy(&output.stderr);
+        assert!(!output.status.success(), "{what}: accepted");
+        assert!(
+            log.contains(expected),
+            "{what}: `{log}` does not say `{expected}`"
+        );
+        assert!(!log.contains("panicked"), "{what}: {log}");
+        assert!(!out.exists(), "{what}: a config was written");
+    }
+}
