@@ -290,6 +290,56 @@ fn init_writes_a_config_whose_capsules_hold_the_geometry_and_that_tracks() {
 }
 
 #[test]
+fn check_reports_the_fit_and_fails_on_a_link_without_a_capsule() {
+    let (dir, urdf) = scene(URDF, Some(binary_stl(MESH_BOX)));
+    let (output, out) = init(dir.path(), &urdf, &[]);
+    assert!(
+        output.status.success(),
+        "{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    let check = |config: &Path| {
+        Command::new(env!("CARGO_BIN_EXE_rangedik"))
+            .args(["robot", "check"])
+            .arg(config)
+            .arg("--package")
+            .arg(format!("testpkg={}", dir.path().join("testpkg").display()))
+            .output()
+            .unwrap()
+    };
+    let ok = check(&out);
+    let text = String::from_utf8_lossy(&ok.stdout);
+    eprintln!("{text}");
+    assert!(
+        ok.status.success(),
+        "{text}{}",
+        String::from_utf8_lossy(&ok.stderr)
+    );
+    for link in ["base", "shoulder", "upper", "forearm", "wrist", "tool"] {
+        let line = text
+            .lines()
+            .find(|l| l.trim_start().starts_with(link) && l.contains(" mm "))
+            .unwrap_or_else(|| panic!("no fit line for {link}"));
+        assert!(line.contains("(all inside)"), "{line}");
+    }
+    assert!(text.lines().any(|l| l.starts_with("q0 ")), "{text}");
+    // Without the last capsule (the wrist group's), the wrist and the tool have geometry that
+    // no capsule holds.
+    let config = std::fs::read_to_string(&out).unwrap();
+    let cut = config.rfind("\n# ").unwrap();
+    let broken = dir.path().join("broken.toml");
+    std::fs::write(&broken, &config[..cut]).unwrap();
+    let bad = check(&broken);
+    let err = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success());
+    assert!(
+        err.contains("link wrist has collision geometry but no capsule holds it"),
+        "{err}"
+    );
+    assert!(err.contains("link tool"), "{err}");
+}
+
+#[test]
 fn bad_descriptions_are_errors_naming_what_is_wrong_and_write_nothing() {
     let line_mesh = {
         // Every vertex on one line: no solid.

@@ -97,6 +97,16 @@ enum RobotCommand {
     /// Write a robot config from a URDF: capsules fitted to the collision geometry, the
     /// self-collision pairs to skip found by sampling, a start configuration.
     Init(InitArgs),
+    /// Load a robot config as the daemon would and report on it: chains, joints, capsules and
+    /// how well they hold the URDF's collision geometry, checked pairs, the clearance at q0.
+    /// Exits non-zero, with the reasons, when something is wrong.
+    Check {
+        /// The robot config.
+        config: PathBuf,
+        /// Where `package://NAME/...` mesh paths are: NAME=DIR.
+        #[arg(long = "package", value_parser = parse_package)]
+        packages: Vec<(String, PathBuf)>,
+    },
 }
 
 /// The arguments of `rangedik robot init`.
@@ -489,5 +499,16 @@ fn main() -> Result<()> {
         Command::Robot {
             command: RobotCommand::Init(args),
         } => robot_init(args),
+        Command::Robot {
+            command: RobotCommand::Check { config, packages },
+        } => {
+            let packages = rangedik_setup::geometry::Packages::with_environment(packages);
+            let report = rangedik_setup::check::check(&config, &packages)?;
+            print!("{}", report.text);
+            if !report.problems.is_empty() {
+                bail!("{}: {}", config.display(), report.problems.join("; "));
+            }
+            Ok(())
+        }
     }
 }

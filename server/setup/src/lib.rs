@@ -5,6 +5,7 @@
 //! in collision at q0), a start configuration, and a robot config that `serve` and `track` take
 //! as it is, with a comment on each choice.
 
+pub mod check;
 pub mod geometry;
 pub mod init;
 

@@ -1,0 +1,222 @@
+//! `rangedik robot check`: a robot config loaded as the daemon loads it, and a report of what it
+//! holds — the chains, the joints and their limits, the capsules with how well they hold each
+//! link's collision geometry (the worst geometry point outside its group's capsules, the
+//! capsules' volume against the geometry's convex hull), the checked and unchecked pairs, and
+//! the clearance at q0 — with the problems that make it unfit for use.
+
+use std::fmt::Write as _;
+use std::path::Path;
+
+use nalgebra::Point3;
+use rangedik_core::capsule_fit::{capsule_volume, distance_to_segment, fit_capsule};
+use rangedik_core::kinematics::KinematicState;
+use rangedik_core::robot::Robot;
+use rangedik_core::tasks::self_collision::placed_distance;
+
+use crate::geometry::{collision_points, moved, Packages};
+use crate::SetupError;
+
+/// What `robot check` found.
+#[derive(Clone, Debug)]
+pub struct CheckReport {
+    /// The report's text.
+    pub text: String,
+    /// What makes the config unfit (empty: none).
+    pub problems: Vec<String>,
+    /// Per link with geometry: its name, the worst point outside its group's capsules (m; ≤ 0
+    /// inside), the group's capsule volume over its convex hull's.
+    pub fits: Vec<(String, f64, f64)>,
+    /// The smallest distance of a checked pair at q0 (m; ∞ with none).
+    pub q0_clearance: f64,
+}
+
+/// Loads `config` (with `packages` for its URDF's meshes) and reports on it.
+pub fn check(config: &Path, packages: &Packages) -> Result<CheckReport, SetupError> {
+    let file = config.display().to_string();
+    let robot = Robot::load(config).map_err(|e| SetupError::Chain(e.to_string()))?;
+    // The URDF path, for the geometry: the config's `urdf`, relative to it.
+    let text = std::fs::read_to_string(config).map_err(|e| SetupError::Urdf {
+        file: file.clone(),
+        why: e.to_string(),
+    })?;
+    let urdf_value = text
+        .lines()
+        .find_map(|l| l.trim().strip_prefix("urdf").map(str::trim))
+        .and_then(|l| l.strip_prefix('='))
+        .map(|v| v.trim().trim_matches('"').to_owned())
+        .ok_or_else(|| SetupError::Urdf {
+            file: file.clone(),
+            why: "no `urdf` key".into(),
+        })?;
+    let urdf = config.parent().unwrap_or(Path::new(".")).join(urdf_value);
+    let urdf_text = std::fs::read_to_string(&urdf).map_err(|e| SetupError::Urdf {
+        file: urdf.display().to_string(),
+        why: e.to_string(),
+    })?;
+    let parsed = urdf_rs::read_from_string(&urdf_text).map_err(|e| SetupError::Urdf {
+        file: urdf.display().to_string(),
+        why: e.to_string(),
+    })?;
+    let geometry = collision_points(&parsed, &urdf, packages)?;
+
+    let model = &robot.model;
+    let own = &robot.self_collision;
+    let mut out = String::new();
+    let mut problems = Vec::new();
+    let _ = writeln!(out, "robot {} ({file}): {} joints", robot.name, model.dof());
+    for chain in &model.chains {
+        let names: Vec<&str> = chain
+            .vars
+            .iter()
+            .map(|&v| model.vars[v].name.as_str())
+            .collect();
+        let _ = writeln!(
+            out,
+            "  chain to {}: {}",
+            model.links[chain.ee_link].name,
+            names.join(", ")
+        );
+    }
+    for (v, a) in model.vars.iter().zip(&robot.acceleration_limits) {
+        let _ = writeln!(
+            out,
+            "  joint {:<16} [{:>8.4}, {:>8.4}]  v̄ {:>6.3}  ā {:>6.3}",
+            v.name, v.lower, v.upper, v.velocity, a
+        );
+    }
+
+    // Fit figures: each link with geometry against its rigid group's capsules.
+    let mut kin = KinematicState::new(model);
+    kin.update(model, &robot.q0);
+    let _ = writeln!(out, "capsules ({}):", own.capsules.len());
+    for c in &own.capsules {
+        let length = (c.end - c.start).norm();
+        let _ = writeln!(
+            out,
+            "  {:<20} radius {:.4} m, length {:.4} m, volume {:.3e} m³",
+            model.links[c.link].name,
+            c.radius,
+            length,
+            capsule_volume(c.radius, length)
+        );
+    }
+    let mut fits = Vec::new();
+    let _ = writeln!(out, "geometry against the capsules (worst point outside; capsule volume / hull volume of the group):");
+    for g in &geometry {
+        let Some(link) = model.link_index(&g.link) else {
+            continue; // not on a chain: not the solver's
+        };
+        let movers = model.links[link].movers;
+        let group: Vec<_> = own
+            .capsules
+            .iter()
+            .filter(|c| model.links[c.link].movers == movers)
+            .collect();
+        if group.is_empty() {
+            problems.push(format!(
+                "link {} has collision geometry but no capsule holds it",
+                g.link
+            ));
+            continue;
+        }
+        let base_points = moved(&g.points, kin.pose(link));
+        let worst = base_points
+            .iter()
+            .map(|p| {
+                group
+                    .iter()
+                    .map(|c| {
+                        let pose = kin.pose(c.link);
+                        distance_to_segment(p, &(pose * c.start), &(pose * c.end)) - c.radius
+                    })
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .fold(f64::NEG_INFINITY, f64::max);
+        // The group's geometry hull (all its links' points) against its capsules' volume.
+        let group_points: Vec<Point3<f64>> = geometry
+            .iter()
+            .filter_map(|h| model.link_index(&h.link).map(|l| (h, l)))
+            .filter(|(_, l)| model.links[*l].movers == movers)
+            .flat_map(|(h, l)| moved(&h.points, kin.pose(l)))
+            .collect();
+        let hull = fit_capsule(&group_points).map_or(0.0, |f| f.hull_volume);
+        let volume: f64 = group
+            .iter()
+            .map(|c| capsule_volume(c.radius, (c.end - c.start).norm()))
+            .sum();
+        let ratio = if hull > 0.0 { volume / hull } else { f64::NAN };
+        let _ = writeln!(
+            out,
+            "  {:<20} {:>9.3} mm {}  {:>5.2}×",
+            g.link,
+            worst.max(0.0) * 1e3,
+            if worst <= 1e-9 {
+                "(all inside)"
+            } else {
+                "OUTSIDE     "
+            },
+            ratio
+        );
+        if worst > 1e-6 {
+            problems.push(format!(
+                "link {}: geometry {:.3} mm outside its capsules",
+                g.link,
+                worst * 1e3
+            ));
+        }
+        fits.push((g.link.clone(), worst, ratio));
+    }
+
+    // Pairs and the clearance at q0.
+    let placed: Vec<_> = own.capsules.iter().map(|c| c.place(&kin)).collect();
+    let mut q0_clearance = f64::INFINITY;
+    let mut closest = String::new();
+    for &(i, j) in &own.pairs {
+        let d = placed_distance(&placed[i], &placed[j]).distance;
+        if d < q0_clearance {
+            q0_clearance = d;
+            closest = format!(
+                "{} / {}",
+                model.links[own.capsules[i].link].name, model.links[own.capsules[j].link].name
+            );
+        }
+    }
+    let all = own.capsules.len() * own.capsules.len().saturating_sub(1) / 2;
+    let _ = writeln!(
+        out,
+        "pairs: {} checked, {} not (adjacent, moved together, or skip_pairs)",
+        own.pairs.len(),
+        all - own.pairs.len()
+    );
+    for &(i, j) in &own.pairs {
+        let _ = writeln!(
+            out,
+            "  checked {} / {}",
+            model.links[own.capsules[i].link].name, model.links[own.capsules[j].link].name
+        );
+    }
+    let _ = writeln!(
+        out,
+        "q0 {:?}: closest checked pair {} at {:.1} mm (min_distance {:.1} mm)",
+        robot.q0,
+        if closest.is_empty() { "none" } else { &closest },
+        q0_clearance * 1e3,
+        own.min_distance * 1e3
+    );
+    if q0_clearance < own.min_distance {
+        problems.push(format!("q0: {closest} is closer than min_distance"));
+    }
+    if problems.is_empty() {
+        let _ = writeln!(out, "ok");
+    } else {
+        for p in &problems {
+            let _ = writeln!(out, "PROBLEM: {p}");
+        }
+    }
+    Ok(CheckReport {
+        text: out,
+        problems,
+        fits,
+        q0_clearance,
+    })
+}
