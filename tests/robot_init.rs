@@ -403,3 +403,172 @@ fn bad_descriptions_are_errors_naming_what_is_wrong_and_write_nothing() {
         assert!(!out.exists(), "{what}: a config was written");
     }
 }
+
+/// Published arms (tests/fixtures/robots/README.md: sources, licences, how the meshes were
+/// reduced to their convex hulls): STL with a box (UR5, fixed tool frame), COLLADA with
+/// continuous joints (Kinova Jaco 2), cylinders with STL (Unitree Z1), STL with boxes (Panda).
+const PUBLISHED: [(&str, &[&str], f64); 4] = [
+    ("ur5", &[], 1e-3),
+    ("kinova", &[], 1e-3),
+    ("z1", &[], 1e-3),
+    ("panda", &["--tip", "panda_hand"], 1e-3),
+];
+
+/// A fixture mesh's vertices, read here without mesh-loader: binary STL, or the minimal COLLADA
+/// of the fixture tool (one `float_array` of positions).
+fn fixture_vertices(path: &Path) -> Vec<Point3<f64>> {
+    let bytes = std::fs::read(path).unwrap();
+    if path.extension().is_some_and(|e| e == "dae") {
+        let text = String::from_utf8(bytes).unwrap();
+        let start = text.find("<float_array").unwrap();
+        let start = start + text[start..].find('>').unwrap() + 1;
+        let end = start + text[start..].find("</float_array>").unwrap();
+        let values: Vec<f64> = text[start..end]
+            .split_whitespace()
+            .map(|v| v.parse().unwrap())
+            .collect();
+        return values
+            .chunks(3)
+            .map(|c| Point3::new(c[0], c[1], c[2]))
+            .collect();
+    }
+    let count = u32::from_le_bytes(bytes[80..84].try_into().unwrap()) as usize;
+    let mut out = Vec::with_capacity(3 * count);
+    for t in 0..count {
+        let base = 84 + 50 * t + 12;
+        for k in 0..3 {
+            let f = |i: usize| {
+                let o = base + 12 * k + 4 * i;
+                f64::from(f32::from_le_bytes(bytes[o..o + 4].try_into().unwrap()))
+            };
+            out.push(Point3::new(f(0), f(1), f(2)));
+        }
+    }
+    out
+}
+
+#[test]
+fn published_arms_get_capsules_that_hold_their_meshes_and_track_a_circle() {
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/robots");
+    for (name, extra, tolerance) in PUBLISHED {
+        let dir = tempdir::Dir::new();
+        let source = fixtures.join(name);
+        let out = dir.path().join(format!("{name}.toml"));
+        let output = Command::new(env!("CARGO_BIN_EXE_rangedik"))
+            .args(["robot", "init"])
+            .arg(source.join("robot.urdf"))
+            .arg("--out")
+            .arg(&out)
+            .args(extra)
+            .output()
+            .unwrap();
+        let log = String::from_utf8_lossy(&output.stderr);
+        assert!(output.status.success(), "{name}: {log}");
+        eprintln!("{name}: {}", log.trim());
+        let robot = Robot::load(&out).unwrap_or_else(|e| panic!("{name}: {e}"));
+
+        // Every vertex of every collision mesh inside its group's capsules (the URDF read here
+        // for the origins and scales; the group's frames by FK).
+        let urdf = urdf_rs::read_file(source.join("robot.urdf")).unwrap();
+        let mut kin = rangedik_core::kinematics::KinematicState::new(&robot.model);
+        kin.update(&robot.model, &robot.q0);
+        let mut worst: f64 = f64::NEG_INFINITY;
+        for link in &urdf.links {
+            let Some(index) = robot.model.link_index(&link.name) else {
+                continue;
+            };
+            let movers = robot.model.links[index].movers;
+            let group: Vec<_> = robot
+                .self_collision
+                .capsules
+                .iter()
+                .filter(|c| robot.model.links[c.link].movers == movers)
+                .collect();
+            for collision in &link.collision {
+                let urdf_rs::Geometry::Mesh { filename, scale } = &collision.geometry else {
+                    continue;
+                };
+                assert!(
+                    !group.is_empty(),
+                    "{name}: {} has a mesh and no capsule",
+                    link.name
+                );
+                let origin = rangedik_core::model::isometry_from_pose(&collision.origin);
+                let [sx, sy, sz] = scale.as_ref().map_or([1.0; 3], |s| s.0);
+                for v in fixture_vertices(&source.join(filename)) {
+                    let p = kin.pose(index) * (origin * Point3::new(v.x * sx, v.y * sy, v.z * sz));
+                    let outside = group
+                        .iter()
+                        .map(|c| {
+                            let pose = kin.pose(c.link);
+                            distance_to_segment(&p, &(pose * c.start), &(pose * c.end)) - c.radius
+                        })
+                        .fold(f64::INFINITY, f64::min);
+                    worst = worst.max(outside);
+                }
+            }
+        }
+        assert!(
+            worst <= 1e-6,
+            "{name}: a vertex {:.4} mm outside",
+            worst * 1e3
+        );
+
+        // q0 clear, and a 5 cm circle through the tool at q0 followed (the full pose exact),
+        // on the base's side of it (its centre 5 cm from the tool towards the base's z axis),
+        // so that it stays inside the arm's reach: one away from the base takes the Jaco
+        // through its stretched elbow (manipulability 0 at joint 3 = π) and loses millimetres.
+        let tool = kin.pose(robot.model.chains[0].ee_link);
+        let inward = -nalgebra::Vector2::new(tool.translation.x, tool.translation.y).normalize();
+        robot
+            .motion_generator()
+            .reset(&robot.q0)
+            .unwrap_or_else(|e| panic!("{name}: q0 is not clear: {e}"));
+        let (p, q) = (tool.translation.vector, tool.rotation.coords);
+        let mut csv = String::from("t,x,y,z,qx,qy,qz,qw,tol_x,tol_y,tol_z,tol_rx,tol_ry,tol_rz\n");
+        for k in 0..150 {
+            let phi = 2.0 * PI * f64::from(k) / 150.0;
+            // From the tool, around the centre 5 cm inward: u = −inward (out), v ⟂ u.
+            let (u, v) = (-inward, nalgebra::Vector2::new(inward.y, -inward.x));
+            let offset = (u * (phi.cos() - 1.0) + v * phi.sin()) * 0.05;
+            let (x, y) = (p.x + offset.x, p.y + offset.y);
+            csv.push_str(&format!(
+                "{},{x},{y},{},{},{},{},{},0,0,0,0,0,0\n",
+                f64::from(k) / 30.0,
+                p.z,
+                q.x,
+                q.y,
+                q.z,
+                q.w
+            ));
+        }
+        let goals = dir.path().join("circle.csv");
+        std::fs::write(&goals, csv).unwrap();
+        let track = Command::new(env!("CARGO_BIN_EXE_rangedik"))
+            .args(["track", "--robot"])
+            .arg(&out)
+            .arg("--goals")
+            .arg(&goals)
+            .arg("--out")
+            .arg(dir.path().join("answers.csv"))
+            .arg("--json")
+            .output()
+            .unwrap();
+        assert!(
+            track.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&track.stderr)
+        );
+        let summary: serde_json::Value = serde_json::from_slice(&track.stdout).unwrap();
+        let position = summary["strict_position_max"].as_f64().unwrap();
+        let rotation = summary["strict_rotation_max"].as_f64().unwrap();
+        eprintln!(
+            "{name}: worst vertex {:.4} mm inside, circle position max {position:.2e} m, rotation max {rotation:.2e} rad",
+            -worst * 1e3
+        );
+        assert!(
+            position < tolerance,
+            "{name}: the circle is followed within {position} m"
+        );
+    }
+}
