@@ -202,6 +202,46 @@ fn true_surfaces() -> Vec<(&'static str, Vec<Point3<f64>>)> {
     ]
 }
 
+/// Runs `rangedik track` with `config` over the tool positions `points` (30 Hz) at the fixed
+/// orientation `q` (x, y, z, w), rotation tolerance `rotation` (`0` exact, `inf` free); the
+/// summary.
+fn track_points(
+    config: &Path,
+    dir: &Path,
+    points: &[(f64, f64, f64)],
+    q: &nalgebra::Vector4<f64>,
+    rotation: &str,
+) -> serde_json::Value {
+    let mut csv = String::from("t,x,y,z,qx,qy,qz,qw,tol_x,tol_y,tol_z,tol_rx,tol_ry,tol_rz\n");
+    for (k, (x, y, z)) in points.iter().enumerate() {
+        let t = k as f64 / 30.0;
+        let r = rotation;
+        csv.push_str(&format!(
+            "{t},{x},{y},{z},{},{},{},{},0,0,0,{r},{r},{r}\n",
+            q.x, q.y, q.z, q.w
+        ));
+    }
+    let goals = dir.join("circle.csv");
+    std::fs::write(&goals, csv).unwrap();
+    let track = Command::new(env!("CARGO_BIN_EXE_rangedik"))
+        .args(["track", "--robot"])
+        .arg(config)
+        .arg("--goals")
+        .arg(&goals)
+        .arg("--out")
+        .arg(dir.join("answers.csv"))
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(
+        track.status.success(),
+        "{}: {}",
+        config.display(),
+        String::from_utf8_lossy(&track.stderr)
+    );
+    serde_json::from_slice(&track.stdout).unwrap()
+}
+
 #[test]
 fn init_writes_a_config_whose_capsules_hold_the_geometry_and_that_tracks() {
     let (dir, urdf) = scene(URDF, Some(binary_stl(MESH_BOX)));
@@ -252,38 +292,13 @@ fn init_writes_a_config_whose_capsules_hold_the_geometry_and_that_tracks() {
     let tool = kin.pose(chain.ee_link);
     let p = tool.translation.vector;
     let q = tool.rotation.coords;
-    let mut csv = String::from("t,x,y,z,qx,qy,qz,qw,tol_x,tol_y,tol_z,tol_rx,tol_ry,tol_rz\n");
-    for k in 0..90 {
-        let phi = 2.0 * PI * f64::from(k) / 90.0;
-        let (x, y) = (p.x + 0.03 * (phi.cos() - 1.0), p.y + 0.03 * phi.sin());
-        csv.push_str(&format!(
-            "{},{x},{y},{},{},{},{},{},0,0,0,inf,inf,inf\n",
-            f64::from(k) / 30.0,
-            p.z,
-            q.x,
-            q.y,
-            q.z,
-            q.w
-        ));
-    }
-    let goals = dir.path().join("circle.csv");
-    std::fs::write(&goals, csv).unwrap();
-    let track = Command::new(env!("CARGO_BIN_EXE_rangedik"))
-        .args(["track", "--robot"])
-        .arg(&out)
-        .arg("--goals")
-        .arg(&goals)
-        .arg("--out")
-        .arg(dir.path().join("answers.csv"))
-        .arg("--json")
-        .output()
-        .unwrap();
-    assert!(
-        track.status.success(),
-        "{}",
-        String::from_utf8_lossy(&track.stderr)
-    );
-    let summary: serde_json::Value = serde_json::from_slice(&track.stdout).unwrap();
+    let points: Vec<(f64, f64, f64)> = (0..90)
+        .map(|k| {
+            let phi = 2.0 * PI * f64::from(k) / 90.0;
+            (p.x + 0.03 * (phi.cos() - 1.0), p.y + 0.03 * phi.sin(), p.z)
+        })
+        .collect();
+    let summary = track_points(&out, dir.path(), &points, &q, "inf");
     let worst = summary["strict_position_max"].as_f64().unwrap();
     eprintln!("circle: strict position error max {worst:.2e} m");
     assert!(worst < 1e-3, "the circle is followed within {worst} m");
@@ -525,41 +540,16 @@ fn published_arms_get_capsules_that_hold_their_meshes_and_track_a_circle() {
             .reset(&robot.q0)
             .unwrap_or_else(|e| panic!("{name}: q0 is not clear: {e}"));
         let (p, q) = (tool.translation.vector, tool.rotation.coords);
-        let mut csv = String::from("t,x,y,z,qx,qy,qz,qw,tol_x,tol_y,tol_z,tol_rx,tol_ry,tol_rz\n");
-        for k in 0..150 {
-            let phi = 2.0 * PI * f64::from(k) / 150.0;
-            // From the tool, around the centre 5 cm inward: u = −inward (out), v ⟂ u.
-            let (u, v) = (-inward, nalgebra::Vector2::new(inward.y, -inward.x));
-            let offset = (u * (phi.cos() - 1.0) + v * phi.sin()) * 0.05;
-            let (x, y) = (p.x + offset.x, p.y + offset.y);
-            csv.push_str(&format!(
-                "{},{x},{y},{},{},{},{},{},0,0,0,0,0,0\n",
-                f64::from(k) / 30.0,
-                p.z,
-                q.x,
-                q.y,
-                q.z,
-                q.w
-            ));
-        }
-        let goals = dir.path().join("circle.csv");
-        std::fs::write(&goals, csv).unwrap();
-        let track = Command::new(env!("CARGO_BIN_EXE_rangedik"))
-            .args(["track", "--robot"])
-            .arg(&out)
-            .arg("--goals")
-            .arg(&goals)
-            .arg("--out")
-            .arg(dir.path().join("answers.csv"))
-            .arg("--json")
-            .output()
-            .unwrap();
-        assert!(
-            track.status.success(),
-            "{name}: {}",
-            String::from_utf8_lossy(&track.stderr)
-        );
-        let summary: serde_json::Value = serde_json::from_slice(&track.stdout).unwrap();
+        // From the tool, around the centre 5 cm inward: u = −inward (out), v ⟂ u.
+        let (u, v) = (-inward, nalgebra::Vector2::new(inward.y, -inward.x));
+        let points: Vec<(f64, f64, f64)> = (0..150)
+            .map(|k| {
+                let phi = 2.0 * PI * f64::from(k) / 150.0;
+                let offset = (u * (phi.cos() - 1.0) + v * phi.sin()) * 0.05;
+                (p.x + offset.x, p.y + offset.y, p.z)
+            })
+            .collect();
+        let summary = track_points(&out, dir.path(), &points, &q, "0");
         let position = summary["strict_position_max"].as_f64().unwrap();
         let rotation = summary["strict_rotation_max"].as_f64().unwrap();
         eprintln!(
