@@ -324,6 +324,31 @@ fn check_reports_the_fit_and_fails_on_a_link_without_a_capsule() {
     };
     let ok = check(&out);
     let text = String::from_utf8_lossy(&ok.stdout);
+    // The picture: three views, each with every capsule and every link's outline.
+    let picture = dir.path().join("arm.svg");
+    let drawn = Command::new(env!("CARGO_BIN_EXE_rangedik"))
+        .args(["robot", "check"])
+        .arg(&out)
+        .arg("--package")
+        .arg(format!("testpkg={}", dir.path().join("testpkg").display()))
+        .arg("--svg")
+        .arg(&picture)
+        .output()
+        .unwrap();
+    assert!(drawn.status.success());
+    let svg = std::fs::read_to_string(&picture).unwrap();
+    assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    assert_eq!(svg.matches("<g class=\"view\">").count(), 3);
+    assert_eq!(
+        svg.matches("class=\"capsule\"").count(),
+        3 * 5,
+        "5 capsules in 3 views"
+    );
+    assert_eq!(
+        svg.matches("class=\"geometry\"").count(),
+        3 * 6,
+        "6 links with geometry"
+    );
     eprintln!("{text}");
     assert!(
         ok.status.success(),

@@ -106,6 +106,10 @@ enum RobotCommand {
         /// Where `package://NAME/...` mesh paths are: NAME=DIR.
         #[arg(long = "package", value_parser = parse_package)]
         packages: Vec<(String, PathBuf)>,
+        /// Also draw the capsules over the links' geometry at q0 (front, side, top) into this
+        /// SVG file.
+        #[arg(long)]
+        svg: Option<PathBuf>,
     },
 }
 
@@ -500,11 +504,20 @@ fn main() -> Result<()> {
             command: RobotCommand::Init(args),
         } => robot_init(args),
         Command::Robot {
-            command: RobotCommand::Check { config, packages },
+            command:
+                RobotCommand::Check {
+                    config,
+                    packages,
+                    svg,
+                },
         } => {
             let packages = rangedik_setup::geometry::Packages::with_environment(packages);
             let report = rangedik_setup::check::check(&config, &packages)?;
             print!("{}", report.text);
+            if let Some(path) = svg {
+                std::fs::write(&path, &report.svg)
+                    .with_context(|| format!("cannot write {}", path.display()))?;
+            }
             if !report.problems.is_empty() {
                 bail!("{}: {}", config.display(), report.problems.join("; "));
             }

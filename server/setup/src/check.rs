@@ -28,6 +28,9 @@ pub struct CheckReport {
     pub fits: Vec<(String, f64, f64)>,
     /// The smallest distance of a checked pair at q0 (m; ∞ with none).
     pub q0_clearance: f64,
+    /// A picture of the capsules over the links' geometry outlines at q0 in three views
+    /// (front x–z, side y–z, top x–y of the base frame), as SVG.
+    pub svg: String,
 }
 
 /// Loads `config` (with `packages` for its URDF's meshes) and reports on it.
@@ -213,10 +216,130 @@ pub fn check(config: &Path, packages: &Packages) -> Result<CheckReport, SetupErr
             let _ = writeln!(out, "PROBLEM: {p}");
         }
     }
+    let outlines: Vec<Vec<Point3<f64>>> = geometry
+        .iter()
+        .filter_map(|g| {
+            model
+                .link_index(&g.link)
+                .map(|l| moved(&g.points, kin.pose(l)))
+        })
+        .collect();
+    let segments: Vec<(Point3<f64>, Point3<f64>, f64)> = own
+        .capsules
+        .iter()
+        .map(|c| {
+            let pose = kin.pose(c.link);
+            (pose * c.start, pose * c.end, c.radius)
+        })
+        .collect();
     Ok(CheckReport {
         text: out,
         problems,
         fits,
         q0_clearance,
+        svg: svg(&robot.name, &outlines, &segments),
     })
+}
+
+/// Three orthographic views side by side: each link's geometry as the outline of its
+/// projection (grey), each capsule as its projection, a stadium of its radius (blue).
+fn svg(
+    name: &str,
+    outlines: &[Vec<Point3<f64>>],
+    capsules: &[(Point3<f64>, Point3<f64>, f64)],
+) -> String {
+    const SIZE: f64 = 360.0;
+    const MARGIN: f64 = 20.0;
+    let views: [(&str, usize, usize); 3] = [
+        ("front (x–z)", 0, 2),
+        ("side (y–z)", 1, 2),
+        ("top (x–y)", 0, 1),
+    ];
+    let mut out = format!(
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{}\" height=\"{}\">\n<title>{name}: capsules over the collision geometry at q0</title>\n",
+        3.0 * (SIZE + 2.0 * MARGIN),
+        SIZE + 3.0 * MARGIN
+    );
+    for (v, (label, h, w)) in views.iter().enumerate() {
+        // The view's extent: every point and every capsule's reach.
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        let mut grow = |x: f64, y: f64, r: f64| {
+            lo = [lo[0].min(x - r), lo[1].min(y - r)];
+            hi = [hi[0].max(x + r), hi[1].max(y + r)];
+        };
+        for p in outlines.iter().flatten() {
+            grow(p[*h], p[*w], 0.0);
+        }
+        for (a, b, r) in capsules {
+            grow(a[*h], a[*w], *r);
+            grow(b[*h], b[*w], *r);
+        }
+        let span = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(1e-6);
+        let scale = SIZE / span;
+        let x0 = v as f64 * (SIZE + 2.0 * MARGIN) + MARGIN;
+        let to = |x: f64, y: f64| {
+            (
+                x0 + (x - lo[0]) * scale,
+                2.0 * MARGIN + SIZE - (y - lo[1]) * scale,
+            )
+        };
+        let _ = writeln!(
+            out,
+            "<g class=\"view\"><text x=\"{x0}\" y=\"{}\" font-size=\"14\">{label}</text>",
+            MARGIN
+        );
+        for points in outlines {
+            let projected: Vec<(f64, f64)> = points.iter().map(|p| to(p[*h], p[*w])).collect();
+            let hull = hull_2d(&projected);
+            let path: Vec<String> = hull.iter().map(|(x, y)| format!("{x:.1},{y:.1}")).collect();
+            let _ = writeln!(
+                out,
+                "<polygon class=\"geometry\" points=\"{}\" fill=\"#ddd\" stroke=\"#666\"/>",
+                path.join(" ")
+            );
+        }
+        for (a, b, r) in capsules {
+            let (pa, pb) = (to(a[*h], a[*w]), to(b[*h], b[*w]));
+            let _ = writeln!(
+                out,
+                "<line class=\"capsule\" x1=\"{:.1}\" y1=\"{:.1}\" x2=\"{:.1}\" y2=\"{:.1}\" stroke=\"#2a6fdb\" stroke-opacity=\"0.35\" stroke-width=\"{:.1}\" stroke-linecap=\"round\"/>",
+                pa.0, pa.1, pb.0, pb.1, 2.0 * r * scale
+            );
+        }
+        out.push_str("</g>\n");
+    }
+    out.push_str("</svg>\n");
+    out
+}
+
+/// The convex hull of 2-D points (Andrew's monotone chain), counter-clockwise.
+fn hull_2d(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
+    let mut p = points.to_vec();
+    p.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    p.dedup();
+    if p.len() < 3 {
+        return p;
+    }
+    let cross = |o: (f64, f64), a: (f64, f64), b: (f64, f64)| {
+        (a.0 - o.0) * (b.1 - o.1) - (a.1 - o.1) * (b.0 - o.0)
+    };
+    let mut hull: Vec<(f64, f64)> = Vec::with_capacity(2 * p.len());
+    for pass in 0..2 {
+        let start = hull.len();
+        let ordered: Vec<(f64, f64)> = if pass == 0 {
+            p.clone()
+        } else {
+            p.iter().rev().copied().collect()
+        };
+        for q in ordered {
+            while hull.len() >= start + 2
+                && cross(hull[hull.len() - 2], hull[hull.len() - 1], q) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(q);
+        }
+        hull.pop();
+    }
+    hull
 }
