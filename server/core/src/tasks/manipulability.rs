@@ -13,56 +13,9 @@ use crate::settings::{TaskKind, TaskSettings};
 /// Below this `det(J Jᵀ)` the configuration is treated as singular: `m = 0`, gradient 0.
 const SINGULAR_DET: f64 = 1e-24;
 
-/// `sqrt(det(J Jᵀ))` of a 6 × n Jacobian (unused columns zero). 0 at a singularity.
-pub fn manipulability(jacobian: &Jacobian) -> f64 {
-    let a: Matrix6<f64> = jacobian * jacobian.transpose();
-    match a.cholesky() {
-        Some(chol) => {
-            let l = chol.l_dirty();
-            let m: f64 = (0..6).map(|i| l[(i, i)]).product();
-            if m * m < SINGULAR_DET {
-                0.0
-            } else {
-                m
-            }
-        }
-        None => 0.0,
-    }
-}
-
-/// Yoshikawa's measure of a chain of `k` joints from its end effector's Jacobian:
-/// `sqrt(det(J Jᵀ))` for `k ≥ 6`, and `sqrt(det(Jᵀ J))` below (the volume of the velocity
-/// ellipsoid in the `k`-dimensional space the chain can reach; `det(J Jᵀ)` is 0 there). 0 at a
-/// singularity.
-pub fn chain_manipulability(jacobian: &Jacobian, chain: &Chain) -> f64 {
-    let k = chain.vars.len();
-    if k >= 6 {
-        // J Jᵀ over the chain's columns only (the others are zero).
-        let mut a = Matrix6::<f64>::zeros();
-        for &j in &chain.vars {
-            let c = jacobian.fixed_view::<6, 1>(0, j);
-            a.ger(1.0, &c, &c, 1.0);
-        }
-        return match a.cholesky() {
-            Some(chol) => {
-                let l = chol.l_dirty();
-                let m: f64 = (0..6).map(|i| l[(i, i)]).product();
-                if m * m < SINGULAR_DET {
-                    0.0
-                } else {
-                    m
-                }
-            }
-            None => 0.0,
-        };
-    }
-    // Jᵀ J over the chain's columns, padded with the identity to 6 × 6 (same determinant).
-    let mut a = Matrix6::<f64>::identity();
-    for (r, &i) in chain.vars.iter().enumerate() {
-        for (c, &j) in chain.vars.iter().enumerate() {
-            a[(r, c)] = jacobian.column(i).dot(&jacobian.column(j));
-        }
-    }
+/// `sqrt(det(A))` of a positive semi-definite `A` from the first `k` diagonal entries of its
+/// Cholesky factor (`A` padded with the identity beyond `k`); 0 at a singularity.
+fn root_det(a: Matrix6<f64>, k: usize) -> f64 {
     match a.cholesky() {
         Some(chol) => {
             let l = chol.l_dirty();
@@ -77,6 +30,40 @@ pub fn chain_manipulability(jacobian: &Jacobian, chain: &Chain) -> f64 {
     }
 }
 
+/// `J Jᵀ` over the chain's columns only (the others are zero).
+fn chain_gram(jacobian: &Jacobian, chain: &Chain) -> Matrix6<f64> {
+    let mut a = Matrix6::<f64>::zeros();
+    for &j in &chain.vars {
+        let c = jacobian.fixed_view::<6, 1>(0, j);
+        a.ger(1.0, &c, &c, 1.0);
+    }
+    a
+}
+
+/// `sqrt(det(J Jᵀ))` of a 6 × n Jacobian (unused columns zero). 0 at a singularity.
+pub fn manipulability(jacobian: &Jacobian) -> f64 {
+    root_det(jacobian * jacobian.transpose(), 6)
+}
+
+/// Yoshikawa's measure of a chain of `k` joints from its end effector's Jacobian:
+/// `sqrt(det(J Jᵀ))` for `k ≥ 6`, and `sqrt(det(Jᵀ J))` below (the volume of the velocity
+/// ellipsoid in the `k`-dimensional space the chain can reach; `det(J Jᵀ)` is 0 there). 0 at a
+/// singularity.
+pub fn chain_manipulability(jacobian: &Jacobian, chain: &Chain) -> f64 {
+    let k = chain.vars.len();
+    if k >= 6 {
+        return root_det(chain_gram(jacobian, chain), 6);
+    }
+    // Jᵀ J over the chain's columns, padded with the identity to 6 × 6 (same determinant).
+    let mut a = Matrix6::<f64>::identity();
+    for (r, &i) in chain.vars.iter().enumerate() {
+        for (c, &j) in chain.vars.iter().enumerate() {
+            a[(r, c)] = jacobian.column(i).dot(&jacobian.column(j));
+        }
+    }
+    root_det(a, k)
+}
+
 /// Manipulability of `chain` and its gradient, written into `grad[..dof]` (overwritten).
 ///
 /// `jacobian` is the chain end effector's geometric Jacobian at the current state.
@@ -87,13 +74,7 @@ pub fn manipulability_and_gradient(
     grad: &mut [f64],
 ) -> f64 {
     grad.iter_mut().for_each(|g| *g = 0.0);
-    // A = J Jᵀ over the chain's columns only (the others are zero).
-    let mut a = Matrix6::<f64>::zeros();
-    for &j in &chain.vars {
-        let c = jacobian.fixed_view::<6, 1>(0, j);
-        a.ger(1.0, &c, &c, 1.0);
-    }
-    let Some(chol) = a.cholesky() else {
+    let Some(chol) = chain_gram(jacobian, chain).cholesky() else {
         return 0.0;
     };
     let m: f64 = {
