@@ -234,10 +234,12 @@ pub fn init(options: &InitOptions) -> Result<InitReport, SetupError> {
             kin.jacobian(&model, chain.ee_link, jacobian);
             (clearance, margin, position_manipulability(jacobian))
         };
-    let mut manips: Vec<f64> = configurations
+    // Each sample's (clearance, limit margin, manipulability), once.
+    let scores: Vec<(f64, f64, f64)> = configurations
         .iter()
-        .map(|q| score(q, &mut kin, &mut jacobian, &skip).2)
+        .map(|q| score(q, &mut kin, &mut jacobian, &skip))
         .collect();
+    let mut manips: Vec<f64> = scores.iter().map(|s| s.2).collect();
     manips.sort_by(f64::total_cmp);
     let median = manips[manips.len() / 2];
     let moveit: Vec<f64> = model
@@ -259,30 +261,25 @@ pub fn init(options: &InitOptions) -> Result<InitReport, SetupError> {
             moveit,
             "each joint at 0 where 0 is within its limits, else mid-range (MoveIt's rule)",
         )
-    } else if let Some(q) = configurations
+    } else if let Some((q, _)) = configurations
         .iter()
-        .map(|q| (q, score(q, &mut kin, &mut jacobian, &skip)))
+        .zip(&scores)
         .filter(|(_, s)| s.0 >= options.min_distance && s.1 >= 0.05)
         .max_by(|a, b| a.1 .2.total_cmp(&b.1 .2))
-        .map(|(q, _)| q.clone())
     {
         (
-            q,
-            "the sample with the largest translational manipulability among those clear of every checked pair \
-             and 5 % of each range from its limits (MoveIt's rule was not)",
+            q.clone(),
+            "the sample with the largest translational manipulability among those clear of every \
+             checked pair and 5 % of each range from its limits (MoveIt's rule was not)",
         )
     } else {
-        let q = configurations
+        let (q, _) = configurations
             .iter()
-            .max_by(|a, b| {
-                let sa = score(a, &mut kin.clone(), &mut jacobian.clone(), &skip).0;
-                let sb = score(b, &mut kin.clone(), &mut jacobian.clone(), &skip).0;
-                sa.total_cmp(&sb)
-            })
-            .expect("at least one sample")
-            .clone();
+            .zip(&scores)
+            .max_by(|a, b| a.1 .0.total_cmp(&b.1 .0))
+            .expect("at least one sample");
         (
-            q,
+            q.clone(),
             "the clearest sample (no sample was clear of every checked pair; REVIEW)",
         )
     };
