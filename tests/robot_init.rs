@@ -444,14 +444,144 @@ fn bad_descriptions_are_errors_naming_what_is_wrong_and_write_nothing() {
     }
 }
 
+/// An SRDF disabling base/forearm (two links apart, checked without it), naming a link the
+/// URDF does not have, and one malformed.
+const SRDF: &str = r#"<?xml version="1.0"?>
+<robot name="testarm">
+  <disable_collisions link1="forearm" link2="base" reason="User"/>
+  <disable_collisions link1="base" link2="gripper" reason="Never"/>
+</robot>
+"#;
+
+#[test]
+fn srdf_pairs_are_skipped_with_their_reason() {
+    let (dir, urdf) = scene(URDF, Some(binary_stl(MESH_BOX)));
+    let (plain, out) = init(dir.path(), &urdf, &[]);
+    assert!(plain.status.success());
+    let without = Robot::load(&out).unwrap();
+    let pair = |robot: &Robot, a: &str, b: &str| {
+        let (a, b) = (
+            robot.model.link_index(a).unwrap(),
+            robot.model.link_index(b).unwrap(),
+        );
+        robot.self_collision.pairs.iter().any(|&(i, j)| {
+            let (i, j) = (
+                robot.self_collision.capsules[i].link,
+                robot.self_collision.capsules[j].link,
+            );
+            (i, j) == (a, b) || (i, j) == (b, a)
+        })
+    };
+    assert!(
+        pair(&without, "base", "forearm"),
+        "checked without the SRDF"
+    );
+
+    let srdf = dir.path().join("arm.srdf");
+    std::fs::write(&srdf, SRDF).unwrap();
+    let srdf_arg = srdf.display().to_string();
+    let (output, out) = init(dir.path(), &urdf, &["--srdf", &srdf_arg]);
+    let log = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{log}");
+    assert!(
+        log.contains("1 of the SRDF's disabled pairs name a link without a capsule"),
+        "{log}"
+    );
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        text.contains("#  - base / forearm: srdf: disabled there (User"),
+        "{text}"
+    );
+    let with = Robot::load(&out).unwrap();
+    assert!(!pair(&with, "base", "forearm"), "skipped with the SRDF");
+    assert_eq!(
+        with.self_collision.pairs.len() + 1,
+        without.self_collision.pairs.len(),
+        "nothing else changed"
+    );
+
+    std::fs::write(&srdf, SRDF.replace(r#" link2="base""#, "")).unwrap();
+    std::fs::remove_file(&out).unwrap();
+    let (bad, out) = init(dir.path(), &urdf, &["--srdf", &srdf_arg]);
+    let log = String::from_utf8_lossy(&bad.stderr);
+    assert!(!bad.status.success());
+    assert!(
+        log.contains("arm.srdf") && log.contains("without link2"),
+        "{log}"
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn visual_geometry_stands_in_for_a_missing_mesh_only_when_asked() {
+    // The forearm's collision mesh is missing; its visual is a box.
+    let urdf_text = URDF.replace(
+        r#"<link name="forearm"><collision>"#,
+        r#"<link name="forearm"><visual><origin xyz="0 0 0.15"/><geometry><box size="0.06 0.06 0.3"/></geometry></visual><collision>"#,
+    );
+    let (dir, urdf) = scene(&urdf_text, None);
+    let (refused, out) = init(dir.path(), &urdf, &[]);
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr)
+        .contains("link forearm: mesh package://testpkg/meshes/forearm.stl: not found"));
+    assert!(!out.exists());
+
+    let (output, out) = init(dir.path(), &urdf, &["--visual-fallback"]);
+    let log = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{log}");
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        text.contains("# REVIEW: forearm's VISUAL geometry is used (its collision geometry: mesh package://testpkg/meshes/forearm.stl: not found"),
+        "{text}"
+    );
+    let robot = Robot::load(&out).unwrap();
+    let forearm = robot.model.link_index("forearm").unwrap();
+    let capsule = robot
+        .self_collision
+        .capsules
+        .iter()
+        .find(|c| c.link == forearm)
+        .expect("a capsule on the forearm");
+    for x in [-0.03, 0.03] {
+        for y in [-0.03, 0.03] {
+            for z in [0.0, 0.3] {
+                let corner = Point3::new(x, y, z);
+                let outside =
+                    distance_to_segment(&corner, &capsule.start, &capsule.end) - capsule.radius;
+                assert!(outside <= 1e-9, "{corner}: {outside}");
+            }
+        }
+    }
+    let check = |extra: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_rangedik"))
+            .args(["robot", "check"])
+            .arg(&out)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let strict = check(&[]);
+    assert!(!strict.status.success());
+    assert!(String::from_utf8_lossy(&strict.stderr).contains("not found"));
+    let lenient = check(&["--visual-fallback"]);
+    assert!(
+        lenient.status.success(),
+        "{}{}",
+        String::from_utf8_lossy(&lenient.stdout),
+        String::from_utf8_lossy(&lenient.stderr)
+    );
+}
+
 /// Published arms (tests/fixtures/robots/README.md: sources, licences, how the meshes were
 /// reduced to their convex hulls): STL with a box (UR5, fixed tool frame), COLLADA with
 /// continuous joints (Kinova Jaco 2), cylinders with STL (Unitree Z1), STL with boxes (Panda).
-const PUBLISHED: [(&str, &[&str], f64); 4] = [
-    ("ur5", &[], 1e-3),
-    ("kinova", &[], 1e-3),
-    ("z1", &[], 1e-3),
-    ("panda", &["--tip", "panda_hand"], 1e-3),
+/// Name, extra arguments, the tip init must pick, the circle's position tolerance (m). The
+/// Panda's default tip is its hand, where the two finger branches fork.
+const PUBLISHED: [(&str, &[&str], &str, f64); 4] = [
+    ("ur5", &[], "ee_link", 1e-3),
+    ("kinova", &[], "j2s6s200_end_effector", 1e-3),
+    ("z1", &[], "gripperMover", 1e-3),
+    ("panda", &[], "panda_hand", 1e-3),
 ];
 
 /// A fixture mesh's vertices, read here without mesh-loader: binary STL, or the minimal COLLADA
@@ -490,7 +620,7 @@ fn fixture_vertices(path: &Path) -> Vec<Point3<f64>> {
 #[test]
 fn published_arms_get_capsules_that_hold_their_meshes_and_track_a_circle() {
     let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/robots");
-    for (name, extra, tolerance) in PUBLISHED {
+    for (name, extra, tip, tolerance) in PUBLISHED {
         let dir = tempdir::Dir::new();
         let source = fixtures.join(name);
         let out = dir.path().join(format!("{name}.toml"));
@@ -506,6 +636,10 @@ fn published_arms_get_capsules_that_hold_their_meshes_and_track_a_circle() {
         assert!(output.status.success(), "{name}: {log}");
         eprintln!("{name}: {}", log.trim());
         let robot = Robot::load(&out).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert_eq!(
+            robot.model.links[robot.model.chains[0].ee_link].name, tip,
+            "{name}'s default tip"
+        );
 
         // Every vertex of every collision mesh inside its group's capsules (the URDF read here
         // for the origins and scales; the group's frames by FK).

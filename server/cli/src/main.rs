@@ -106,6 +106,10 @@ enum RobotCommand {
         /// Where `package://NAME/...` mesh paths are: NAME=DIR.
         #[arg(long = "package", value_parser = parse_package)]
         packages: Vec<(String, PathBuf)>,
+        /// Use a link's visual geometry where its collision geometry is missing or unreadable
+        /// (as the config's `robot init --visual-fallback` did).
+        #[arg(long)]
+        visual_fallback: bool,
         /// Also draw the capsules over the links' geometry at q0 (front, side, top) into this
         /// SVG file.
         #[arg(long)]
@@ -138,6 +142,14 @@ struct InitArgs {
     /// The self-collision min_distance (m).
     #[arg(long, default_value_t = 0.02)]
     min_distance: f64,
+    /// A MoveIt SRDF: the link pairs its `<disable_collisions>` name are skipped too (a
+    /// capsule pair where every pair of their links is disabled).
+    #[arg(long)]
+    srdf: Option<PathBuf>,
+    /// Where a link's collision mesh cannot be found or read, or it has only visual geometry,
+    /// fit its visual geometry (the config marks it REVIEW) instead of stopping.
+    #[arg(long)]
+    visual_fallback: bool,
 }
 
 fn parse_package(text: &str) -> Result<(String, PathBuf), String> {
@@ -159,6 +171,8 @@ fn robot_init(args: InitArgs) -> Result<()> {
         packages: rangedik_setup::geometry::Packages::with_environment(args.packages),
         samples: args.samples,
         min_distance: args.min_distance,
+        srdf: args.srdf,
+        visual_fallback: args.visual_fallback,
     };
     let report = rangedik_setup::init::init(&options)?;
     // The config is checked as the daemon will load it before anything is written.
@@ -180,6 +194,12 @@ fn robot_init(args: InitArgs) -> Result<()> {
         report.q0_clearance * 1e3,
         report.seconds
     );
+    if report.srdf_unused > 0 {
+        eprintln!(
+            "note: {} of the SRDF's disabled pairs name a link without a capsule here, or two links of one capsule",
+            report.srdf_unused
+        );
+    }
     Ok(())
 }
 
@@ -508,11 +528,12 @@ fn main() -> Result<()> {
                 RobotCommand::Check {
                     config,
                     packages,
+                    visual_fallback,
                     svg,
                 },
         } => {
             let packages = rangedik_setup::geometry::Packages::with_environment(packages);
-            let report = rangedik_setup::check::check(&config, &packages)?;
+            let report = rangedik_setup::check::check(&config, &packages, visual_fallback)?;
             print!("{}", report.text);
             if let Some(path) = svg {
                 std::fs::write(&path, &report.svg)

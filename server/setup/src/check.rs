@@ -33,8 +33,14 @@ pub struct CheckReport {
     pub svg: String,
 }
 
-/// Loads `config` (with `packages` for its URDF's meshes) and reports on it.
-pub fn check(config: &Path, packages: &Packages) -> Result<CheckReport, SetupError> {
+/// Loads `config` (with `packages` for its URDF's meshes; with `visual_fallback`, visual
+/// geometry where the collision geometry is missing, as `robot init --visual-fallback` does) and
+/// reports on it.
+pub fn check(
+    config: &Path,
+    packages: &Packages,
+    visual_fallback: bool,
+) -> Result<CheckReport, SetupError> {
     let file = config.display().to_string();
     let robot = Robot::load(config).map_err(|e| SetupError::Chain(e.to_string()))?;
     // The URDF path, for the geometry: the config's `urdf`, relative to it.
@@ -60,7 +66,7 @@ pub fn check(config: &Path, packages: &Packages) -> Result<CheckReport, SetupErr
         file: urdf.display().to_string(),
         why: e.to_string(),
     })?;
-    let geometry = collision_points(&parsed, &urdf, packages)?;
+    let geometry = collision_points(&parsed, &urdf, packages, visual_fallback)?;
 
     let model = &robot.model;
     let own = &robot.self_collision;

@@ -43,46 +43,97 @@ pub struct LinkPoints {
     pub points: Vec<Point3<f64>>,
     /// What they came from, for the config's comments (`mesh meshes/x.stl`, `box`, …).
     pub sources: Vec<String>,
+    /// Why the link's visual geometry is used instead of its collision geometry (only with
+    /// `visual_fallback`).
+    pub fallback: Option<String>,
 }
 
 /// Points per ring of a round primitive.
 const RING: usize = 32;
 
 /// The collision geometry of every link of `robot` that has some (`urdf` is the URDF's path,
-/// for relative mesh paths and the package search).
+/// for relative mesh paths and the package search). With `visual_fallback`, a link whose
+/// collision geometry cannot be used (a mesh not found or unreadable), or that has only visual
+/// geometry, gets its visual geometry instead, and [`LinkPoints::fallback`] says why.
 pub fn collision_points(
     robot: &urdf_rs::Robot,
     urdf: &Path,
     packages: &Packages,
+    visual_fallback: bool,
 ) -> Result<Vec<LinkPoints>, SetupError> {
     let mut out = Vec::new();
     for link in &robot.links {
-        if link.collision.is_empty() {
-            continue;
-        }
-        let mut points = Vec::new();
-        let mut sources = Vec::new();
-        for collision in &link.collision {
-            let origin = isometry_from_pose(&collision.origin);
-            if !origin.translation.vector.iter().all(|v| v.is_finite())
-                || !origin.rotation.coords.iter().all(|v| v.is_finite())
-            {
-                return Err(SetupError::Geometry {
-                    link: link.name.clone(),
-                    what: "a collision <origin> is not finite".into(),
-                });
-            }
-            let (local, source) = geometry_points(&collision.geometry, urdf, packages, &link.name)?;
-            points.extend(local.iter().map(|p| origin * p));
-            sources.push(source);
-        }
+        let visuals: Vec<(&urdf_rs::Pose, &urdf_rs::Geometry)> = link
+            .visual
+            .iter()
+            .map(|v| (&v.origin, &v.geometry))
+            .collect();
+        let collisions: Vec<(&urdf_rs::Pose, &urdf_rs::Geometry)> = link
+            .collision
+            .iter()
+            .map(|c| (&c.origin, &c.geometry))
+            .collect();
+        let (elements, fallback) = match (collisions.is_empty(), visual_fallback) {
+            (true, true) if !visuals.is_empty() => (
+                element_points(&visuals, urdf, packages, &link.name)?,
+                Some("the link has no collision geometry".to_owned()),
+            ),
+            (true, _) => continue,
+            (false, false) => (
+                element_points(&collisions, urdf, packages, &link.name)?,
+                None,
+            ),
+            (false, true) => match element_points(&collisions, urdf, packages, &link.name) {
+                Ok(e) => (e, None),
+                Err(e) if visuals.is_empty() => return Err(e),
+                Err(SetupError::Geometry { what, .. }) => (
+                    element_points(&visuals, urdf, packages, &link.name).map_err(|v| {
+                        SetupError::Geometry {
+                            link: link.name.clone(),
+                            what: format!("{what}; and its visual geometry: {v}"),
+                        }
+                    })?,
+                    Some(format!("its collision geometry: {what}")),
+                ),
+                Err(e) => return Err(e),
+            },
+        };
+        let (points, sources) = elements;
         out.push(LinkPoints {
             link: link.name.clone(),
             points,
             sources,
+            fallback,
         });
     }
     Ok(out)
+}
+
+/// The points of a link's geometry elements (each with its `<origin>`) in the link's frame, and
+/// a description of each.
+fn element_points(
+    elements: &[(&urdf_rs::Pose, &urdf_rs::Geometry)],
+    urdf: &Path,
+    packages: &Packages,
+    link: &str,
+) -> Result<(Vec<Point3<f64>>, Vec<String>), SetupError> {
+    let mut points = Vec::new();
+    let mut sources = Vec::new();
+    for (pose, geometry) in elements {
+        let origin = isometry_from_pose(pose);
+        if !origin.translation.vector.iter().all(|v| v.is_finite())
+            || !origin.rotation.coords.iter().all(|v| v.is_finite())
+        {
+            return Err(SetupError::Geometry {
+                link: link.to_owned(),
+                what: "an <origin> is not finite".into(),
+            });
+        }
+        let (local, source) = geometry_points(geometry, urdf, packages, link)?;
+        points.extend(local.iter().map(|p| origin * p));
+        sources.push(source);
+    }
+    Ok((points, sources))
 }
 
 /// One geometry's points in its own frame, and a description.

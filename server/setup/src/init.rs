@@ -49,11 +49,17 @@ pub struct InitOptions {
     pub samples: usize,
     /// The self-collision `min_distance` (m).
     pub min_distance: f64,
+    /// An SRDF whose `<disable_collisions>` pairs are skipped too.
+    pub srdf: Option<PathBuf>,
+    /// Use a link's visual geometry where its collision geometry is missing or unreadable.
+    pub visual_fallback: bool,
 }
 
 /// Why a pair is not checked.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq)]
 pub enum Skip {
+    /// Every pair of their links is disabled in the SRDF (its reasons).
+    Srdf(String),
     /// In collision in more than 95 % of the samples.
     Always,
     /// Never closer than `min_distance` in any sample.
@@ -63,11 +69,14 @@ pub enum Skip {
 }
 
 impl Skip {
-    fn reason(self) -> &'static str {
+    fn reason(&self) -> String {
         match self {
-            Self::Always => "always: in collision in more than 95 % of the samples",
-            Self::Never => "never: never closer than min_distance in any sample",
-            Self::Default => "default: closer than min_distance at q0 (no clear q0 found; REVIEW)",
+            Self::Srdf(reasons) => format!("srdf: disabled there ({reasons})"),
+            Self::Always => "always: in collision in more than 95 % of the samples".into(),
+            Self::Never => "never: never closer than min_distance in any sample".into(),
+            Self::Default => {
+                "default: closer than min_distance at q0 (no clear q0 found; REVIEW)".into()
+            }
         }
     }
 }
@@ -83,6 +92,8 @@ pub struct FittedCapsule {
     pub fit: Fit,
     /// How many geometry points it holds.
     pub points: usize,
+    /// Links whose visual geometry stands in for their collision geometry, with why.
+    pub fallbacks: Vec<(String, String)>,
     /// The largest distance of a point outside it (m; ≤ 0 when all are inside).
     pub worst_outside: f64,
 }
@@ -100,6 +111,9 @@ pub struct InitReport {
     pub skipped: Vec<(String, String, Skip)>,
     /// Adjacent pairs (not checked by the config's own rule).
     pub adjacent: usize,
+    /// SRDF pairs that name a link without a capsule here, or two links of one capsule (they
+    /// have nothing to disable).
+    pub srdf_unused: usize,
     /// The start configuration.
     pub q0: Vec<f64>,
     /// The smallest distance of a checked pair at q0 (m; ∞ with none).
@@ -120,29 +134,18 @@ pub fn init(options: &InitOptions) -> Result<InitReport, SetupError> {
         file: file.clone(),
         why: e.to_string(),
     })?;
-    let base = match &options.base {
-        Some(b) => b.clone(),
-        None => root_link(&robot).ok_or_else(|| SetupError::Urdf {
-            file: file.clone(),
-            why: "no root link (every link is some joint's child)".into(),
-        })?,
+    let (base, tips, model) = chains(options, &robot)?;
+    let disabled = match &options.srdf {
+        Some(path) => crate::srdf::disabled_pairs(path)?,
+        None => Vec::new(),
     };
-    let tips = if options.tips.is_empty() {
-        vec![deepest_tip(&robot, &base)
-            .ok_or_else(|| SetupError::Chain(format!("{file}: no movable joint below {base}")))?]
-    } else {
-        options.tips.clone()
-    };
-    let tip_refs: Vec<&str> = tips.iter().map(String::as_str).collect();
-    let model = RobotModel::from_urdf(&robot, &base, &tip_refs)
-        .map_err(|e| SetupError::Chain(format!("{file}: {e}")))?;
-    if model.dof() == 0 {
-        return Err(SetupError::Chain(format!(
-            "{file}: the chain has no movable joint"
-        )));
-    }
 
-    let geometry = collision_points(&robot, &options.urdf, &options.packages)?;
+    let geometry = collision_points(
+        &robot,
+        &options.urdf,
+        &options.packages,
+        options.visual_fallback,
+    )?;
     let mut capsules = fit_groups(&model, &geometry)?;
     let capsule_links: Vec<usize> = capsules
         .iter()
@@ -158,146 +161,46 @@ pub fn init(options: &InitOptions) -> Result<InitReport, SetupError> {
             radius: c.fit.radius,
         })
         .collect();
-
-    // Candidate pairs: not adjacent (the config's own rule skips those).
-    let mut candidates = Vec::new();
-    let mut adjacent = 0;
-    for i in 0..capsules.len() {
-        for j in i + 1..capsules.len() {
-            let (a, b) = (capsule_links[i], capsule_links[j]);
-            if model.nearest_ancestor_among(a, b, &capsule_links) {
-                adjacent += 1;
-            } else {
-                candidates.push((i, j));
-            }
-        }
-    }
-
-    // Sampling.
-    let samples = options.samples.max(1);
-    let mut kin = KinematicState::new(&model);
-    let mut jacobian = Jacobian::zeros();
-    let mut rng = 0x5EED_2026_u64;
-    let mut collided = vec![0usize; candidates.len()];
-    let mut closest = vec![f64::INFINITY; candidates.len()];
-    let mut configurations = Vec::with_capacity(samples);
-    for _ in 0..samples {
-        let q: Vec<f64> = model
-            .vars
-            .iter()
-            .map(|v| {
-                let (lo, hi) = sampling_range(v.lower, v.upper);
-                lo + (hi - lo) * uniform(&mut rng)
-            })
-            .collect();
-        kin.update(&model, &q);
-        let distances = pair_distances(&kin, &solver_capsules, &candidates);
-        for (k, d) in distances.iter().enumerate() {
-            if *d < 0.0 {
-                collided[k] += 1;
-            }
-            closest[k] = closest[k].min(*d);
-        }
-        configurations.push(q);
-    }
+    let (candidates, adjacent) = candidate_pairs(&model, &capsule_links);
+    let (srdf, srdf_unused) = srdf_skips(&capsules, &candidates, &disabled);
+    let pairs = Pairs {
+        model: &model,
+        capsules: &solver_capsules,
+        candidates: &candidates,
+    };
+    let samples = pairs.sample(options.samples.max(1));
     let mut skip: Vec<Option<Skip>> = (0..candidates.len())
         .map(|k| {
-            if collided[k] * 100 > samples * 95 {
+            let share = samples.collided[k] as f64 / samples.configurations.len() as f64;
+            if let Some(reasons) = &srdf[k] {
+                Some(Skip::Srdf(if share > 0.0 {
+                    // The SRDF judged the meshes; the capsules are larger.
+                    format!(
+                        "{reasons}; REVIEW: as capsules they collide in {:.1} % of the samples",
+                        100.0 * share
+                    )
+                } else {
+                    reasons.clone()
+                }))
+            } else if samples.collided[k] * 100 > samples.configurations.len() * 95 {
                 Some(Skip::Always)
-            } else if closest[k] >= options.min_distance {
+            } else if samples.closest[k] >= options.min_distance {
                 Some(Skip::Never)
             } else {
                 None
             }
         })
         .collect();
-
-    // q0.
-    let score =
-        |q: &[f64], kin: &mut KinematicState, jacobian: &mut Jacobian, skip: &[Option<Skip>]| {
-            kin.update(&model, q);
-            let clearance = pair_distances(kin, &solver_capsules, &candidates)
-                .iter()
-                .zip(skip)
-                .filter(|(_, s)| s.is_none())
-                .map(|(d, _)| *d)
-                .fold(f64::INFINITY, f64::min);
-            let margin = q
-                .iter()
-                .zip(&model.vars)
-                .map(|(x, v)| {
-                    let (lo, hi) = sampling_range(v.lower, v.upper);
-                    ((x - lo).min(hi - x)) / (hi - lo)
-                })
-                .fold(f64::INFINITY, f64::min);
-            let chain = &model.chains[0];
-            kin.jacobian(&model, chain.ee_link, jacobian);
-            (clearance, margin, position_manipulability(jacobian))
-        };
-    // Each sample's (clearance, limit margin, manipulability), once.
-    let scores: Vec<(f64, f64, f64)> = configurations
-        .iter()
-        .map(|q| score(q, &mut kin, &mut jacobian, &skip))
-        .collect();
-    let mut manips: Vec<f64> = scores.iter().map(|s| s.2).collect();
-    manips.sort_by(f64::total_cmp);
-    let median = manips[manips.len() / 2];
-    let moveit: Vec<f64> = model
-        .vars
-        .iter()
-        .map(|v| {
-            if (v.lower..=v.upper).contains(&0.0) {
-                0.0
-            } else {
-                0.5 * (v.lower + v.upper)
-            }
-        })
-        .collect();
-    let good = |(clearance, margin, manip): (f64, f64, f64)| {
-        clearance >= options.min_distance && margin >= 0.05 && manip >= 0.5 * median
-    };
-    let (q0, q0_rule) = if good(score(&moveit, &mut kin, &mut jacobian, &skip)) {
-        (
-            moveit,
-            "each joint at 0 where 0 is within its limits, else mid-range (MoveIt's rule)",
-        )
-    } else if let Some((q, _)) = configurations
-        .iter()
-        .zip(&scores)
-        .filter(|(_, s)| s.0 >= options.min_distance && s.1 >= 0.05)
-        .max_by(|a, b| a.1 .2.total_cmp(&b.1 .2))
-    {
-        (
-            q.clone(),
-            "the sample with the largest translational manipulability among those clear of every \
-             checked pair and 5 % of each range from its limits (MoveIt's rule was not)",
-        )
-    } else {
-        let (q, _) = configurations
-            .iter()
-            .zip(&scores)
-            .max_by(|a, b| a.1 .0.total_cmp(&b.1 .0))
-            .expect("at least one sample");
-        (
-            q.clone(),
-            "the clearest sample (no sample was clear of every checked pair; REVIEW)",
-        )
-    };
+    let (q0, q0_rule) = pairs.choose_q0(&samples, &skip, options.min_distance);
+    let mut kin = KinematicState::new(&model);
     kin.update(&model, &q0);
-    for (k, d) in pair_distances(&kin, &solver_capsules, &candidates)
-        .iter()
-        .enumerate()
-    {
-        if skip[k].is_none() && *d < options.min_distance {
-            skip[k] = Some(Skip::Default);
+    let at_q0 = pair_distances(&kin, &solver_capsules, &candidates);
+    for (s, d) in skip.iter_mut().zip(&at_q0) {
+        if s.is_none() && *d < options.min_distance {
+            *s = Some(Skip::Default);
         }
     }
-    let q0_clearance = pair_distances(&kin, &solver_capsules, &candidates)
-        .iter()
-        .zip(&skip)
-        .filter(|(_, s)| s.is_none())
-        .map(|(d, _)| *d)
-        .fold(f64::INFINITY, f64::min);
+    let q0_clearance = checked_minimum(&at_q0, &skip);
 
     let name_of = |i: usize| capsules[i].link.clone();
     let checked: Vec<(String, String)> = candidates
@@ -309,22 +212,24 @@ pub fn init(options: &InitOptions) -> Result<InitReport, SetupError> {
     let skipped: Vec<(String, String, Skip)> = candidates
         .iter()
         .zip(&skip)
-        .filter_map(|(&(i, j), s)| s.map(|s| (name_of(i), name_of(j), s)))
+        .filter_map(|(&(i, j), s)| s.clone().map(|s| (name_of(i), name_of(j), s)))
         .collect();
     for c in &mut capsules {
         c.group.sort();
     }
     let toml = write_toml(
         options,
-        &robot.name,
-        &base,
-        &tips,
-        &model,
-        &q0,
-        q0_rule,
-        &capsules,
-        &skipped,
-        samples,
+        &Written {
+            name: &robot.name,
+            base: &base,
+            tips: &tips,
+            model: &model,
+            q0: &q0,
+            q0_rule,
+            capsules: &capsules,
+            skipped: &skipped,
+            samples: samples.configurations.len(),
+        },
     );
     Ok(InitReport {
         toml,
@@ -332,10 +237,238 @@ pub fn init(options: &InitOptions) -> Result<InitReport, SetupError> {
         checked,
         skipped,
         adjacent,
+        srdf_unused,
         q0,
         q0_clearance,
         seconds: start.elapsed().as_secs_f64(),
     })
+}
+
+/// The base, the tips and the model of their chains.
+fn chains(
+    options: &InitOptions,
+    robot: &urdf_rs::Robot,
+) -> Result<(String, Vec<String>, RobotModel), SetupError> {
+    let file = options.urdf.display().to_string();
+    let base = match &options.base {
+        Some(b) => b.clone(),
+        None => root_link(robot).ok_or_else(|| SetupError::Urdf {
+            file: file.clone(),
+            why: "no root link (every link is some joint's child)".into(),
+        })?,
+    };
+    let tips = if options.tips.is_empty() {
+        vec![default_tip(robot, &base)
+            .ok_or_else(|| SetupError::Chain(format!("{file}: no movable joint below {base}")))?]
+    } else {
+        options.tips.clone()
+    };
+    let tip_refs: Vec<&str> = tips.iter().map(String::as_str).collect();
+    let model = RobotModel::from_urdf(robot, &base, &tip_refs)
+        .map_err(|e| SetupError::Chain(format!("{file}: {e}")))?;
+    if model.dof() == 0 {
+        return Err(SetupError::Chain(format!(
+            "{file}: the chain has no movable joint"
+        )));
+    }
+    Ok((base, tips, model))
+}
+
+/// Every two capsules but adjacent ones (the config's own rule skips those: no capsule-carrying
+/// link between them on the tree), and how many were adjacent.
+fn candidate_pairs(model: &RobotModel, capsule_links: &[usize]) -> (Vec<(usize, usize)>, usize) {
+    let mut candidates = Vec::new();
+    let mut adjacent = 0;
+    for i in 0..capsule_links.len() {
+        for j in i + 1..capsule_links.len() {
+            let (a, b) = (capsule_links[i], capsule_links[j]);
+            if model.nearest_ancestor_among(a, b, capsule_links) {
+                adjacent += 1;
+            } else {
+                candidates.push((i, j));
+            }
+        }
+    }
+    (candidates, adjacent)
+}
+
+/// Per candidate pair: the SRDF's reasons if it disables every pair of links of the two
+/// capsules' groups (a group's other links may still touch); and how many SRDF pairs do
+/// nothing here.
+fn srdf_skips(
+    capsules: &[FittedCapsule],
+    candidates: &[(usize, usize)],
+    disabled: &[crate::srdf::DisabledPair],
+) -> (Vec<Option<String>>, usize) {
+    let skips = candidates
+        .iter()
+        .map(|&(i, j)| {
+            let mut reasons: Vec<&str> = Vec::new();
+            for a in &capsules[i].group {
+                for b in &capsules[j].group {
+                    let found = disabled.iter().find(|d| d.names(a, b))?;
+                    if !reasons.contains(&found.reason.as_str()) {
+                        reasons.push(&found.reason);
+                    }
+                }
+            }
+            Some(reasons.join(", "))
+        })
+        .collect();
+    let group_of = |link: &str| {
+        capsules
+            .iter()
+            .position(|c| c.group.iter().any(|g| g == link))
+    };
+    let unused = disabled
+        .iter()
+        .filter(|d| match (group_of(&d.a), group_of(&d.b)) {
+            (Some(x), Some(y)) => x == y,
+            _ => true,
+        })
+        .count();
+    (skips, unused)
+}
+
+/// The smallest distance among the pairs not skipped (∞ with none).
+fn checked_minimum(distances: &[f64], skip: &[Option<Skip>]) -> f64 {
+    distances
+        .iter()
+        .zip(skip)
+        .filter(|(_, s)| s.is_none())
+        .map(|(d, _)| *d)
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// The candidate pairs of a model's capsules, for sampling.
+struct Pairs<'a> {
+    model: &'a RobotModel,
+    capsules: &'a [Capsule],
+    candidates: &'a [(usize, usize)],
+}
+
+/// What the random configurations showed.
+struct Samples {
+    configurations: Vec<Vec<f64>>,
+    /// Per candidate: in how many it was in collision.
+    collided: Vec<usize>,
+    /// Per candidate: its smallest distance.
+    closest: Vec<f64>,
+}
+
+impl Pairs<'_> {
+    /// `count` configurations uniform within the limits (continuous joints in [−π, π]), from a
+    /// fixed seed, and each candidate's collisions and closest distance over them.
+    fn sample(&self, count: usize) -> Samples {
+        let model = self.model;
+        let mut kin = KinematicState::new(model);
+        let mut rng = 0x5EED_2026_u64;
+        let mut collided = vec![0usize; self.candidates.len()];
+        let mut closest = vec![f64::INFINITY; self.candidates.len()];
+        let mut configurations = Vec::with_capacity(count);
+        for _ in 0..count {
+            let q: Vec<f64> = model
+                .vars
+                .iter()
+                .map(|v| {
+                    let (lo, hi) = sampling_range(v.lower, v.upper);
+                    lo + (hi - lo) * uniform(&mut rng)
+                })
+                .collect();
+            kin.update(model, &q);
+            let distances = pair_distances(&kin, self.capsules, self.candidates);
+            for (k, d) in distances.iter().enumerate() {
+                if *d < 0.0 {
+                    collided[k] += 1;
+                }
+                closest[k] = closest[k].min(*d);
+            }
+            configurations.push(q);
+        }
+        Samples {
+            configurations,
+            collided,
+            closest,
+        }
+    }
+
+    /// A configuration's clearance over the pairs not skipped, its smallest margin to a limit
+    /// (a fraction of the range) and the first chain's translational manipulability.
+    fn score(&self, q: &[f64], skip: &[Option<Skip>]) -> (f64, f64, f64) {
+        let model = self.model;
+        let mut kin = KinematicState::new(model);
+        let mut jacobian = Jacobian::zeros();
+        kin.update(model, q);
+        let clearance =
+            checked_minimum(&pair_distances(&kin, self.capsules, self.candidates), skip);
+        let margin = q
+            .iter()
+            .zip(&model.vars)
+            .map(|(x, v)| {
+                let (lo, hi) = sampling_range(v.lower, v.upper);
+                ((x - lo).min(hi - x)) / (hi - lo)
+            })
+            .fold(f64::INFINITY, f64::min);
+        kin.jacobian(model, model.chains[0].ee_link, &mut jacobian);
+        (clearance, margin, position_manipulability(&jacobian))
+    }
+
+    /// q0 by the module doc's rule, and the rule's words for the config.
+    fn choose_q0(
+        &self,
+        samples: &Samples,
+        skip: &[Option<Skip>],
+        min_distance: f64,
+    ) -> (Vec<f64>, &'static str) {
+        let scores: Vec<(f64, f64, f64)> = samples
+            .configurations
+            .iter()
+            .map(|q| self.score(q, skip))
+            .collect();
+        let mut manips: Vec<f64> = scores.iter().map(|s| s.2).collect();
+        manips.sort_by(f64::total_cmp);
+        let median = manips[manips.len() / 2];
+        let moveit: Vec<f64> = self
+            .model
+            .vars
+            .iter()
+            .map(|v| {
+                if (v.lower..=v.upper).contains(&0.0) {
+                    0.0
+                } else {
+                    0.5 * (v.lower + v.upper)
+                }
+            })
+            .collect();
+        let (clearance, margin, manip) = self.score(&moveit, skip);
+        if clearance >= min_distance && margin >= 0.05 && manip >= 0.5 * median {
+            return (
+                moveit,
+                "each joint at 0 where 0 is within its limits, else mid-range (MoveIt's rule)",
+            );
+        }
+        let pick = |keep: &dyn Fn(&(f64, f64, f64)) -> bool,
+                    key: &dyn Fn(&(f64, f64, f64)) -> f64| {
+            samples
+                .configurations
+                .iter()
+                .zip(&scores)
+                .filter(|(_, s)| keep(s))
+                .max_by(|a, b| key(a.1).total_cmp(&key(b.1)))
+                .map(|(q, _)| q.clone())
+        };
+        if let Some(q) = pick(&|s| s.0 >= min_distance && s.1 >= 0.05, &|s| s.2) {
+            return (
+                q,
+                "the sample with the largest translational manipulability among those clear of \
+                 every checked pair and 5 % of each range from its limits (MoveIt's rule was not)",
+            );
+        }
+        (
+            pick(&|_| true, &|s| s.0).expect("at least one sample"),
+            "the clearest sample (no sample was clear of every checked pair; REVIEW)",
+        )
+    }
 }
 
 /// `sqrt(det(J_v J_vᵀ))`, the tool's translational manipulability: how far a configuration is
@@ -385,29 +518,50 @@ fn root_link(robot: &urdf_rs::Robot) -> Option<String> {
         .map(|l| l.name.clone())
 }
 
-/// The leaf below `base` with the most movable joints on its way from `base` (the first such in
-/// the URDF's order).
-fn deepest_tip(robot: &urdf_rs::Robot, base: &str) -> Option<String> {
-    let mut best: Option<(usize, String)> = None;
-    let mut stack = vec![(base.to_owned(), 0usize)];
-    while let Some((link, movable)) = stack.pop() {
-        let children: Vec<&urdf_rs::Joint> = robot
+/// The default tip: from `base` down the branch with the most movable joints below it (the
+/// first such in the URDF's order), to its end; where two or more branches with movable joints
+/// leave one link below a movable joint and the longest has at most two (a gripper's fingers),
+/// that link (the hand) is the tip.
+fn default_tip(robot: &urdf_rs::Robot, base: &str) -> Option<String> {
+    fn moves(joint: &urdf_rs::Joint) -> usize {
+        usize::from(!matches!(joint.joint_type, urdf_rs::JointType::Fixed))
+    }
+    fn children<'a>(robot: &'a urdf_rs::Robot, link: &str) -> Vec<&'a urdf_rs::Joint> {
+        robot
             .joints
             .iter()
             .filter(|j| j.parent.link == link)
-            .collect();
-        if children.is_empty() {
-            if movable > 0 && best.as_ref().is_none_or(|(m, _)| movable > *m) {
-                best = Some((movable, link));
-            }
-            continue;
-        }
-        for j in children.into_iter().rev() {
-            let moves = !matches!(j.joint_type, urdf_rs::JointType::Fixed);
-            stack.push((j.child.link.clone(), movable + usize::from(moves)));
-        }
+            .collect()
     }
-    best.map(|(_, l)| l)
+    fn depth(robot: &urdf_rs::Robot, link: &str) -> usize {
+        children(robot, link)
+            .iter()
+            .map(|j| moves(j) + depth(robot, &j.child.link))
+            .max()
+            .unwrap_or(0)
+    }
+    let mut link = base.to_owned();
+    let mut passed = 0;
+    loop {
+        let below = children(robot, &link);
+        if below.is_empty() {
+            return (passed > 0).then_some(link);
+        }
+        let depths: Vec<usize> = below
+            .iter()
+            .map(|j| moves(j) + depth(robot, &j.child.link))
+            .collect();
+        let longest = *depths.iter().max().expect("a child");
+        if passed > 0 && longest <= 2 && depths.iter().filter(|&&d| d > 0).count() >= 2 {
+            return Some(link);
+        }
+        let next = below[depths
+            .iter()
+            .position(|&d| d == longest)
+            .expect("the longest")];
+        passed += moves(next);
+        link = next.child.link.clone();
+    }
 }
 
 /// One capsule per rigid group of the model's links with geometry, in the frame of the group's
@@ -448,12 +602,16 @@ fn fit_groups(
         let root = *members.iter().min_by_key(|&&l| depth(l)).expect("a member");
         let root_from_base: Isometry3<f64> = kin.pose(root).inverse();
         let mut points: Vec<Point3<f64>> = Vec::new();
+        let mut fallbacks = Vec::new();
         for &l in members {
             let g = geometry
                 .iter()
                 .find(|g| g.link == model.links[l].name)
                 .expect("a link with geometry");
             points.extend(moved(&g.points, &(root_from_base * kin.pose(l))));
+            if let Some(why) = &g.fallback {
+                fallbacks.push((g.link.clone(), why.clone()));
+            }
         }
         let name = model.links[root].name.clone();
         let fit = fit_capsule(&points).map_err(|e| SetupError::Geometry {
@@ -475,6 +633,7 @@ fn fit_groups(
                 .collect(),
             fit,
             points: points.len(),
+            fallbacks,
             worst_outside,
         });
     }
@@ -509,20 +668,32 @@ fn urdf_value(urdf: &Path, out: &Path) -> String {
         .map_or_else(|_| urdf.display().to_string(), |p| p.display().to_string())
 }
 
-#[allow(clippy::too_many_arguments)]
-fn write_toml(
-    options: &InitOptions,
-    name: &str,
-    base: &str,
-    tips: &[String],
-    model: &RobotModel,
-    q0: &[f64],
-    q0_rule: &str,
-    capsules: &[FittedCapsule],
-    skipped: &[(String, String, Skip)],
+/// What the config says.
+struct Written<'a> {
+    name: &'a str,
+    base: &'a str,
+    tips: &'a [String],
+    model: &'a RobotModel,
+    q0: &'a [f64],
+    q0_rule: &'a str,
+    capsules: &'a [FittedCapsule],
+    skipped: &'a [(String, String, Skip)],
     samples: usize,
-) -> String {
+}
+
+fn write_toml(options: &InitOptions, w: &Written<'_>) -> String {
     let mut t = String::new();
+    write_robot(&mut t, options, w);
+    write_pairs(&mut t, options, w);
+    for c in w.capsules {
+        write_capsule(&mut t, c);
+    }
+    t
+}
+
+/// The robot's keys: name, files, chains, q0 and the acceleration limits.
+fn write_robot(t: &mut String, options: &InitOptions, w: &Written<'_>) {
+    let name = w.name;
     let _ = writeln!(
         t,
         "# {name}: written by `rangedik robot init` from {}.",
@@ -534,14 +705,15 @@ fn write_toml(
     );
     let _ = writeln!(t, "name = \"{name}\"");
     let _ = writeln!(t, "urdf = \"{}\"", urdf_value(&options.urdf, &options.out));
-    let _ = writeln!(t, "base_link = \"{base}\"");
-    let tip_list: Vec<String> = tips.iter().map(|t| format!("\"{t}\"")).collect();
+    let _ = writeln!(t, "base_link = \"{}\"", w.base);
+    let tip_list: Vec<String> = w.tips.iter().map(|t| format!("\"{t}\"")).collect();
     let _ = writeln!(t, "ee_links = [{}]", tip_list.join(", "));
-    let names: Vec<&str> = model.vars.iter().map(|v| v.name.as_str()).collect();
+    let names: Vec<&str> = w.model.vars.iter().map(|v| v.name.as_str()).collect();
     let _ = writeln!(t, "# Joints: {}.", names.join(", "));
-    let _ = writeln!(t, "# q0: {q0_rule}.");
-    let _ = writeln!(t, "q0 = {}", list(q0));
-    let accelerations: Vec<f64> = model
+    let _ = writeln!(t, "# q0: {}.", w.q0_rule);
+    let _ = writeln!(t, "q0 = {}", list(w.q0));
+    let accelerations: Vec<f64> = w
+        .model
         .vars
         .iter()
         .map(|v| {
@@ -558,56 +730,73 @@ fn write_toml(
          limit reached in 0.2 s; 10 where the velocity is unlimited)."
     );
     let _ = writeln!(t, "acceleration_limits = {}", list(&accelerations));
+}
+
+/// `[self_collision]`: min_distance and the skipped pairs, each with its reason.
+fn write_pairs(t: &mut String, options: &InitOptions, w: &Written<'_>) {
     let _ = writeln!(t);
     let _ = writeln!(t, "[self_collision]");
     let _ = writeln!(t, "min_distance = {}", num(options.min_distance));
+    let srdf = options
+        .srdf
+        .as_ref()
+        .map(|p| format!(" (and the pairs {} disables)", p.display()))
+        .unwrap_or_default();
     let _ = writeln!(
         t,
         "# Adjacent capsules (no capsule-carrying link between them) are never checked. Beyond \
-         those, over {samples} random configurations:"
+         those{srdf} over {} random configurations:",
+        w.samples
     );
     let mut pairs = Vec::new();
-    for (a, b, why) in skipped {
+    for (a, b, why) in w.skipped {
         let _ = writeln!(t, "#  - {a} / {b}: {}", why.reason());
         pairs.push(format!("[\"{a}\", \"{b}\"]"));
     }
     let _ = writeln!(t, "skip_pairs = [{}]", pairs.join(", "));
-    for c in capsules {
-        let _ = writeln!(t);
-        let hull = if c.fit.hull_volume > 0.0 {
-            format!(
-                "{:.2}× its convex hull's volume",
-                c.fit.volume / c.fit.hull_volume
-            )
-        } else {
-            "flat geometry (no hull volume)".into()
-        };
+}
+
+/// One `[[capsule]]`, with what it holds and how well.
+fn write_capsule(t: &mut String, c: &FittedCapsule) {
+    let _ = writeln!(t);
+    let hull = if c.fit.hull_volume > 0.0 {
+        format!(
+            "{:.2}× its convex hull's volume",
+            c.fit.volume / c.fit.hull_volume
+        )
+    } else {
+        "flat geometry (no hull volume)".into()
+    };
+    let _ = writeln!(
+        t,
+        "# {}: {} points of {}; {hull}; every point inside (the outermost {:.3} mm inside the surface).",
+        c.group.join(" + "),
+        c.points,
+        if c.group.len() == 1 { "its geometry" } else { "the group's geometry" },
+        (-c.worst_outside * 1e3).max(0.0),
+    );
+    for (link, why) in &c.fallbacks {
         let _ = writeln!(
             t,
-            "# {}: {} points of {}; {hull}; every point inside (the outermost {:.3} mm inside the surface).",
-            c.group.join(" + "),
-            c.points,
-            if c.group.len() == 1 { "its geometry" } else { "the group's geometry" },
-            (-c.worst_outside * 1e3).max(0.0),
-        );
-        let _ = writeln!(t, "[[capsule]]");
-        let _ = writeln!(t, "link = \"{}\"", c.link);
-        let _ = writeln!(
-            t,
-            "start = {}",
-            list(&[c.fit.start.x, c.fit.start.y, c.fit.start.z])
-        );
-        let _ = writeln!(
-            t,
-            "end = {}",
-            list(&[c.fit.end.x, c.fit.end.y, c.fit.end.z])
-        );
-        // Rounded up so that the written capsule still holds every point.
-        let _ = writeln!(
-            t,
-            "radius = {}",
-            num((c.fit.radius * 1e9).ceil() / 1e9 + 1e-9)
+            "# REVIEW: {link}'s VISUAL geometry is used ({why}; --visual-fallback)."
         );
     }
-    t
+    let _ = writeln!(t, "[[capsule]]");
+    let _ = writeln!(t, "link = \"{}\"", c.link);
+    let _ = writeln!(
+        t,
+        "start = {}",
+        list(&[c.fit.start.x, c.fit.start.y, c.fit.start.z])
+    );
+    let _ = writeln!(
+        t,
+        "end = {}",
+        list(&[c.fit.end.x, c.fit.end.y, c.fit.end.z])
+    );
+    // Rounded up so that the written capsule still holds every point.
+    let _ = writeln!(
+        t,
+        "radius = {}",
+        num((c.fit.radius * 1e9).ceil() / 1e9 + 1e-9)
+    );
 }

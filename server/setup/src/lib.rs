@@ -8,6 +8,7 @@
 pub mod check;
 pub mod geometry;
 pub mod init;
+pub mod srdf;
 
 use thiserror::Error;
 
