@@ -721,3 +721,47 @@ fn published_arms_get_capsules_that_hold_their_meshes_and_track_a_circle() {
         );
     }
 }
+
+/// config/robots/fitted: the shipped robots with capsules `robot init` fitted to the published
+/// meshes of their URDFs (tools/regenerate_robots.py). `robot check` passes on each (every
+/// vertex inside, q0 clear), and the example circles are tracked inside their tolerances.
+#[test]
+fn the_fitted_configs_of_the_shipped_robots_pass_check_and_track() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    for name in ["ur5", "sawyer", "panda"] {
+        let config = root.join(format!("config/robots/fitted/{name}.toml"));
+        let check = Command::new(env!("CARGO_BIN_EXE_rangedik"))
+            .args(["robot", "check"])
+            .arg(&config)
+            .output()
+            .unwrap();
+        let report = String::from_utf8_lossy(&check.stdout);
+        assert!(
+            check.status.success(),
+            "{name}: {report}{}",
+            String::from_utf8_lossy(&check.stderr)
+        );
+        let fits = report.lines().filter(|l| l.contains(" mm (all inside)"));
+        assert!(fits.count() >= 7, "{name}: {report}");
+        let goals = root.join(format!("config/examples/{name}_circle.csv"));
+        if !goals.exists() {
+            continue;
+        }
+        let dir = tempdir::Dir::new();
+        let track = Command::new(env!("CARGO_BIN_EXE_rangedik"))
+            .args(["track", "--robot"])
+            .arg(&config)
+            .arg("--goals")
+            .arg(&goals)
+            .arg("--out")
+            .arg(dir.path().join("answers.csv"))
+            .arg("--json")
+            .output()
+            .unwrap();
+        assert!(track.status.success(), "{name}");
+        let summary: serde_json::Value = serde_json::from_slice(&track.stdout).unwrap();
+        assert_eq!(summary["rows"], 300, "{name}");
+        assert_eq!(summary["exceedances"], 0, "{name}: {summary}");
+        assert_eq!(summary["too_close_ticks"], 0, "{name}: {summary}");
+    }
+}

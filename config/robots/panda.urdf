@@ -12,17 +12,68 @@
   Velocity (rad/s): 2.175 (joints 1-4), 2.61 (joints 5-7). Efforts 87 (1-4) / 12 (5-7) N m.
   Check (pinocchio): q = (0, 0, 0, -1.5, 0, 1.5, 0) puts panda_link8 at (0.5477, 0, 0.6515) in panda_link0,
   pointing down (quaternion xyzw (1, 0, 0, 0)), manipulability 0.0851171.
-  No meshes or inertials: rangedik uses the kinematic tree and its own capsules (panda.toml).
+  Collision geometry: the convex hulls (at most 150 vertices) of franka_ros's panda collision meshes (via example-robot-data 6.0.0), grafted by
+  tools/graft_collision.py; sources and licences in meshes/README.md. rangedik itself uses the
+  kinematic tree and the capsules of panda.toml, which `rangedik robot init` fitted to this geometry
+  (tools/regenerate_robots.py). No inertials.
 -->
 <robot name="panda">
-  <link name="panda_link0"/>
-  <link name="panda_link1"/>
-  <link name="panda_link2"/>
-  <link name="panda_link3"/>
-  <link name="panda_link4"/>
-  <link name="panda_link5"/>
-  <link name="panda_link6"/>
-  <link name="panda_link7"/>
+  <link name="panda_link0">
+    <collision>
+            <geometry>
+                <mesh filename="meshes/panda/panda_link0.stl" />
+            </geometry>
+        </collision>
+  </link>
+  <link name="panda_link1">
+    <collision>
+            <geometry>
+                <mesh filename="meshes/panda/panda_link1.stl" />
+            </geometry>
+        </collision>
+  </link>
+  <link name="panda_link2">
+    <collision>
+            <geometry>
+                <mesh filename="meshes/panda/panda_link2.stl" />
+            </geometry>
+        </collision>
+  </link>
+  <link name="panda_link3">
+    <collision>
+            <geometry>
+                <mesh filename="meshes/panda/panda_link3.stl" />
+            </geometry>
+        </collision>
+  </link>
+  <link name="panda_link4">
+    <collision>
+            <geometry>
+                <mesh filename="meshes/panda/panda_link4.stl" />
+            </geometry>
+        </collision>
+  </link>
+  <link name="panda_link5">
+    <collision>
+            <geometry>
+                <mesh filename="meshes/panda/panda_link5.stl" />
+            </geometry>
+        </collision>
+  </link>
+  <link name="panda_link6">
+    <collision>
+            <geometry>
+                <mesh filename="meshes/panda/panda_link6.stl" />
+            </geometry>
+        </collision>
+  </link>
+  <link name="panda_link7">
+    <collision>
+            <geometry>
+                <mesh filename="meshes/panda/panda_link7.stl" />
+            </geometry>
+        </collision>
+  </link>
   <link name="panda_link8"/>
 
   <!-- a0 = 0, d1 = 0.333, alpha0 = 0 -->

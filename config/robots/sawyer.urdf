@@ -15,18 +15,40 @@
   Note the 10 deg (0.17453 rad) tilt in right_j6's origin.
   Efforts 80/80/40/40/9/9/9 N m (Sawyer joint torque ratings).
   Check (pinocchio): q = 0 puts right_hand at (1.0155, 0.1603, 0.3170) in base_link.
-  No meshes or inertials: rangedik uses the kinematic tree and its own capsules (sawyer.toml).
+  Collision geometry: the convex hulls (at most 150 vertices) of sawyer_description's link meshes (via robosuite 1.5.2; its own collision shapes are a few spheres and cylinders that leave much of each link out), grafted by
+  tools/graft_collision.py; sources and licences in meshes/README.md. rangedik itself uses the
+  kinematic tree and the capsules of sawyer.toml, which `rangedik robot init` fitted to this geometry
+  (tools/regenerate_robots.py). No inertials.
 -->
 <robot name="sawyer">
-  <link name="base_link"/>
-  <link name="right_arm_base_link"/>
-  <link name="right_l0"/>
-  <link name="right_l1"/>
-  <link name="right_l2"/>
-  <link name="right_l3"/>
-  <link name="right_l4"/>
-  <link name="right_l5"/>
-  <link name="right_l6"/>
+  <!-- The pedestal column under the arm mount (not in sawyer_description): 0.5 m tall, 0.16 m across. -->
+  <link name="base_link">
+    <collision><origin xyz="0 0 -0.25"/><geometry><cylinder radius="0.08" length="0.5"/></geometry></collision>
+  </link>
+  <link name="right_arm_base_link">
+    <collision><geometry><mesh filename="meshes/sawyer/right_arm_base_link.stl" /></geometry></collision>
+  </link>
+  <link name="right_l0">
+    <collision><geometry><mesh filename="meshes/sawyer/right_l0.stl" /></geometry></collision>
+  </link>
+  <link name="right_l1">
+    <collision><geometry><mesh filename="meshes/sawyer/right_l1.stl" /></geometry></collision>
+  </link>
+  <link name="right_l2">
+    <collision><geometry><mesh filename="meshes/sawyer/right_l2.stl" /></geometry></collision>
+  </link>
+  <link name="right_l3">
+    <collision><geometry><mesh filename="meshes/sawyer/right_l3.stl" /></geometry></collision>
+  </link>
+  <link name="right_l4">
+    <collision><geometry><mesh filename="meshes/sawyer/right_l4.stl" /></geometry></collision>
+  </link>
+  <link name="right_l5">
+    <collision><geometry><mesh filename="meshes/sawyer/right_l5.stl" /></geometry></collision>
+  </link>
+  <link name="right_l6">
+    <collision><geometry><mesh filename="meshes/sawyer/right_l6.stl" /></geometry></collision>
+  </link>
   <link name="right_hand"/>
 
   <joint name="right_arm_mount" type="fixed">

@@ -16,16 +16,61 @@
   Limits: +-2pi (elbow +-pi), velocity pi rad/s; efforts 150/150/150/28/28/28 N m (UR5 data sheet).
   Check (pinocchio): q = (0, -pi/2, pi/2, -pi/2, -pi/2, 0) puts tool0 at (0.4869, 0.10915, 0.431859),
   Yoshikawa manipulability 0.0811693.
-  No meshes or inertials: rangedik uses the kinematic tree and its own capsules (ur5.toml).
+  Collision geometry: the convex hulls (at most 150 vertices) of ros-industrial universal_robot's ur5 collision meshes (via example-robot-data 6.0.0), grafted by
+  tools/graft_collision.py; sources and licences in meshes/README.md. rangedik itself uses the
+  kinematic tree and the capsules of ur5.toml, which `rangedik robot init` fitted to this geometry
+  (tools/regenerate_robots.py). No inertials.
 -->
 <robot name="ur5">
-  <link name="base_link"/>
-  <link name="shoulder_link"/>
-  <link name="upper_arm_link"/>
-  <link name="forearm_link"/>
-  <link name="wrist_1_link"/>
-  <link name="wrist_2_link"/>
-  <link name="wrist_3_link"/>
+  <link name="base_link">
+    <collision>
+      <geometry>
+        <mesh filename="meshes/ur5/base_link.stl" />
+      </geometry>
+    </collision>
+  </link>
+  <link name="shoulder_link">
+    <collision>
+      <geometry>
+        <mesh filename="meshes/ur5/shoulder_link.stl" />
+      </geometry>
+    </collision>
+  </link>
+  <link name="upper_arm_link">
+    <collision>
+      <geometry>
+        <mesh filename="meshes/ur5/upper_arm_link.stl" />
+      </geometry>
+    </collision>
+  </link>
+  <link name="forearm_link">
+    <collision>
+      <geometry>
+        <mesh filename="meshes/ur5/forearm_link.stl" />
+      </geometry>
+    </collision>
+  </link>
+  <link name="wrist_1_link">
+    <collision>
+      <geometry>
+        <mesh filename="meshes/ur5/wrist_1_link.stl" />
+      </geometry>
+    </collision>
+  </link>
+  <link name="wrist_2_link">
+    <collision>
+      <geometry>
+        <mesh filename="meshes/ur5/wrist_2_link.stl" />
+      </geometry>
+    </collision>
+  </link>
+  <link name="wrist_3_link">
+    <collision>
+      <geometry>
+        <mesh filename="meshes/ur5/wrist_3_link.stl" />
+      </geometry>
+    </collision>
+  </link>
   <link name="tool0"/>
 
   <!-- d1 = 0.089159 -->

@@ -8,7 +8,8 @@
 //! 3. The pairs: every two groups but adjacent ones (the config's own rule: no capsule-carrying
 //!    link between them on the tree) are candidates. Over `samples` random configurations
 //!    (uniform within the limits, continuous joints in [−π, π], a fixed seed) a pair in
-//!    collision in more than 95 % of them is skipped as *always* (MoveIt's threshold), and one
+//!    closer than `min_distance` in more than 95 % of them is skipped as *always* (MoveIt's
+//!    threshold, on the distance the solver's hard limit keeps rather than on contact), and one
 //!    never closer than `min_distance` as *never*.
 //! 4. q0: MoveIt's rule (each joint at 0 if 0 is within its limits, else mid-range) if it keeps
 //!    every checked pair `min_distance` apart, stays 5 % of each joint's range from its limits
@@ -60,7 +61,7 @@ pub struct InitOptions {
 pub enum Skip {
     /// Every pair of their links is disabled in the SRDF (its reasons).
     Srdf(String),
-    /// In collision in more than 95 % of the samples.
+    /// Closer than `min_distance` in more than 95 % of the samples.
     Always,
     /// Never closer than `min_distance` in any sample.
     Never,
@@ -72,7 +73,9 @@ impl Skip {
     fn reason(&self) -> String {
         match self {
             Self::Srdf(reasons) => format!("srdf: disabled there ({reasons})"),
-            Self::Always => "always: in collision in more than 95 % of the samples".into(),
+            Self::Always => {
+                "always: closer than min_distance in more than 95 % of the samples".into()
+            }
             Self::Never => "never: never closer than min_distance in any sample".into(),
             Self::Default => {
                 "default: closer than min_distance at q0 (no clear q0 found; REVIEW)".into()
@@ -168,21 +171,21 @@ pub fn init(options: &InitOptions) -> Result<InitReport, SetupError> {
         capsules: &solver_capsules,
         candidates: &candidates,
     };
-    let samples = pairs.sample(options.samples.max(1));
+    let samples = pairs.sample(options.samples.max(1), options.min_distance);
     let mut skip: Vec<Option<Skip>> = (0..candidates.len())
         .map(|k| {
-            let share = samples.collided[k] as f64 / samples.configurations.len() as f64;
+            let share = samples.close[k] as f64 / samples.configurations.len() as f64;
             if let Some(reasons) = &srdf[k] {
                 Some(Skip::Srdf(if share > 0.0 {
                     // The SRDF judged the meshes; the capsules are larger.
                     format!(
-                        "{reasons}; REVIEW: as capsules they collide in {:.1} % of the samples",
+                        "{reasons}; REVIEW: the capsules come closer than min_distance in {:.1} % of the samples",
                         100.0 * share
                     )
                 } else {
                     reasons.clone()
                 }))
-            } else if samples.collided[k] * 100 > samples.configurations.len() * 95 {
+            } else if share > 0.95 {
                 Some(Skip::Always)
             } else if samples.closest[k] >= options.min_distance {
                 Some(Skip::Never)
@@ -350,20 +353,20 @@ struct Pairs<'a> {
 /// What the random configurations showed.
 struct Samples {
     configurations: Vec<Vec<f64>>,
-    /// Per candidate: in how many it was in collision.
-    collided: Vec<usize>,
+    /// Per candidate: in how many it was closer than `min_distance`.
+    close: Vec<usize>,
     /// Per candidate: its smallest distance.
     closest: Vec<f64>,
 }
 
 impl Pairs<'_> {
     /// `count` configurations uniform within the limits (continuous joints in [−π, π]), from a
-    /// fixed seed, and each candidate's collisions and closest distance over them.
-    fn sample(&self, count: usize) -> Samples {
+    /// fixed seed, and in how many each candidate came closer than `min_distance`, and its closest distance.
+    fn sample(&self, count: usize, min_distance: f64) -> Samples {
         let model = self.model;
         let mut kin = KinematicState::new(model);
         let mut rng = 0x5EED_2026_u64;
-        let mut collided = vec![0usize; self.candidates.len()];
+        let mut close = vec![0usize; self.candidates.len()];
         let mut closest = vec![f64::INFINITY; self.candidates.len()];
         let mut configurations = Vec::with_capacity(count);
         for _ in 0..count {
@@ -378,8 +381,8 @@ impl Pairs<'_> {
             kin.update(model, &q);
             let distances = pair_distances(&kin, self.capsules, self.candidates);
             for (k, d) in distances.iter().enumerate() {
-                if *d < 0.0 {
-                    collided[k] += 1;
+                if *d < min_distance {
+                    close[k] += 1;
                 }
                 closest[k] = closest[k].min(*d);
             }
@@ -387,7 +390,7 @@ impl Pairs<'_> {
         }
         Samples {
             configurations,
-            collided,
+            close,
             closest,
         }
     }
@@ -745,7 +748,7 @@ fn write_pairs(t: &mut String, options: &InitOptions, w: &Written<'_>) {
     let _ = writeln!(
         t,
         "# Adjacent capsules (no capsule-carrying link between them) are never checked. Beyond \
-         those{srdf} over {} random configurations:",
+         those{srdf}, over {} random configurations:",
         w.samples
     );
     let mut pairs = Vec::new();
@@ -773,7 +776,7 @@ fn write_capsule(t: &mut String, c: &FittedCapsule) {
         c.group.join(" + "),
         c.points,
         if c.group.len() == 1 { "its geometry" } else { "the group's geometry" },
-        (-c.worst_outside * 1e3).max(0.0),
+        (-c.worst_outside * 1e3).max(0.0) + 0.0, // + 0.0: never "-0.000"
     );
     for (link, why) in &c.fallbacks {
         let _ = writeln!(
