@@ -294,17 +294,35 @@ fn circle_cut_by(name: &str, shape: Shape, min_distance: f64) -> (f64, f64, usiz
     let mut invariant = Invariant::new(&r);
     let mut previous = r.q0.clone();
     let mut worst_clear_error: f64 = 0.0;
+    let mut catching_up = 0;
+    let mut compared = 0;
     for (k, goal) in goals.iter().enumerate() {
         let answer = g.step(goal, 1e-3).unwrap();
         invariant.check(&r, &world, &previous, &answer, k);
         if free_clearance[k] >= min_distance + 0.01 {
-            // Where the way is clear, the tool is where it is without the world.
-            let e = (tool(&r, answer.joints()) - tool(&r, &free_path[k])).norm();
-            worst_clear_error = worst_clear_error.max(e);
+            if answer.limited == 0 {
+                // Where the way is clear, the tool is where it is without the world...
+                let e = (tool(&r, answer.joints()) - tool(&r, &free_path[k])).norm();
+                worst_clear_error = worst_clear_error.max(e);
+                compared += 1;
+            } else {
+                // ...once the motion bounds have let it catch up.
+                catching_up += 1;
+            }
         }
         previous = answer.joints().to_vec();
     }
     assert_eq!(invariant.too_close_ticks, 0);
+    println!(
+        "{name}: {compared} clear ticks compared with the run without the world, {catching_up} \
+         more at a motion bound, catching up"
+    );
+    // The Sawyer, held back at the wall, catches up at its acceleration bounds for ~1.2 s.
+    assert!(
+        compared * 5 > goals.len() * 2,
+        "only {compared} of {} ticks compared",
+        goals.len()
+    );
     (
         invariant.closest_world,
         worst_clear_error,

@@ -722,14 +722,14 @@ fn published_arms_get_capsules_that_hold_their_meshes_and_track_a_circle() {
     }
 }
 
-/// config/robots/fitted: the shipped robots with capsules `robot init` fitted to the published
-/// meshes of their URDFs (tools/regenerate_robots.py). `robot check` passes on each (every
+/// config/robots: the shipped robots, with capsules `robot init` fitted to the published meshes
+/// of their URDFs (tools/regenerate_robots.py). `robot check` passes on each (every
 /// vertex inside, q0 clear), and the example circles are tracked inside their tolerances.
 #[test]
-fn the_fitted_configs_of_the_shipped_robots_pass_check_and_track() {
+fn the_shipped_robots_pass_check_and_track() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
     for name in ["ur5", "sawyer", "panda"] {
-        let config = root.join(format!("config/robots/fitted/{name}.toml"));
+        let config = root.join(format!("config/robots/{name}.toml"));
         let check = Command::new(env!("CARGO_BIN_EXE_rangedik"))
             .args(["robot", "check"])
             .arg(&config)

@@ -281,14 +281,18 @@ fn world_collision_gradient_matches_finite_differences_near_obstacles() {
                 continue;
             }
             for i in 0..n {
-                let h = 1e-6;
+                // A box's distance comes from a search along the segment, to 1e-10 of its
+                // length: differences over 2h = 2e-6 would carry that noise as ~5e-4 (as much
+                // as a small derivative); over 2e-4 it is 5e-6, and the truncation error too.
+                let h = match world.obstacles[0].shape {
+                    Shape::Box { .. } => 1e-4,
+                    _ => 1e-6,
+                };
                 let (mut qp, mut qm) = (q.clone(), q.clone());
                 qp[i] += h;
                 qm[i] -= h;
                 let numeric = (objective.eval(&qp, None) - objective.eval(&qm, None)) / (2.0 * h);
                 let label = format!("{name}, {:?}: ∂/∂q{i} at {q:?}", world.obstacles[0].shape);
-                // A box's distance comes from a search along the segment (to 1e-10 of its
-                // length), which the differences divide by 2h.
                 let rel = match world.obstacles[0].shape {
                     Shape::Box { .. } => 1e-3,
                     _ => 1e-4,
@@ -457,8 +461,9 @@ fn a_box_moved_into_a_tracked_circle_is_kept_clear_and_tracking_resumes() {
     let mut generator = robot.motion_generator();
     let dt = 1.0 / 100.0;
     let half = Vector3::new(0.05, 0.05, 0.05);
-    // The box sits on the circle's top, at first far to the side.
-    let inside = Isometry3::translation(0.4869 + 0.02, 0.00915, 0.431859 + 0.1);
+    // The box sits 3 cm over the circle's top (the wrist housings rise 0.18 m over the tool),
+    // at first far to the side.
+    let inside = Isometry3::translation(0.4869 + 0.02, 0.00915, 0.431859 + 0.13);
     let away = Isometry3::translation(1.5, 1.5, 1.5);
     let box_world = |pose: Isometry3<f64>| {
         let mut w = World {
@@ -494,6 +499,11 @@ fn a_box_moved_into_a_tracked_circle_is_kept_clear_and_tracking_resumes() {
         let q = answer.joints();
         if (300..800).contains(&k) {
             let d = independent_box_distance(&robot, q, &inside, &half);
+            if k == 300 {
+                // Moved in clear of the arm (the limit keeps a distance; it cannot undo one
+                // already lost) while the tool is at the circle's bottom.
+                assert!(d >= 0.02, "the box came in {d} m from the arm");
+            }
             closest = closest.min(d);
             too_close_ticks += usize::from(answer.too_close);
             let reported = answer.world_distance.unwrap();
@@ -537,13 +547,20 @@ fn a_box_moved_into_a_tracked_circle_is_kept_clear_and_tracking_resumes() {
 fn a_floor_the_goal_dips_under_stops_the_tool() {
     let robot = robot("ur5");
     let mut generator = robot.motion_generator();
-    // The UR5 stands on the floor (its base link's origin at floor level).
+    // The UR5 on a 3 cm mounting plate: the floor 3 cm under its base link's origin (its
+    // shoulder capsule, a near-sphere around the shoulder housing, dips 3.5 mm under the base
+    // plane, and only the first joint moves it: on the floor itself it could never be clear).
+    let floor = -0.03;
     let mut world = World {
         min_distance: 0.02,
         obstacles: Vec::new(),
     };
     world
-        .add(obstacle("floor", Shape::HalfSpace, Isometry3::identity()))
+        .add(obstacle(
+            "floor",
+            Shape::HalfSpace,
+            Isometry3::translation(0.0, 0.0, floor),
+        ))
         .unwrap();
     generator.set_world(&world);
     let down = [
@@ -566,14 +583,14 @@ fn a_floor_the_goal_dips_under_stops_the_tool() {
         goals.poses[0] = Some(PoseGoal::new(0, [0.4869, 0.10915, z], down, ranges).unwrap());
         let answer = generator.step(&goals, dt).unwrap();
         kin.update(&robot.model, answer.joints());
-        tool_lowest = tool_lowest.min(kin.pose(ee).translation.z);
+        tool_lowest = tool_lowest.min(kin.pose(ee).translation.z - floor);
         // The lowest point of every moving capsule's surface, from the kinematics alone.
         for c in &robot.self_collision.capsules {
             if robot.model.links[c.link].movers == 0 {
                 continue;
             }
             let link = kin.pose(c.link);
-            let low = (link * c.start).z.min((link * c.end).z) - c.radius;
+            let low = (link * c.start).z.min((link * c.end).z) - c.radius - floor;
             lowest = lowest.min(low);
         }
     }

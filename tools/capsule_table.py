@@ -3,8 +3,8 @@
 
     tools/capsule_table.py [--rangedik BIN]
 
-For each robot: `rangedik robot check` on config/robots/ROBOT.toml (hand-measured) and on
-config/robots/fitted/ROBOT.toml (fitted; tools/regenerate_robots.py), both against the published
+For each robot: `rangedik robot check` on config/robots/hand/ROBOT.toml (hand-measured) and on
+config/robots/ROBOT.toml (fitted; tools/regenerate_robots.py), both against the published
 collision meshes of config/robots/ROBOT.urdf: the capsules' total volume, their volume against the
 links' convex hulls, the worst mesh vertex outside, the checked pairs, the clearance at q0. Then,
 for the UR5 and the Sawyer, `rangedik track` on the shipped example stream
@@ -70,8 +70,8 @@ def main():
           "| eval: pos. error / jerk / movement / exceed | obstacle study: closest (mm) / ticks < 2 cm |")
     print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     for robot in ["ur5", "sawyer", "panda"]:
-        for kind, config in [("hand-measured", "config/robots/%s.toml" % robot),
-                             ("fitted", "config/robots/fitted/%s.toml" % robot)]:
+        for kind, config in [("hand-measured", "config/robots/hand/%s.toml" % robot),
+                             ("fitted", "config/robots/%s.toml" % robot)]:
             config = os.path.join(ROOT, config)
             volume, ratio, low, high, worst, checked, clearance = check(args.rangedik, config)
             goals = os.path.join(ROOT, "config", "examples", robot + "_circle.csv")

@@ -1,14 +1,14 @@
 #!/usr/bin/env python3
-"""Regenerate config/robots/fitted/ROBOT.toml with `rangedik robot init`.
+"""Regenerate the capsules and self-collision pairs of config/robots with `rangedik robot init`.
 
     tools/regenerate_robots.py [--rangedik BIN] [--check] [ROBOT ...]
 
 For each robot (default: ur5, sawyer, panda), `robot init` runs on config/robots/ROBOT.urdf (whose
 <collision> geometry is the published description's, grafted by tools/graft_collision.py; see
-config/robots/meshes/README.md) with the shipped config's base and tip. The fitted config is the
-shipped config/robots/ROBOT.toml with its `[self_collision]` and `[[capsule]]` sections replaced
-by init's; everything else (q0, the published acceleration limits, `[camera]`) is kept. With
---check, nothing is written and the exit status says whether the files are what init makes.
+config/robots/meshes/README.md) with the config's base and tip, and its `[self_collision]` and
+`[[capsule]]` sections replace those of config/robots/ROBOT.toml; everything else there (its
+header, q0, the published acceleration limits, `[camera]`) is kept. With --check, nothing is
+written and the exit status says whether the configs are what init makes (CI runs it).
 """
 import argparse
 import os
@@ -21,12 +21,6 @@ ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CONFIG = os.path.join(ROOT, "config", "robots")
 
 
-FITTED = """# %(robot)s with capsules fitted by `rangedik robot init` to the published collision meshes of
-# ../%(robot)s.urdf (../meshes/README.md: sources, licences), each holding every vertex of its link
-# (`rangedik robot check` reports the fit). Written by tools/regenerate_robots.py from
-# ../%(robot)s.toml, whose q0, acceleration limits and camera it keeps; README's Robots section
-# compares the two.
-"""
 
 
 def sections(text):
@@ -63,14 +57,12 @@ def main():
     parser.add_argument("robots", nargs="*", default=["ur5", "sawyer", "panda"])
     args = parser.parse_args()
     stale = []
-    os.makedirs(os.path.join(CONFIG, "fitted"), exist_ok=True)
     for robot in args.robots:
-        header, tail = sections(open(os.path.join(CONFIG, robot + ".toml")).read())
-        header = FITTED % {"robot": robot} + header[header.index("name = "):]
-        header = header.replace('urdf = "%s.urdf"' % robot, 'urdf = "../%s.urdf"' % robot)
+        path = os.path.join(CONFIG, robot + ".toml")
+        text = open(path).read()
+        header, tail = sections(text)
+        header = re.sub(r"# Capsules and pairs below: written by[^\n]*\n$", "", header)
         new = header + generated(args.rangedik, robot, header) + ("\n" + tail if tail else "")
-        path = os.path.join(CONFIG, "fitted", robot + ".toml")
-        text = open(path).read() if os.path.exists(path) else ""
         if new != text:
             stale.append(robot)
             if not args.check:

@@ -62,7 +62,9 @@ pub fn world_at(frame: &BoardFrame, k: usize, ticks: usize) -> World {
     let s = k as f64 / ticks.saturating_sub(1).max(1) as f64;
     let reach = frame.half[0] + 0.15;
     let sphere = frame.point(-reach + 2.0 * reach * s, 0.0, SPHERE_STANDOFF);
-    let beside = frame.point(frame.half[0] + 0.12, 0.0, 0.06);
+    // 17 cm beyond the board's edge: at 12 cm, the Sawyer with its fitted capsules started one
+    // seed's writing 7 mm inside it, a contact no limit can undo at the first tick.
+    let beside = frame.point(frame.half[0] + 0.17, 0.0, 0.06);
     let at =
         |p: Vector3<f64>| Isometry3::from_parts(Translation3::from(p), UnitQuaternion::identity());
     let mut world = World {
