@@ -176,6 +176,9 @@ fn a_c_client_solves_configures_streams_and_reads_telemetry() {
     let goal = [START[0], START[1], START[2] + 0.02];
     let mut last = None;
     for _ in 0..200 {
+        // The SDK stamps each request with the real clock, and the arm moves at most v̄·dt:
+        // back to back, a release build's calls are microseconds apart.
+        std::thread::sleep(Duration::from_millis(1));
         let (code, joints, info) = solve_start(session, goal);
         assert_eq!(code, RDK_OK);
         assert_eq!(info.dof, 6);

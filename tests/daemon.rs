@@ -77,6 +77,9 @@ fn several_clients_stream_on_their_own_sessions() {
                 );
                 let mut last = None;
                 for _ in 0..150 {
+                    // The SDK stamps each update with the real clock, and the arm moves at most
+                    // v̄·dt: back to back, a release build's calls are microseconds apart.
+                    std::thread::sleep(Duration::from_millis(1));
                     let answer = session.solve(&goal, TIMEOUT).unwrap();
                     assert_eq!(answer.session, session.info().session);
                     assert_ne!(answer.status(), Some(Status::Rejected), "{answer:?}");
