@@ -253,24 +253,35 @@ fn init_writes_a_config_whose_capsules_hold_the_geometry_and_that_tracks() {
 
     let robot = Robot::load(&out).expect("the written config loads");
     assert_eq!(robot.model.dof(), 4);
-    // Every point of the true surfaces inside its group's capsule.
+    // Every point of the true surfaces inside one of its group's capsules.
     let capsules = &robot.self_collision.capsules;
     for (link, points) in true_surfaces() {
         let index = robot.model.link_index(link).unwrap();
-        let capsule = capsules
-            .iter()
-            .find(|c| c.link == index)
-            .unwrap_or_else(|| panic!("no capsule on {link}"));
+        let own: Vec<_> = capsules.iter().filter(|c| c.link == index).collect();
+        assert!(!own.is_empty(), "no capsule on {link}");
         let worst = points
             .iter()
-            .map(|p| distance_to_segment(p, &capsule.start, &capsule.end) - capsule.radius)
+            .map(|p| {
+                own.iter()
+                    .map(|c| distance_to_segment(p, &c.start, &c.end) - c.radius)
+                    .fold(f64::INFINITY, f64::min)
+            })
             .fold(f64::NEG_INFINITY, f64::max);
         assert!(
             worst <= 1e-9,
-            "{link}: a point {:.3} mm outside its capsule",
+            "{link}: a point {:.3} mm outside its capsules",
             worst * 1e3
         );
     }
+    // The wrist's ball with the tool's two small balls 6 and 12 cm out: one capsule around all
+    // three would be 4 cm thick for 12 cm; two (the ball, the tool) are much smaller.
+    let wrist = robot.model.link_index("wrist").unwrap();
+    let on_wrist: Vec<_> = capsules.iter().filter(|c| c.link == wrist).collect();
+    assert_eq!(on_wrist.len(), 2, "the wrist group's capsules");
+    assert!(
+        text.contains("2 capsules:"),
+        "the config says why two capsules"
+    );
     assert!(
         capsules
             .iter()
@@ -341,8 +352,8 @@ fn check_reports_the_fit_and_fails_on_a_link_without_a_capsule() {
     assert_eq!(svg.matches("<g class=\"view\">").count(), 3);
     assert_eq!(
         svg.matches("class=\"capsule\"").count(),
-        3 * 5,
-        "5 capsules in 3 views"
+        3 * 6,
+        "6 capsules (the wrist group's two) in 3 views"
     );
     assert_eq!(
         svg.matches("class=\"geometry\"").count(),
@@ -363,8 +374,8 @@ fn check_reports_the_fit_and_fails_on_a_link_without_a_capsule() {
         assert!(line.contains("(all inside)"), "{line}");
     }
     assert!(text.lines().any(|l| l.starts_with("q0 ")), "{text}");
-    // Without the last capsule (the wrist group's), the wrist and the tool have geometry that
-    // no capsule holds.
+    // Without the last group's capsules (the wrist's two), the wrist and the tool have geometry
+    // that no capsule holds.
     let config = std::fs::read_to_string(&out).unwrap();
     let cut = config.rfind("\n# ").unwrap();
     let broken = dir.path().join("broken.toml");

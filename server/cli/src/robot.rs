@@ -126,7 +126,11 @@ fn init(args: InitArgs) -> Result<()> {
     eprintln!(
         "wrote {}: {} capsules, {} checked pairs, {} skipped beyond {} adjacent, q0 clearance {:.1} mm, {:.2} s",
         args.out.display(),
-        report.capsules.len(),
+        report
+            .groups
+            .iter()
+            .map(|g| g.cover.capsules.len())
+            .sum::<usize>(),
         report.checked.len(),
         report.skipped.len(),
         report.adjacent,

@@ -13,6 +13,13 @@
 //! best refined by a pattern search on the sphere. The objective is the capsule's volume
 //! `πr²L + 4πr³/3`. The result contains every point (checked, and the radius raised to the
 //! largest distance if rounding left one a hair outside).
+//!
+//! [`fit_capsules`] also tries two capsules: the hull cut by a plane normal to one of its
+//! principal axes (at 20–80 % of its vertices along it), one capsule fitted to each side's
+//! vertices and the points where the hull's edges cross the plane (so the two together hold the
+//! whole hull; each cut judged by a coarser search of 40 directions, the best one fitted as
+//! above). The best cut is taken when the two capsules' volumes add up to at most
+//! [`SPLIT_GAIN`] of the one capsule's.
 
 use nalgebra::{Matrix3, Point2, Point3, SymmetricEigen, Unit, Vector2, Vector3};
 use parry3d_f64::math::Vector as PVector;
@@ -51,8 +58,49 @@ pub struct Fit {
     pub hull_volume: f64,
 }
 
+/// One or two capsules that together contain every point (see [`fit_capsules`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Cover {
+    /// The capsules (one, or two where that is much tighter).
+    pub capsules: Vec<Fit>,
+    /// Their volumes added up (m³; an overlap counts twice).
+    pub volume: f64,
+    /// The volume of the points' convex hull (m³; 0 for flat geometry).
+    pub hull_volume: f64,
+    /// The volume of the best single capsule (m³).
+    pub single_volume: f64,
+    /// The volumes of the best two capsules added up, taken or not (m³; ∞ where no cut
+    /// leaves points on both sides).
+    pub split_volume: f64,
+}
+
+impl Cover {
+    /// The largest distance of a point of `points` outside every capsule (m; ≤ 0 when each
+    /// is inside one).
+    pub fn worst_outside(&self, points: &[Point3<f64>]) -> f64 {
+        points
+            .iter()
+            .map(|p| {
+                self.capsules
+                    .iter()
+                    .map(|c| distance_to_segment(p, &c.start, &c.end) - c.radius)
+                    .fold(f64::INFINITY, f64::min)
+            })
+            .fold(f64::NEG_INFINITY, f64::max)
+    }
+}
+
+/// Two capsules replace one when their volumes add up to at most this share of its volume.
+pub const SPLIT_GAIN: f64 = 0.7;
+/// Where the hull is cut along a principal axis: these quantiles of its vertices.
+const CUTS: [f64; 7] = [0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8];
+
+/// A vertex this close to a cutting plane is on it (m).
+const ON_PLANE: f64 = 1e-9;
 /// How many directions the search starts from (besides the three principal axes).
 const DIRECTIONS: usize = 300;
+/// How many directions judge a cut of the split search.
+const COARSE_DIRECTIONS: usize = 40;
 /// How many of the best starting directions are refined.
 const REFINED: usize = 3;
 /// Points closer than this to the best line make the geometry a line (m).
@@ -77,6 +125,15 @@ pub fn distance_to_segment(p: &Point3<f64>, a: &Point3<f64>, b: &Point3<f64>) ->
 
 /// A capsule containing every point of `points`, of small volume (see the module doc).
 pub fn fit_capsule(points: &[Point3<f64>]) -> Result<Fit, FitError> {
+    fit_searching(points, DIRECTIONS, REFINED)
+}
+
+/// [`fit_capsule`] from `directions` starting directions, the `refined` best refined.
+fn fit_searching(
+    points: &[Point3<f64>],
+    directions: usize,
+    refined: usize,
+) -> Result<Fit, FitError> {
     if points.is_empty() {
         return Err(FitError::Empty);
     }
@@ -103,14 +160,14 @@ pub fn fit_capsule(points: &[Point3<f64>]) -> Result<Fit, FitError> {
     let (hull, hull_volume) = hull_of(points);
     let candidates: &[Point3<f64>] = if hull.len() >= 4 { &hull } else { points };
 
-    let mut starts: Vec<(f64, Vector3<f64>)> = fibonacci_half_sphere(DIRECTIONS)
+    let mut starts: Vec<(f64, Vector3<f64>)> = fibonacci_half_sphere(directions)
         .into_iter()
         .chain(axes.iter().map(|a| a.into_inner()))
         .map(|u| (capsule_along(candidates, &u).volume(), u))
         .collect();
     starts.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut best: Option<(f64, Vector3<f64>)> = None;
-    for &(volume, u) in starts.iter().take(REFINED) {
+    for &(volume, u) in starts.iter().take(refined) {
         let refined = refine(candidates, u, volume);
         if best.is_none_or(|b| refined.0 < b.0) {
             best = Some(refined);
@@ -130,6 +187,146 @@ pub fn fit_capsule(points: &[Point3<f64>]) -> Result<Fit, FitError> {
         volume: capsule_volume(radius, (along.end - along.start).norm()),
         hull_volume,
     })
+}
+
+/// The capsule of [`fit_capsule`] around every point of `pieces`, or two where they are much
+/// tighter (see the module doc). Each piece is a point set whose convex hull is to be held (a
+/// mesh, a primitive): the two capsules hold each piece's hull, not the hull of them all, so a
+/// wide body on a thin stand can be covered tightly.
+pub fn fit_capsules(pieces: &[&[Point3<f64>]]) -> Result<Cover, FitError> {
+    let all: Vec<Point3<f64>> = pieces.iter().flat_map(|p| p.iter().copied()).collect();
+    let one = fit_capsule(&all)?;
+    let mut single = Cover {
+        capsules: vec![one],
+        volume: one.volume,
+        hull_volume: one.hull_volume,
+        single_volume: one.volume,
+        split_volume: f64::INFINITY,
+    };
+    let hulls: Vec<Hull> = pieces.iter().map(|p| Hull::of(p)).collect();
+    let vertices: Vec<Point3<f64>> = hulls.iter().flat_map(|h| h.vertices.clone()).collect();
+    if vertices.len() < 8 {
+        return Ok(single);
+    }
+    // Each cut judged by a coarse fit (fewer directions, one refined), the best fitted fully.
+    let mut best_cut: Option<(f64, Unit<Vector3<f64>>, f64)> = None;
+    for axis in principal_axes(&vertices) {
+        let mut along: Vec<f64> = vertices.iter().map(|p| p.coords.dot(&axis)).collect();
+        along.sort_by(f64::total_cmp);
+        for q in CUTS {
+            let cut = along[((along.len() - 1) as f64 * q) as usize];
+            let Some(pair) = split_fit(&hulls, &axis, cut, COARSE_DIRECTIONS, 1) else {
+                continue;
+            };
+            let volume = pair[0].volume + pair[1].volume;
+            if best_cut.is_none_or(|b| volume < b.0) {
+                best_cut = Some((volume, axis, cut));
+            }
+        }
+    }
+    let best = best_cut
+        .and_then(|(_, axis, cut)| split_fit(&hulls, &axis, cut, DIRECTIONS, REFINED))
+        .map(|pair| (pair[0].volume + pair[1].volume, pair));
+    Ok(match best {
+        Some((volume, pair)) if volume <= SPLIT_GAIN * one.volume => Cover {
+            capsules: pair.to_vec(),
+            volume,
+            hull_volume: one.hull_volume,
+            single_volume: one.volume,
+            split_volume: volume,
+        },
+        Some((volume, _)) => {
+            single.split_volume = volume;
+            single
+        }
+        None => single,
+    })
+}
+
+/// A piece's convex hull: its vertices and, where it has volume, its triangles.
+struct Hull {
+    vertices: Vec<Point3<f64>>,
+    faces: Vec<[u32; 3]>,
+}
+
+impl Hull {
+    fn of(points: &[Point3<f64>]) -> Self {
+        let input: Vec<PVector> = points.iter().map(|p| PVector::new(p.x, p.y, p.z)).collect();
+        match try_convex_hull(&input) {
+            Ok((vertices, faces)) if vertices.len() >= 4 => Self {
+                vertices: vertices
+                    .iter()
+                    .map(|v| Point3::new(v.x, v.y, v.z))
+                    .collect(),
+                faces,
+            },
+            // Flat or tiny: every segment between two points stands in for the edges.
+            _ => Self {
+                vertices: points.to_vec(),
+                faces: (0..points.len() as u32)
+                    .flat_map(|i| (i + 1..points.len() as u32).map(move |j| [i, j, j]))
+                    .collect(),
+            },
+        }
+    }
+}
+
+/// A capsule for each side of the plane `axis · p = cut`: each holds every piece's vertices on
+/// its side (a vertex on the plane on both) and the points where the pieces' hull edges cross
+/// the plane, so the two hold every piece's hull. A piece on one side goes to that side whole.
+fn split_fit(
+    hulls: &[Hull],
+    axis: &Unit<Vector3<f64>>,
+    cut: f64,
+    directions: usize,
+    refined: usize,
+) -> Option<[Fit; 2]> {
+    // Within ON_PLANE of the plane is on it (rounding in the projections).
+    let side = |p: &Point3<f64>| {
+        let s = p.coords.dot(axis) - cut;
+        if s.abs() <= ON_PLANE {
+            0.0
+        } else {
+            s
+        }
+    };
+    let (mut below, mut above) = (Vec::new(), Vec::new());
+    for h in hulls {
+        // A piece with no vertex strictly on one side is wholly held by the other side's
+        // capsule (at most a face of it lies on the plane).
+        let (low, high) = h.vertices.iter().fold((false, false), |(l, u), p| {
+            (l || side(p) < 0.0, u || side(p) > 0.0)
+        });
+        if !(low && high) {
+            if low {
+                below.extend(&h.vertices);
+            } else {
+                above.extend(&h.vertices);
+            }
+            continue;
+        }
+        below.extend(h.vertices.iter().filter(|p| side(p) <= 0.0));
+        above.extend(h.vertices.iter().filter(|p| side(p) >= 0.0));
+        for f in &h.faces {
+            for (i, j) in [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])] {
+                let (p, q) = (h.vertices[i as usize], h.vertices[j as usize]);
+                let (sp, sq) = (side(&p), side(&q));
+                // An edge of two faces crosses twice: the same point twice changes nothing.
+                if sp * sq < 0.0 {
+                    let x = p + (q - p) * (sp / (sp - sq));
+                    below.push(x);
+                    above.push(x);
+                }
+            }
+        }
+    }
+    if below.len() < 4 || above.len() < 4 {
+        return None;
+    }
+    Some([
+        fit_searching(&below, directions, refined).ok()?,
+        fit_searching(&above, directions, refined).ok()?,
+    ])
 }
 
 /// The smallest capsule with axis direction `u`.
@@ -474,6 +671,57 @@ mod tests {
                 fit.volume
             );
         }
+    }
+
+    fn outside_cover(cover: &Cover, points: &[Point3<f64>]) -> f64 {
+        cover.worst_outside(points)
+    }
+
+    #[test]
+    fn a_wide_body_on_a_thin_pedestal_gets_two_capsules_that_hold_its_whole_hull() {
+        // A drum 0.3 m across and 0.12 m high on a pedestal 0.16 m across and 0.6 m high (a
+        // robot's base on its stand).
+        let drum = cylinder(0.15, 0.12, Point3::new(0.0, 0.0, 0.0), Vector3::z());
+        let pedestal = cylinder(0.08, 0.6, Point3::new(0.0, 0.0, -0.6), Vector3::z());
+        let cover = fit_capsules(&[&drum, &pedestal]).unwrap();
+        assert_eq!(cover.capsules.len(), 2, "{cover:?}");
+        assert!(cover.volume <= SPLIT_GAIN * cover.single_volume);
+        // The two pieces' own volume, against which the cover is measured.
+        let solid = PI * (0.15f64.powi(2) * 0.12 + 0.08f64.powi(2) * 0.6);
+        assert!(cover.volume >= solid, "smaller than the pieces: {cover:?}");
+        let all: Vec<Point3<f64>> = drum.iter().chain(&pedestal).copied().collect();
+        assert!(outside_cover(&cover, &all) <= 1e-12);
+        // Not only the vertices: points all through each piece (random convex combinations of
+        // its points) are inside one of the two.
+        let mut seed = 99;
+        for points in [&drum, &pedestal] {
+            let inner: Vec<Point3<f64>> = (0..20_000)
+                .map(|_| {
+                    let picks: Vec<(f64, &Point3<f64>)> = (0..4)
+                        .map(|_| {
+                            let k = (uniform(&mut seed) * points.len() as f64) as usize;
+                            (uniform(&mut seed), &points[k.min(points.len() - 1)])
+                        })
+                        .collect();
+                    let total: f64 = picks.iter().map(|(w, _)| w).sum();
+                    Point3::from(
+                        picks
+                            .iter()
+                            .fold(Vector3::zeros(), |a, (w, p)| a + p.coords * (w / total)),
+                    )
+                })
+                .collect();
+            assert!(outside_cover(&cover, &inner) <= 1e-9);
+        }
+    }
+
+    #[test]
+    fn a_cylinder_keeps_one_capsule() {
+        let points = cylinder(0.05, 0.4, Point3::origin(), Vector3::new(1.0, 2.0, 0.5));
+        let cover = fit_capsules(&[&points]).unwrap();
+        assert_eq!(cover.capsules.len(), 1);
+        assert_eq!(cover.capsules[0], fit_capsule(&points).unwrap());
+        assert_eq!(cover.volume, cover.single_volume);
     }
 
     #[test]

@@ -419,7 +419,7 @@ impl Check<'_> {
         Ok(limits)
     }
 
-    /// At most one capsule per link, with finite end points and a positive radius.
+    /// Capsules (a link may have several) with finite end points and a positive radius.
     fn capsules(&self, raw: &[CapsuleFile]) -> Result<Vec<Capsule>, ConfigError> {
         let mut capsules = Vec::with_capacity(raw.len());
         for c in raw {
@@ -432,10 +432,6 @@ impl Check<'_> {
                     format!("{c:?}"),
                     "needs finite end points and a positive radius",
                 ));
-            }
-            if capsules.iter().any(|k: &Capsule| k.link == index) {
-                let (key, value) = ("capsule.link", format!("{:?}", c.link));
-                return Err(self.invalid(key, value, "has two capsules"));
             }
             capsules.push(Capsule {
                 link: index,

@@ -4,6 +4,7 @@
 //! rings whose radius is raised so that the polygon contains the circle). A capsule containing
 //! the points then contains the geometry.
 
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use nalgebra::{Isometry3, Point3, Vector3};
@@ -41,6 +42,9 @@ pub struct LinkPoints {
     pub link: String,
     /// Points in the link's frame whose convex hull contains its collision geometry.
     pub points: Vec<Point3<f64>>,
+    /// The points of each geometry element (a mesh, a primitive) of the link: each element is
+    /// held by its own points' convex hull.
+    pub pieces: Vec<Range<usize>>,
     /// What they came from, for the config's comments (`mesh meshes/x.stl`, `box`, …).
     pub sources: Vec<String>,
     /// Why the link's visual geometry is used instead of its collision geometry (only with
@@ -98,10 +102,15 @@ pub fn collision_points(
                 Err(e) => return Err(e),
             },
         };
-        let (points, sources) = elements;
+        let Elements {
+            points,
+            sources,
+            pieces,
+        } = elements;
         out.push(LinkPoints {
             link: link.name.clone(),
             points,
+            pieces,
             sources,
             fallback,
         });
@@ -109,16 +118,24 @@ pub fn collision_points(
     Ok(out)
 }
 
-/// The points of a link's geometry elements (each with its `<origin>`) in the link's frame, and
-/// a description of each.
+/// A link's geometry elements: their points in the link's frame, a description of each and
+/// where each one's points are.
+struct Elements {
+    points: Vec<Point3<f64>>,
+    sources: Vec<String>,
+    pieces: Vec<Range<usize>>,
+}
+
+/// The points of a link's geometry elements (each with its `<origin>`) in the link's frame.
 fn element_points(
     elements: &[(&urdf_rs::Pose, &urdf_rs::Geometry)],
     urdf: &Path,
     packages: &Packages,
     link: &str,
-) -> Result<(Vec<Point3<f64>>, Vec<String>), SetupError> {
+) -> Result<Elements, SetupError> {
     let mut points = Vec::new();
     let mut sources = Vec::new();
+    let mut pieces = Vec::new();
     for (pose, geometry) in elements {
         let origin = isometry_from_pose(pose);
         if !origin.translation.vector.iter().all(|v| v.is_finite())
@@ -130,10 +147,16 @@ fn element_points(
             });
         }
         let (local, source) = geometry_points(geometry, urdf, packages, link)?;
+        let first = points.len();
         points.extend(local.iter().map(|p| origin * p));
+        pieces.push(first..points.len());
         sources.push(source);
     }
-    Ok((points, sources))
+    Ok(Elements {
+        points,
+        sources,
+        pieces,
+    })
 }
 
 /// One geometry's points in its own frame, and a description.

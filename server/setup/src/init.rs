@@ -4,7 +4,9 @@
 //!    with the most movable joints on its way from the base).
 //! 2. The geometry: each link's collision geometry ([`crate::geometry`]); links moved by the
 //!    same joints form one rigid group, whose points are moved into the frame of its link
-//!    nearest the base, and one capsule is fitted to them ([`fit_capsule`]).
+//!    nearest the base, and one capsule is fitted to them, or two where their volumes add up to
+//!    at most 0.7 of the one's, each holding the hull of every geometry element on its side of
+//!    a cut ([`fit_capsules`]). A pair of groups is as close as their closest two capsules.
 //! 3. The pairs: every two groups but adjacent ones (the config's own rule: no capsule-carrying
 //!    link between them on the tree) are candidates. Over `samples` random configurations
 //!    (uniform within the limits, continuous joints in [−π, π], a fixed seed) a pair in
@@ -21,11 +23,12 @@
 //!    for review.
 
 use std::fmt::Write as _;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use nalgebra::{Isometry3, Point3};
-use rangedik_core::capsule_fit::{fit_capsule, Fit};
+use rangedik_core::capsule_fit::{fit_capsules, Cover};
 use rangedik_core::kinematics::{Jacobian, KinematicState};
 use rangedik_core::model::RobotModel;
 use rangedik_core::tasks::self_collision::{placed_distance, Capsule};
@@ -84,20 +87,21 @@ impl Skip {
     }
 }
 
-/// One fitted capsule and how well it fits.
+/// The capsules fitted to one rigid group of links (one, or two where that is much tighter),
+/// and how well they fit.
 #[derive(Clone, Debug)]
-pub struct FittedCapsule {
-    /// The link whose frame it is in (its group's link nearest the base).
+pub struct FittedGroup {
+    /// The link whose frame they are in (the group's link nearest the base).
     pub link: String,
-    /// The links whose geometry it holds.
+    /// The links whose geometry they hold.
     pub group: Vec<String>,
-    /// The fit, in `link`'s frame.
-    pub fit: Fit,
-    /// How many geometry points it holds.
+    /// The capsules, in `link`'s frame.
+    pub cover: Cover,
+    /// How many geometry points they hold.
     pub points: usize,
     /// Links whose visual geometry stands in for their collision geometry, with why.
     pub fallbacks: Vec<(String, String)>,
-    /// The largest distance of a point outside it (m; ≤ 0 when all are inside).
+    /// The largest distance of a point outside them (m; ≤ 0 when all are inside).
     pub worst_outside: f64,
 }
 
@@ -106,8 +110,8 @@ pub struct FittedCapsule {
 pub struct InitReport {
     /// The config text.
     pub toml: String,
-    /// The capsules.
-    pub capsules: Vec<FittedCapsule>,
+    /// The capsules, per rigid group of links.
+    pub groups: Vec<FittedGroup>,
     /// Checked pairs (link names).
     pub checked: Vec<(String, String)>,
     /// Skipped pairs beyond the adjacent ones, with why.
@@ -149,26 +153,29 @@ pub fn init(options: &InitOptions) -> Result<InitReport, SetupError> {
         &options.packages,
         options.visual_fallback,
     )?;
-    let mut capsules = fit_groups(&model, &geometry)?;
-    let capsule_links: Vec<usize> = capsules
+    let mut groups = fit_groups(&model, &geometry)?;
+    let group_links: Vec<usize> = groups
         .iter()
-        .map(|c| model.link_index(&c.link).expect("a model link"))
+        .map(|g| model.link_index(&g.link).expect("a model link"))
         .collect();
-    let solver_capsules: Vec<Capsule> = capsules
-        .iter()
-        .zip(&capsule_links)
-        .map(|(c, &link)| Capsule {
+    let mut solver_capsules = Vec::new();
+    let mut members = Vec::new();
+    for (g, &link) in groups.iter().zip(&group_links) {
+        let first = solver_capsules.len();
+        solver_capsules.extend(g.cover.capsules.iter().map(|fit| Capsule {
             link,
-            start: c.fit.start,
-            end: c.fit.end,
-            radius: c.fit.radius,
-        })
-        .collect();
-    let (candidates, adjacent) = candidate_pairs(&model, &capsule_links);
-    let (srdf, srdf_unused) = srdf_skips(&capsules, &candidates, &disabled);
+            start: fit.start,
+            end: fit.end,
+            radius: fit.radius,
+        }));
+        members.push(first..solver_capsules.len());
+    }
+    let (candidates, adjacent) = candidate_pairs(&model, &group_links);
+    let (srdf, srdf_unused) = srdf_skips(&groups, &candidates, &disabled);
     let pairs = Pairs {
         model: &model,
         capsules: &solver_capsules,
+        members: &members,
         candidates: &candidates,
     };
     let samples = pairs.sample(options.samples.max(1), options.min_distance);
@@ -197,7 +204,7 @@ pub fn init(options: &InitOptions) -> Result<InitReport, SetupError> {
     let (q0, q0_rule) = pairs.choose_q0(&samples, &skip, options.min_distance);
     let mut kin = KinematicState::new(&model);
     kin.update(&model, &q0);
-    let at_q0 = pair_distances(&kin, &solver_capsules, &candidates);
+    let at_q0 = pairs.distances(&kin);
     for (s, d) in skip.iter_mut().zip(&at_q0) {
         if s.is_none() && *d < options.min_distance {
             *s = Some(Skip::Default);
@@ -205,7 +212,7 @@ pub fn init(options: &InitOptions) -> Result<InitReport, SetupError> {
     }
     let q0_clearance = checked_minimum(&at_q0, &skip);
 
-    let name_of = |i: usize| capsules[i].link.clone();
+    let name_of = |i: usize| groups[i].link.clone();
     let checked: Vec<(String, String)> = candidates
         .iter()
         .zip(&skip)
@@ -217,8 +224,8 @@ pub fn init(options: &InitOptions) -> Result<InitReport, SetupError> {
         .zip(&skip)
         .filter_map(|(&(i, j), s)| s.clone().map(|s| (name_of(i), name_of(j), s)))
         .collect();
-    for c in &mut capsules {
-        c.group.sort();
+    for g in &mut groups {
+        g.group.sort();
     }
     let toml = write_toml(
         options,
@@ -229,14 +236,14 @@ pub fn init(options: &InitOptions) -> Result<InitReport, SetupError> {
             model: &model,
             q0: &q0,
             q0_rule,
-            capsules: &capsules,
+            groups: &groups,
             skipped: &skipped,
             samples: samples.configurations.len(),
         },
     );
     Ok(InitReport {
         toml,
-        capsules,
+        groups,
         checked,
         skipped,
         adjacent,
@@ -277,15 +284,15 @@ fn chains(
     Ok((base, tips, model))
 }
 
-/// Every two capsules but adjacent ones (the config's own rule skips those: no capsule-carrying
+/// Every two groups but adjacent ones (the config's own rule skips those: no capsule-carrying
 /// link between them on the tree), and how many were adjacent.
-fn candidate_pairs(model: &RobotModel, capsule_links: &[usize]) -> (Vec<(usize, usize)>, usize) {
+fn candidate_pairs(model: &RobotModel, group_links: &[usize]) -> (Vec<(usize, usize)>, usize) {
     let mut candidates = Vec::new();
     let mut adjacent = 0;
-    for i in 0..capsule_links.len() {
-        for j in i + 1..capsule_links.len() {
-            let (a, b) = (capsule_links[i], capsule_links[j]);
-            if model.nearest_ancestor_among(a, b, capsule_links) {
+    for i in 0..group_links.len() {
+        for j in i + 1..group_links.len() {
+            let (a, b) = (group_links[i], group_links[j]);
+            if model.nearest_ancestor_among(a, b, group_links) {
                 adjacent += 1;
             } else {
                 candidates.push((i, j));
@@ -296,10 +303,9 @@ fn candidate_pairs(model: &RobotModel, capsule_links: &[usize]) -> (Vec<(usize, 
 }
 
 /// Per candidate pair: the SRDF's reasons if it disables every pair of links of the two
-/// capsules' groups (a group's other links may still touch); and how many SRDF pairs do
-/// nothing here.
+/// groups (a group's other links may still touch); and how many SRDF pairs do nothing here.
 fn srdf_skips(
-    capsules: &[FittedCapsule],
+    groups: &[FittedGroup],
     candidates: &[(usize, usize)],
     disabled: &[crate::srdf::DisabledPair],
 ) -> (Vec<Option<String>>, usize) {
@@ -307,8 +313,8 @@ fn srdf_skips(
         .iter()
         .map(|&(i, j)| {
             let mut reasons: Vec<&str> = Vec::new();
-            for a in &capsules[i].group {
-                for b in &capsules[j].group {
+            for a in &groups[i].group {
+                for b in &groups[j].group {
                     let found = disabled.iter().find(|d| d.names(a, b))?;
                     if !reasons.contains(&found.reason.as_str()) {
                         reasons.push(&found.reason);
@@ -319,7 +325,7 @@ fn srdf_skips(
         })
         .collect();
     let group_of = |link: &str| {
-        capsules
+        groups
             .iter()
             .position(|c| c.group.iter().any(|g| g == link))
     };
@@ -343,10 +349,13 @@ fn checked_minimum(distances: &[f64], skip: &[Option<Skip>]) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// The candidate pairs of a model's capsules, for sampling.
+/// The candidate pairs of a model's groups of capsules, for sampling.
 struct Pairs<'a> {
     model: &'a RobotModel,
     capsules: &'a [Capsule],
+    /// Each group's capsules.
+    members: &'a [Range<usize>],
+    /// Pairs of groups.
     candidates: &'a [(usize, usize)],
 }
 
@@ -360,6 +369,24 @@ struct Samples {
 }
 
 impl Pairs<'_> {
+    /// The distance of each candidate pair at the configuration `kin` holds: the smallest
+    /// between their groups' capsules.
+    fn distances(&self, kin: &KinematicState) -> Vec<f64> {
+        let placed: Vec<_> = self.capsules.iter().map(|c| c.place(kin)).collect();
+        self.candidates
+            .iter()
+            .map(|&(i, j)| {
+                let mut d = f64::INFINITY;
+                for a in self.members[i].clone() {
+                    for b in self.members[j].clone() {
+                        d = d.min(placed_distance(&placed[a], &placed[b]).distance);
+                    }
+                }
+                d
+            })
+            .collect()
+    }
+
     /// `count` configurations uniform within the limits (continuous joints in [−π, π]), from a
     /// fixed seed, and in how many each candidate came closer than `min_distance`, and its closest distance.
     fn sample(&self, count: usize, min_distance: f64) -> Samples {
@@ -379,7 +406,7 @@ impl Pairs<'_> {
                 })
                 .collect();
             kin.update(model, &q);
-            let distances = pair_distances(&kin, self.capsules, self.candidates);
+            let distances = self.distances(&kin);
             for (k, d) in distances.iter().enumerate() {
                 if *d < min_distance {
                     close[k] += 1;
@@ -402,8 +429,7 @@ impl Pairs<'_> {
         let mut kin = KinematicState::new(model);
         let mut jacobian = Jacobian::zeros();
         kin.update(model, q);
-        let clearance =
-            checked_minimum(&pair_distances(&kin, self.capsules, self.candidates), skip);
+        let clearance = checked_minimum(&self.distances(&kin), skip);
         let margin = q
             .iter()
             .zip(&model.vars)
@@ -482,19 +508,6 @@ fn position_manipulability(jacobian: &Jacobian) -> f64 {
     (jv * jv.transpose()).determinant().max(0.0).sqrt()
 }
 
-/// The distance of each candidate pair at the configuration `kin` holds.
-fn pair_distances(
-    kin: &KinematicState,
-    capsules: &[Capsule],
-    pairs: &[(usize, usize)],
-) -> Vec<f64> {
-    let placed: Vec<_> = capsules.iter().map(|c| c.place(kin)).collect();
-    pairs
-        .iter()
-        .map(|&(i, j)| placed_distance(&placed[i], &placed[j]).distance)
-        .collect()
-}
-
 /// The range a joint is sampled in: its limits, or [−π, π] for a continuous joint.
 fn sampling_range(lower: f64, upper: f64) -> (f64, f64) {
     if lower.is_finite() && upper.is_finite() {
@@ -567,12 +580,9 @@ fn default_tip(robot: &urdf_rs::Robot, base: &str) -> Option<String> {
     }
 }
 
-/// One capsule per rigid group of the model's links with geometry, in the frame of the group's
-/// link nearest the base.
-fn fit_groups(
-    model: &RobotModel,
-    geometry: &[LinkPoints],
-) -> Result<Vec<FittedCapsule>, SetupError> {
+/// The capsules of each rigid group of the model's links with geometry (one, or two where much
+/// tighter: [`fit_capsules`]), in the frame of the group's link nearest the base.
+fn fit_groups(model: &RobotModel, geometry: &[LinkPoints]) -> Result<Vec<FittedGroup>, SetupError> {
     let mut kin = KinematicState::new(model);
     let zeros: Vec<f64> = model
         .vars
@@ -605,36 +615,34 @@ fn fit_groups(
         let root = *members.iter().min_by_key(|&&l| depth(l)).expect("a member");
         let root_from_base: Isometry3<f64> = kin.pose(root).inverse();
         let mut points: Vec<Point3<f64>> = Vec::new();
+        let mut pieces = Vec::new();
         let mut fallbacks = Vec::new();
         for &l in members {
             let g = geometry
                 .iter()
                 .find(|g| g.link == model.links[l].name)
                 .expect("a link with geometry");
+            let first = points.len();
             points.extend(moved(&g.points, &(root_from_base * kin.pose(l))));
+            pieces.extend(g.pieces.iter().map(|r| first + r.start..first + r.end));
             if let Some(why) = &g.fallback {
                 fallbacks.push((g.link.clone(), why.clone()));
             }
         }
         let name = model.links[root].name.clone();
-        let fit = fit_capsule(&points).map_err(|e| SetupError::Geometry {
+        let slices: Vec<&[Point3<f64>]> = pieces.iter().map(|r| &points[r.clone()]).collect();
+        let cover = fit_capsules(&slices).map_err(|e| SetupError::Geometry {
             link: name.clone(),
             what: format!("no capsule fits its collision geometry: {e}"),
         })?;
-        let worst_outside = points
-            .iter()
-            .map(|p| {
-                rangedik_core::capsule_fit::distance_to_segment(p, &fit.start, &fit.end)
-                    - fit.radius
-            })
-            .fold(f64::NEG_INFINITY, f64::max);
-        out.push(FittedCapsule {
+        let worst_outside = cover.worst_outside(&points);
+        out.push(FittedGroup {
             link: name,
             group: members
                 .iter()
                 .map(|&l| model.links[l].name.clone())
                 .collect(),
-            fit,
+            cover,
             points: points.len(),
             fallbacks,
             worst_outside,
@@ -679,7 +687,7 @@ struct Written<'a> {
     model: &'a RobotModel,
     q0: &'a [f64],
     q0_rule: &'a str,
-    capsules: &'a [FittedCapsule],
+    groups: &'a [FittedGroup],
     skipped: &'a [(String, String, Skip)],
     samples: usize,
 }
@@ -688,8 +696,8 @@ fn write_toml(options: &InitOptions, w: &Written<'_>) -> String {
     let mut t = String::new();
     write_robot(&mut t, options, w);
     write_pairs(&mut t, options, w);
-    for c in w.capsules {
-        write_capsule(&mut t, c);
+    for g in w.groups {
+        write_capsule(&mut t, g);
     }
     t
 }
@@ -759,47 +767,56 @@ fn write_pairs(t: &mut String, options: &InitOptions, w: &Written<'_>) {
     let _ = writeln!(t, "skip_pairs = [{}]", pairs.join(", "));
 }
 
-/// One `[[capsule]]`, with what it holds and how well.
-fn write_capsule(t: &mut String, c: &FittedCapsule) {
+/// A group's `[[capsule]]`s, with what they hold and how well.
+fn write_capsule(t: &mut String, g: &FittedGroup) {
     let _ = writeln!(t);
-    let hull = if c.fit.hull_volume > 0.0 {
+    let cover = &g.cover;
+    let hull = if cover.hull_volume > 0.0 {
         format!(
             "{:.2}× its convex hull's volume",
-            c.fit.volume / c.fit.hull_volume
+            cover.volume / cover.hull_volume
         )
     } else {
         "flat geometry (no hull volume)".into()
     };
+    let split = if cover.capsules.len() > 1 {
+        format!(
+            " {} capsules: {:.2}× the volume of one (one capsule holding it all is {:.2}× the hull).",
+            cover.capsules.len(),
+            cover.volume / cover.single_volume,
+            cover.single_volume / cover.hull_volume.max(f64::MIN_POSITIVE)
+        )
+    } else {
+        String::new()
+    };
     let _ = writeln!(
         t,
-        "# {}: {} points of {}; {hull}; every point inside (the outermost {:.3} mm inside the surface).",
-        c.group.join(" + "),
-        c.points,
-        if c.group.len() == 1 { "its geometry" } else { "the group's geometry" },
-        (-c.worst_outside * 1e3).max(0.0) + 0.0, // + 0.0: never "-0.000"
+        "# {}: {} points of {}; {hull}; every point inside (the outermost {:.3} mm inside the surface).{split}",
+        g.group.join(" + "),
+        g.points,
+        if g.group.len() == 1 { "its geometry" } else { "the group's geometry" },
+        (-g.worst_outside * 1e3).max(0.0) + 0.0, // + 0.0: never "-0.000"
     );
-    for (link, why) in &c.fallbacks {
+    for (link, why) in &g.fallbacks {
         let _ = writeln!(
             t,
             "# REVIEW: {link}'s VISUAL geometry is used ({why}; --visual-fallback)."
         );
     }
-    let _ = writeln!(t, "[[capsule]]");
-    let _ = writeln!(t, "link = \"{}\"", c.link);
-    let _ = writeln!(
-        t,
-        "start = {}",
-        list(&[c.fit.start.x, c.fit.start.y, c.fit.start.z])
-    );
-    let _ = writeln!(
-        t,
-        "end = {}",
-        list(&[c.fit.end.x, c.fit.end.y, c.fit.end.z])
-    );
-    // Rounded up so that the written capsule still holds every point.
-    let _ = writeln!(
-        t,
-        "radius = {}",
-        num((c.fit.radius * 1e9).ceil() / 1e9 + 1e-9)
-    );
+    for fit in &cover.capsules {
+        let _ = writeln!(t, "[[capsule]]");
+        let _ = writeln!(t, "link = \"{}\"", g.link);
+        let _ = writeln!(
+            t,
+            "start = {}",
+            list(&[fit.start.x, fit.start.y, fit.start.z])
+        );
+        let _ = writeln!(t, "end = {}", list(&[fit.end.x, fit.end.y, fit.end.z]));
+        // Rounded up so that the written capsule still holds every point.
+        let _ = writeln!(
+            t,
+            "radius = {}",
+            num((fit.radius * 1e9).ceil() / 1e9 + 1e-9)
+        );
+    }
 }
