@@ -362,3 +362,54 @@ fn a_starved_solver_slows_down_rather_than_drifting() {
         );
     }
 }
+
+#[test]
+fn a_budget_cut_tick_replays_bit_for_bit_from_its_deadline_check() {
+    // A 3 µs budget cuts most ticks of the example circle at some check of the clock, which
+    // one depending on the machine's speed. Replayed without a clock, cut at the recorded check,
+    // every answer comes back identical; replayed as if never cut, the cut ticks differ.
+    let mut robot = robot("ur5");
+    robot.solver.time_budget_us = 3.0;
+    robot.solver.method = SolverMethod::Newton;
+    let mut live = robot.motion_generator();
+    let mut rng = Rng(11);
+    let mut ticks = Vec::new();
+    for goals in circle(&start_pose(&robot), [0.0; 6], 300) {
+        let dt = 1.0 / 30.0 + 0.002 * rng.next_f64();
+        let answer = live.step(&goals, dt).unwrap();
+        ticks.push((goals, dt, answer));
+    }
+    let cut = ticks.iter().filter(|t| t.2.deadline_check != 0).count();
+    assert!(
+        cut > 0,
+        "no tick was cut short: the test needs a starved solver"
+    );
+    assert!(ticks
+        .iter()
+        .all(|t| (t.2.deadline_check != 0) == (t.2.status == Status::TimeBudget)));
+    let mut replay = robot.motion_generator();
+    let mut unclocked = robot.motion_generator();
+    unclocked
+        .set_settings(rangedik_core::settings::SolverSettings {
+            time_budget_us: 0.0,
+            ..robot.solver
+        })
+        .unwrap();
+    let mut differ = 0;
+    for (k, (goals, dt, recorded)) in ticks.iter().enumerate() {
+        let again = replay
+            .replay_step(goals, *dt, recorded.deadline_check)
+            .unwrap();
+        let bits = |a: &rangedik_core::solver::Answer| a.q.map(f64::to_bits);
+        assert_eq!(bits(&again), bits(recorded), "tick {k}");
+        assert_eq!(again.status, recorded.status, "tick {k}");
+        assert_eq!(again.evaluations, recorded.evaluations, "tick {k}");
+        assert_eq!(again.loss.to_bits(), recorded.loss.to_bits(), "tick {k}");
+        let free = unclocked.replay_step(goals, *dt, 0).unwrap();
+        differ += usize::from(bits(&free) != bits(recorded));
+    }
+    assert!(
+        differ > 0,
+        "{cut} cut ticks, and an unclocked replay matched them all"
+    );
+}

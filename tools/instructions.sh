@@ -47,7 +47,8 @@ count() {
   local total
   total=$(sed -n 's/.*Collected : \([0-9]*\).*/\1/p' "$dir/log")
   rm -rf "$dir"
-  [ -n "$total" ] && [ "$steps" -gt 0 ] || { echo "instructions.sh: no count for $goals" >&2; return 1; }
+  # 0 collected: `step` was not found (renamed, or inlined away): a gate that counts nothing.
+  [ -n "$total" ] && [ "$total" -gt 0 ] && [ "$steps" -gt 0 ] || { echo "instructions.sh: no count for $goals (is MotionGenerator::step still a symbol?)" >&2; return 1; }
   echo $((total / steps))
 }
 
@@ -74,7 +75,7 @@ count_eval() {
     /^calls=/ && current == step && step != "" { split($1, c, "="); n += c[2] }
     END { print n + 0 }' "$dir/out")
   rm -rf "$dir"
-  [ -n "$total" ] && [ "$steps" -gt 0 ] || { echo "instructions.sh: no count for $app" >&2; return 1; }
+  [ -n "$total" ] && [ "$total" -gt 0 ] && [ "$steps" -gt 0 ] || { echo "instructions.sh: no count for $app" >&2; return 1; }
   echo "$((total / steps)) $steps"
 }
 

@@ -118,6 +118,38 @@ pub struct Answer {
     /// Whether the time step was longer than `max_dt`: the stream paused, and this tick
     /// restarted at rest over the nominal time step.
     pub paused: bool,
+    /// Which check of the clock (1 for the first of the tick) found the Newton solve's
+    /// deadline passed; 0 when it was not cut short, or by PANOC (whose clock is its own). With
+    /// it, [`MotionGenerator::replay_step`] repeats a budget-cut tick exactly.
+    pub deadline_check: u32,
+}
+
+/// When a tick's Newton solve stops for time.
+#[derive(Clone, Copy, Debug)]
+struct Deadline {
+    /// The wall-clock deadline (live ticks with a budget).
+    at: Option<Instant>,
+    /// Replaying: the check at which the recorded tick stopped (`None`: it did not).
+    replay: Option<Option<u32>>,
+    /// Checks so far this tick.
+    checks: u32,
+}
+
+impl Deadline {
+    const NONE: Self = Self {
+        at: None,
+        replay: None,
+        checks: 0,
+    };
+
+    /// Whether the deadline has passed, counting the check.
+    fn passed(&mut self) -> bool {
+        self.checks += 1;
+        match self.replay {
+            Some(cut) => cut == Some(self.checks),
+            None => self.at.is_some_and(|d| Instant::now() >= d),
+        }
+    }
 }
 
 impl Answer {
@@ -257,6 +289,8 @@ pub struct MotionGenerator {
     has_camera: bool,
     /// The Newton solver's matrices (2 KB each), kept here so a tick does not zero them.
     newton: Box<NewtonScratch>,
+    /// This tick's deadline.
+    deadline: Deadline,
     /// How the distance limits are kept.
     distance_limits: DistanceLimits,
     /// The distance limits' scratch.
@@ -339,6 +373,7 @@ impl MotionGenerator {
                 trial_hess: Hessian::zeros(),
                 factor: [[0.0; MAX_DOF]; MAX_DOF],
             }),
+            deadline: Deadline::NONE,
         })
     }
 
@@ -446,8 +481,41 @@ impl MotionGenerator {
     /// One tick: solve for the goals with time step `dt` (s) since the last tick.
     ///
     /// Bad goals are an error and change nothing.
+    // Never inlined: tools/instructions.sh counts the instructions executed inside it.
+    #[inline(never)]
     pub fn step(&mut self, goals: &Goals, dt: f64) -> Result<Answer, GoalError> {
+        self.step_until(goals, dt, None)
+    }
+
+    /// [`Self::step`] as a recorded tick ran: with no clock, cut short at the deadline check
+    /// `deadline_check` (its answer's [`Answer::deadline_check`]; 0 for a tick that was not cut
+    /// short), so that the answer is the recorded one bit for bit. A PANOC tick cut by its own
+    /// clock cannot be repeated this way.
+    pub fn replay_step(
+        &mut self,
+        goals: &Goals,
+        dt: f64,
+        deadline_check: u32,
+    ) -> Result<Answer, GoalError> {
+        self.step_until(
+            goals,
+            dt,
+            Some((deadline_check != 0).then_some(deadline_check)),
+        )
+    }
+
+    fn step_until(
+        &mut self,
+        goals: &Goals,
+        dt: f64,
+        replay: Option<Option<u32>>,
+    ) -> Result<Answer, GoalError> {
         let start = Instant::now();
+        self.deadline = Deadline {
+            at: self.settings.budget().map(|b| start + b),
+            replay,
+            checks: 0,
+        };
         let evaluations_before = self.objective.evaluations();
         if !(dt.is_finite() && dt > 0.0) {
             return Err(GoalError::BadTimeStep(dt));
@@ -601,6 +669,11 @@ impl MotionGenerator {
             distance_limited,
             limited,
             paused,
+            deadline_check: if status == Status::TimeBudget {
+                self.deadline.checks
+            } else {
+                0
+            },
         })
     }
 
@@ -831,9 +904,8 @@ impl MotionGenerator {
         let n = self.dof();
         match self.settings.method {
             SolverMethod::Newton => {
-                let deadline = self.settings.budget().map(|b| start + b);
                 let before = *u;
-                match self.solve_newton(&mut u[..n], deadline) {
+                match self.solve_newton(&mut u[..n]) {
                     Ok(r) => r,
                     Err(_) => {
                         *u = before;
@@ -849,11 +921,7 @@ impl MotionGenerator {
     /// `step_tolerance`, the iteration cap or the deadline. Each iteration: the free set (joints
     /// not held at a bound by the gradient), the damped Newton system on it, then a projected
     /// backtracking line search with Armijo's condition. `Err` on a non-finite value.
-    fn solve_newton(
-        &mut self,
-        u: &mut [f64],
-        deadline: Option<Instant>,
-    ) -> Result<(Status, usize), SolveError> {
+    fn solve_newton(&mut self, u: &mut [f64]) -> Result<(Status, usize), SolveError> {
         let n = u.len();
         let NewtonScratch {
             hess,
@@ -868,7 +936,7 @@ impl MotionGenerator {
             if !f.is_finite() {
                 return Err(SolveError::NonFinite);
             }
-            if iteration > 0 && deadline.is_some_and(|d| Instant::now() >= d) {
+            if iteration > 0 && self.deadline.passed() {
                 return Ok((Status::TimeBudget, iteration));
             }
             let mut free = [false; MAX_DOF];
@@ -913,7 +981,7 @@ impl MotionGenerator {
                 // few evaluations (a debug build, an overloaded core) would never move the
                 // robot. Overrun: those few evaluations, ~4 µs each in a release build.
                 let must_progress = iteration == 0 && best.is_none();
-                if !must_progress && deadline.is_some_and(|d| Instant::now() >= d) {
+                if !must_progress && self.deadline.passed() {
                     if let Some((_, q)) = best {
                         u.copy_from_slice(&q[..n]);
                     }
@@ -1075,6 +1143,7 @@ impl MotionGenerator {
             distance_limited: false,
             limited: 0,
             paused: false,
+            deadline_check: 0,
         }
     }
 
