@@ -12,6 +12,9 @@
 //! counting on, after a warm-up; a client port streams to it over iceoryx2, busy-polling (spin
 //! mode) and signalling each update on the worker's wake-up event (block mode: the worker waits
 //! on the event every tick). The worker notifies the session's answer event after each answer.
+//! Both once more with the session recorded (`daemon::recording`): the worker's side of the
+//! recording (a tick into the lock-free queue, by value) allocates nothing either, and the file
+//! replays bit for bit.
 
 mod common;
 
@@ -24,6 +27,7 @@ use common::alloc::Recording;
 use rangedik_client::protocol::{ChainGoal, WaitStrategy};
 use rangedik_core::robot::Robot;
 use rangedik_daemon::pool::{self, Assignment, WorkerSpec};
+use rangedik_daemon::{recording, replay};
 use rangedik_daemon::session::{self, SessionSpec};
 
 static ON: AtomicBool = AtomicBool::new(false);
@@ -65,15 +69,17 @@ static GLOBAL: Recording = Recording(record);
 fn a_session_tick_allocates_nothing_of_ours() {
     // Busy-polling, and blocking on the session's event between updates (hybrid mode is the two
     // alternating).
-    for wait in [WaitStrategy::Spin, WaitStrategy::Block] {
-        for counter in [&COUNT, &WRONG_SIZE, &IPC_ARCS, &IPC_RCS, &LAST_WRONG] {
-            counter.store(0, Ordering::Relaxed);
+    for record in [false, true] {
+        for wait in [WaitStrategy::Spin, WaitStrategy::Block] {
+            for counter in [&COUNT, &WRONG_SIZE, &IPC_ARCS, &IPC_RCS, &LAST_WRONG] {
+                counter.store(0, Ordering::Relaxed);
+            }
+            session_ticks_allocate_nothing_of_ours(wait, record);
         }
-        session_ticks_allocate_nothing_of_ours(wait);
     }
 }
 
-fn session_ticks_allocate_nothing_of_ours(wait: WaitStrategy) {
+fn session_ticks_allocate_nothing_of_ours(wait: WaitStrategy, record: bool) {
     let robot = Robot::load(
         &std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/robots/sawyer.toml"),
     )
@@ -87,7 +93,20 @@ fn session_ticks_allocate_nothing_of_ours(wait: WaitStrategy) {
     let r = pose.rotation.as_ref();
     let q0 = [r.i, r.j, r.k, r.w];
     EXPECTED.store(n * 8, Ordering::Relaxed);
-    let prefix = format!("rdk_alloc_{}_{wait:?}", std::process::id());
+    let prefix = format!("rdk_alloc_{}_{wait:?}_{record}", std::process::id());
+    let dir = std::env::temp_dir().join(format!("{prefix}_recordings"));
+    let recorder = record.then(|| recording::Recorder::start(&dir).unwrap());
+    let session_recording = recorder.as_ref().map(|r| {
+        r.session((
+            recording::header(1, &robot, &robot.q0, false),
+            recording::Configured {
+                tasks: robot.tasks,
+                solver: robot.solver,
+                budget_us: 100_000.0,
+            },
+            recording::RecordedWorld::of(&Default::default()),
+        ))
+    });
     let service = format!("{prefix}/session/1");
     let spec = SessionSpec {
         id: 1,
@@ -142,6 +161,7 @@ fn session_ticks_allocate_nothing_of_ours(wait: WaitStrategy) {
             commands: commands_rx,
             finished: Arc::new(AtomicBool::new(false)),
             quiet: Arc::default(),
+            recording: session_recording,
         })
         .unwrap();
 
@@ -253,4 +273,19 @@ fn session_ticks_allocate_nothing_of_ours(wait: WaitStrategy) {
     let _ = commands_tx.send(session::Command::Close);
     shutdown.store(true, Ordering::Relaxed);
     worker.join().unwrap();
+    if let Some(recorder) = recorder {
+        recorder.stop();
+        let files: Vec<_> = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .collect();
+        assert_eq!(files.len(), 1, "{files:?}");
+        let file = files[0].display().to_string();
+        let recorded = replay::Recording::read(&files[0]).unwrap();
+        assert_eq!(recorded.closed.as_ref().map(|c| c.dropped), Some(0));
+        let report = replay::replay(&recorded, &file).unwrap();
+        assert_eq!(report.ticks, k, "{wait:?}: every tick recorded");
+        assert_eq!(report.matched, k, "{wait:?}: {report:?}");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
 }

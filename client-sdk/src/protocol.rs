@@ -300,8 +300,9 @@ impl Answer {
 pub struct Telemetry {
     /// [`PROTOCOL_VERSION`].
     pub protocol_version: u32,
-    /// Zero.
-    pub reserved: u32,
+    /// Recorded events of the session dropped so far because the recorder's queue was full
+    /// (0 when the daemon does not record; saturates).
+    pub record_drops: u32,
     /// The session.
     pub session: u64,
     /// Answers sent since the session opened.

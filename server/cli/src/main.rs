@@ -1,7 +1,8 @@
-//! The `rangedik` command: `serve` (the daemon), `fk`, `track`, `eval`, `robot init|check`.
+//! The `rangedik` command: `serve` (the daemon), `fk`, `track`, `eval`, `replay`, `robot init|check`.
 
 mod eval;
 mod fk;
+mod replay;
 mod robot;
 mod serve;
 mod track;
@@ -31,6 +32,8 @@ enum Command {
     /// Reproduce the paper's evaluation: four applications × robots × three methods, with
     /// Markdown tables, a CSV of every run and SVG plots in --out.
     Eval(eval::EvalArgs),
+    /// Re-run a session recording through a fresh solver and compare every answer, bit for bit.
+    Replay(replay::ReplayArgs),
     /// Set up a robot from its URDF.
     Robot {
         #[command(subcommand)]
@@ -44,6 +47,7 @@ fn main() -> Result<()> {
         Command::Fk(args) => fk::run(args),
         Command::Track(args) => track::run(args),
         Command::Eval(args) => eval::run(args),
+        Command::Replay(args) => replay::run(args),
         Command::Robot { command } => robot::run(command),
     }
 }

@@ -22,6 +22,9 @@ pub struct ServeArgs {
     /// Answer without solving (to measure the IPC path; never for a real robot).
     #[arg(long)]
     pub echo: bool,
+    /// Record every session to an MCAP file in this directory (overrides the config's `record`).
+    #[arg(long)]
+    pub record: Option<PathBuf>,
 }
 
 /// Runs the daemon until SIGINT or SIGTERM.
@@ -31,6 +34,7 @@ pub fn run(args: ServeArgs) -> Result<()> {
         prefix,
         wait,
         echo,
+        record,
     } = args;
 
     let mut config = match config {
@@ -47,6 +51,9 @@ pub fn run(args: ServeArgs) -> Result<()> {
         config.wait = wait;
     }
     config.echo |= echo;
+    if record.is_some() {
+        config.record = record;
+    }
     let filter = tracing_subscriber::EnvFilter::try_from_default_env().unwrap_or_else(|_| {
         tracing_subscriber::EnvFilter::new(format!("{},iceoryx2_bb_loggers=warn", config.log_level))
     });

@@ -193,6 +193,21 @@ pub struct Robot {
     /// The base link's pose in the world frame (identity unless `base_position` or
     /// `base_quaternion` say otherwise).
     pub base: nalgebra::Isometry3<f64>,
+    /// The texts it was loaded from (a session recording carries them, to be replayed).
+    pub source: Arc<RobotSource>,
+}
+
+/// The texts a robot was loaded from.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RobotSource {
+    /// The config file's name (a path, or `<builtin NAME.toml>`).
+    pub file: String,
+    /// The config's TOML.
+    pub toml: String,
+    /// Its URDF's path as the config gives it.
+    pub urdf_path: String,
+    /// The URDF's text.
+    pub urdf: String,
 }
 
 impl Robot {
@@ -229,6 +244,12 @@ impl Robot {
     ) -> Result<Self, ConfigError> {
         let raw: RobotFile = parse_toml(text, file)?;
         let urdf = read_urdf(&raw.urdf)?;
+        let source = Arc::new(RobotSource {
+            file: file.to_owned(),
+            toml: text.to_owned(),
+            urdf_path: raw.urdf.clone(),
+            urdf: urdf.clone(),
+        });
         let ees: Vec<&str> = raw.ee_links.iter().map(String::as_str).collect();
         let model = RobotModel::from_urdf_str(&urdf, &raw.base_link, &ees).map_err(|source| {
             ConfigError::Model {
@@ -264,6 +285,7 @@ impl Robot {
             tasks: raw.tasks,
             solver: raw.solver,
             base,
+            source,
         })
     }
 

@@ -40,6 +40,8 @@ pub struct ServerConfig {
     pub lock_memory: bool,
     /// The collision world every session avoids (from the `world` file; empty by default).
     pub world: World,
+    /// Record every session to an MCAP file in this directory ([`crate::recording`]).
+    pub record: Option<PathBuf>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -69,6 +71,8 @@ struct ServerFile {
     lock_memory: bool,
     /// A world file (obstacles), relative to this file.
     world: Option<String>,
+    /// A directory to record sessions into, relative to this file.
+    record: Option<String>,
 }
 
 #[derive(Debug, Deserialize)]
@@ -239,6 +243,7 @@ impl ServerConfig {
             echo: raw.echo,
             lock_memory: raw.lock_memory,
             world,
+            record: raw.record.map(|d| dir.join(d)),
         })
     }
 }

@@ -14,6 +14,8 @@ pub mod cpu;
 pub mod fuzzing;
 pub mod histogram;
 pub mod pool;
+pub mod recording;
+pub mod replay;
 pub mod session;
 pub mod wire;
 
@@ -53,6 +55,9 @@ pub enum DaemonError {
         /// iceoryx2's message.
         message: String,
     },
+    /// `record` is set and its directory cannot be written.
+    #[error(transparent)]
+    Record(#[from] recording::RecordError),
     /// Another daemon serves this prefix.
     #[error("another rangedik daemon is already serving the prefix {0:?}")]
     AlreadyServing(String),
@@ -285,6 +290,8 @@ pub struct Daemon {
     pool: Option<Pool>,
     /// The collision world every session uses (from the config, then live updates).
     world: Arc<World>,
+    /// Started by [`Daemon::run`] when the config records.
+    recorder: Option<recording::Recorder>,
 }
 
 fn robot_info(robot: &Robot) -> RobotInfo {
@@ -322,6 +329,7 @@ impl Daemon {
             next_session: (std::process::id() as u64) << 20,
             pool: None,
             world: Arc::new(config.world.clone()),
+            recorder: None,
             config,
         }
     }
@@ -333,6 +341,9 @@ impl Daemon {
             info!("memory locked (mlockall)");
         }
         let control = ControlPorts::claim(&self.config.service_prefix)?;
+        if let Some(dir) = &self.config.record {
+            self.recorder = Some(recording::Recorder::start(dir)?);
+        }
         let pool = Pool::start(
             &PoolSpec {
                 prefix: self.config.service_prefix.clone(),
@@ -376,6 +387,10 @@ impl Daemon {
         self.shutdown.store(true, Ordering::Relaxed);
         if let Some(pool) = self.pool.take() {
             pool.join();
+        }
+        // After the workers: their sessions' last events are queued.
+        if let Some(recorder) = self.recorder.take() {
+            recorder.stop();
         }
         Ok(())
     }
@@ -626,11 +641,23 @@ impl Daemon {
         let (commands, receiver) = mpsc::channel();
         let (finished, quiet) = (Arc::new(AtomicBool::new(false)), Arc::default());
         let worker = pool.least_loaded();
+        let recording = self.recorder.as_ref().map(|recorder| {
+            recorder.session((
+                recording::header(id, &r, &spec.q0, spec.echo),
+                recording::Configured {
+                    tasks: r.tasks,
+                    solver: r.solver,
+                    budget_us: spec.budget_us,
+                },
+                recording::RecordedWorld::of(&spec.world),
+            ))
+        });
         let assignment = Assignment {
             parts,
             commands: receiver,
             finished: finished.clone(),
             quiet: Arc::clone(&quiet),
+            recording,
         };
         if let Err(e) = pool.assign(worker, assignment) {
             return error(ControlErrorKind::Internal, e.to_string());

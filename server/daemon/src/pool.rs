@@ -37,6 +37,7 @@ use rangedik_client::protocol::{self as wire, WaitStrategy};
 use tracing::{debug, info, warn};
 
 use crate::cpu;
+use crate::recording::{Configured, Event, RecordedWorld, ResetTo, SessionRecording};
 use crate::session::{
     ipc, Command, Flow, Pacing, Presence, SessionError, SessionSpec, SessionWorker,
 };
@@ -87,6 +88,8 @@ pub struct Assignment {
     /// (1, 2, …), else 0: set by the worker, read by the control thread, which looks at a quiet
     /// session's clients' nodes.
     pub quiet: Arc<AtomicU64>,
+    /// The session's recording, when the daemon records.
+    pub recording: Option<SessionRecording>,
 }
 
 /// A session's solver state and ports: made on the control thread, moved to a worker.
@@ -516,6 +519,7 @@ struct Slot {
     last_telemetry: Instant,
     receive_failed: bool,
     finished: Arc<AtomicBool>,
+    recording: Option<SessionRecording>,
 }
 
 impl Slot {
@@ -538,12 +542,19 @@ impl Slot {
             finished: a.finished,
             quiet_spells: 0,
             quiet: a.quiet,
+            recording: a.recording,
         }
     }
 
     /// Commands and the client check; whether the session stays open.
     fn housekeep(&mut self) -> bool {
+        if let Some(r) = &mut self.recording {
+            r.drain_backlog();
+        }
         while let Ok(command) = self.commands.try_recv() {
+            if let Some(r) = &mut self.recording {
+                record_command(r, &command);
+            }
             match self.worker.apply(command) {
                 Ok(Flow::Continue) => debug!(session = self.id, "command applied"),
                 Ok(Flow::Close) => return false,
@@ -588,6 +599,8 @@ impl Slot {
             let received = Instant::now();
             self.last_request = received;
             pacing.arrived(received);
+            // Copied only when recording: the update's sample goes back to the client below.
+            let recorded = self.recording.is_some().then(|| *request.payload());
             let mut answer = self.worker.answer(request.payload(), received);
             answer.worker_cpu = rangedik_client::current_cpu()
                 .and_then(|cpu| u16::try_from(cpu + 1).ok())
@@ -602,9 +615,17 @@ impl Slot {
             }
             self.worker.record(&answer);
             pacing.answered();
+            if let (Some(r), Some(update)) = (&mut self.recording, &recorded) {
+                r.tick(received, update, &answer, self.worker.last_deadline_check());
+            }
             if self.last_telemetry.elapsed() >= TELEMETRY_PERIOD {
                 self.last_telemetry = Instant::now();
-                if let Err(e) = self.telemetry.send_copy(self.worker.telemetry()) {
+                let mut telemetry = self.worker.telemetry();
+                if let Some(r) = &mut self.recording {
+                    telemetry.record_drops = u32::try_from(r.dropped()).unwrap_or(u32::MAX);
+                    r.telemetry(&telemetry);
+                }
+                if let Err(e) = self.telemetry.send_copy(telemetry) {
                     debug!(session = self.id, error = %e, "telemetry not published");
                 }
             }
@@ -614,7 +635,10 @@ impl Slot {
 
     /// Takes the session off the load and sends its ports to the control thread to be dropped
     /// (or drops them here, if the control thread has gone).
-    fn finish(self, load: &AtomicUsize, retire: &Sender<Retired>) {
+    fn finish(mut self, load: &AtomicUsize, retire: &Sender<Retired>) {
+        if let Some(r) = self.recording.take() {
+            r.close(CLOSE_PATIENCE);
+        }
         let (answers, deadline_misses) = self.worker.answers();
         info!(
             session = self.id,
@@ -628,6 +652,33 @@ impl Slot {
         if let Err(mpsc::SendError(r)) = retire.send(retired) {
             r.drop_now();
         }
+    }
+}
+
+/// How long a closing session waits for room in a full recorder queue for its last events.
+const CLOSE_PATIENCE: Duration = Duration::from_millis(100);
+
+/// Records a command before it is applied (one the worker refuses is refused again on replay).
+fn record_command(r: &mut SessionRecording, command: &Command) {
+    match command {
+        Command::Configure {
+            tasks,
+            solver,
+            budget_us,
+            ..
+        } => r.keep(Event::Configure(Box::new(Configured {
+            tasks: **tasks,
+            solver: *solver,
+            budget_us: *budget_us,
+        }))),
+        Command::Reset { q0, too_close, .. } => r.keep(Event::Reset(Box::new(ResetTo {
+            q0: q0.clone(),
+            too_close: *too_close,
+        }))),
+        Command::World { world, .. } => {
+            r.keep(Event::World(Box::new(RecordedWorld::of(world))));
+        }
+        Command::Close => {}
     }
 }
 

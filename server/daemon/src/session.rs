@@ -138,6 +138,8 @@ pub struct SessionWorker {
     histogram: Histogram,
     status_counts: [u64; 5],
     misses: u64,
+    /// The last answer's [`rangedik_core::solver::Answer::deadline_check`].
+    deadline_check: u32,
 }
 
 impl SessionWorker {
@@ -159,6 +161,7 @@ impl SessionWorker {
             histogram: Histogram::new(),
             status_counts: [0; 5],
             misses: 0,
+            deadline_check: 0,
         })
     }
 
@@ -225,9 +228,35 @@ impl SessionWorker {
     /// The answer to one goal update received at `received`: rejected with a code, echoed, or
     /// solved; stamped with the time since `received` and whether that is over the budget.
     pub fn answer(&mut self, update: &wire::GoalUpdate, received: Instant) -> wire::Answer {
+        self.answer_until(update, received, None)
+    }
+
+    /// [`Self::answer`] as a recorded tick ran: the solve cut short at the recorded deadline
+    /// check, not by the clock (`MotionGenerator::replay_step`), so that the answer's solver
+    /// fields are the recorded ones bit for bit (its time, deadline flag and CPU are today's).
+    pub fn replay_answer(
+        &mut self,
+        update: &wire::GoalUpdate,
+        deadline_check: u32,
+    ) -> wire::Answer {
+        self.answer_until(update, Instant::now(), Some(deadline_check))
+    }
+
+    /// The deadline check that cut the last answer's solve short (0: none).
+    pub fn last_deadline_check(&self) -> u32 {
+        self.deadline_check
+    }
+
+    fn answer_until(
+        &mut self,
+        update: &wire::GoalUpdate,
+        received: Instant,
+        replay: Option<u32>,
+    ) -> wire::Answer {
         // The update is read in place in shared memory: the scalars used more than once are
         // read once, so a client rewriting its sent sample cannot make them disagree.
         let (sequence, timestamp) = (update.sequence, update.timestamp_ns);
+        self.deadline_check = 0;
         let mut answer = match goals_from_wire(update, self.id, self.generator.dof()) {
             Ok(_) if self.echo => {
                 let mut a = self.generator.rejected();
@@ -235,12 +264,17 @@ impl SessionWorker {
                 answer_to_wire(self.id, sequence, &a, None)
             }
             Ok(goals) => {
-                let solved = self
-                    .time_step(timestamp)
-                    .and_then(|dt| self.generator.step(&goals, dt).map_err(|e| rejection(&e)));
+                let solved = self.time_step(timestamp).and_then(|dt| {
+                    match replay {
+                        None => self.generator.step(&goals, dt),
+                        Some(check) => self.generator.replay_step(&goals, dt, check),
+                    }
+                    .map_err(|e| rejection(&e))
+                });
                 match solved {
                     Ok(a) => {
                         self.last_timestamp = timestamp;
+                        self.deadline_check = a.deadline_check;
                         answer_to_wire(self.id, sequence, &a, None)
                     }
                     Err(r) => self.rejected(sequence, r),
@@ -284,7 +318,7 @@ impl SessionWorker {
         let losses = self.generator.task_losses();
         wire::Telemetry {
             protocol_version: PROTOCOL_VERSION,
-            reserved: 0,
+            record_drops: 0,
             session: self.id,
             answers: self.histogram.count,
             deadline_misses: self.misses,

@@ -1,0 +1,427 @@
+//! Reading a session recording ([`crate::recording`]) and replaying it: the recorded inputs run
+//! through a fresh session worker built from the recorded robot config, in their recorded order,
+//! each answer compared with the recorded one.
+//!
+//! An answer matches when its wire bytes are the recorded ones bit for bit, except the three
+//! fields that say when and where it was computed rather than what (`solve_time_ns`,
+//! `deadline_missed`, `worker_cpu`). A budget-cut Newton tick is cut at its recorded deadline
+//! check, so it matches too; a PANOC tick cut by its own clock cannot be repeated and is counted
+//! apart (the comparison goes on, and may diverge from there).
+
+use std::path::Path;
+use std::sync::mpsc;
+use std::time::Instant;
+
+use mcap::read::Options;
+use rangedik_client::protocol::{self as wire, Status, PROTOCOL_VERSION};
+use rangedik_core::robot::Robot;
+
+use crate::recording::{
+    fnv1a_hex, from_wire_bytes, topic, wire_bytes, Closed, Configured, Header, RecordedWorld,
+    ResetTo, TickTrailer, FORMAT_VERSION,
+};
+use crate::session::{Command, SessionSpec, SessionWorker};
+
+/// Why a recording cannot be read or replayed.
+#[derive(Debug, thiserror::Error)]
+pub enum ReplayError {
+    /// The file cannot be read.
+    #[error("{file}: {why}")]
+    Io {
+        /// The file.
+        file: String,
+        /// Why.
+        why: String,
+    },
+    /// Not a rangedik recording, or damaged before its first tick.
+    #[error("{file}: not a rangedik session recording: {why}")]
+    Foreign {
+        /// The file.
+        file: String,
+        /// Why.
+        why: String,
+    },
+    /// Recorded by a daemon of another format or protocol version.
+    #[error("{file}: recorded with format {format} and protocol {protocol}; this rangedik reads format {FORMAT_VERSION}, protocol {PROTOCOL_VERSION}")]
+    Version {
+        /// The file.
+        file: String,
+        /// The recording's format.
+        format: u32,
+        /// The recording's protocol.
+        protocol: u32,
+    },
+    /// The recorded robot config does not load here.
+    #[error("{file}: the recorded robot config does not load: {why}")]
+    Robot {
+        /// The file.
+        file: String,
+        /// Why.
+        why: String,
+    },
+}
+
+/// One recorded event, in file order.
+#[derive(Clone, Debug)]
+pub enum Recorded {
+    /// New settings.
+    Configure(Box<Configured>),
+    /// A reset.
+    Reset(ResetTo),
+    /// A new world.
+    World(RecordedWorld),
+    /// A goal update and its answer.
+    Tick(Box<Tick>),
+    /// Telemetry as published.
+    Telemetry(Box<wire::Telemetry>),
+}
+
+/// A recorded tick.
+#[derive(Clone, Debug)]
+pub struct Tick {
+    /// When the update was received (ns since the Unix epoch).
+    pub received_ns: u64,
+    /// When the answer was sent.
+    pub sent_ns: u64,
+    /// The update.
+    pub update: wire::GoalUpdate,
+    /// The answer.
+    pub answer: wire::Answer,
+    /// What the tick did besides.
+    pub trailer: TickTrailer,
+}
+
+/// A session recording, read.
+#[derive(Clone, Debug)]
+pub struct Recording {
+    /// Its header.
+    pub header: Header,
+    /// The session's settings and world at its start.
+    pub start: (Configured, RecordedWorld),
+    /// Everything after, in order.
+    pub events: Vec<Recorded>,
+    /// Its close, if the file has it.
+    pub closed: Option<Closed>,
+    /// Why reading stopped before the file's end (a daemon killed mid-chunk), if it did.
+    pub truncated: Option<String>,
+}
+
+impl Recording {
+    /// Reads a recording.
+    pub fn read(path: &Path) -> Result<Self, ReplayError> {
+        let file = path.display().to_string();
+        let bytes = std::fs::read(path).map_err(|e| ReplayError::Io {
+            file: file.clone(),
+            why: e.to_string(),
+        })?;
+        Self::from_bytes(&bytes, &file)
+    }
+
+    /// Reads a recording from its bytes (`file` names it in errors).
+    pub fn from_bytes(bytes: &[u8], file: &str) -> Result<Self, ReplayError> {
+        let foreign = |why: String| ReplayError::Foreign {
+            file: file.to_owned(),
+            why,
+        };
+        if !bytes.starts_with(mcap::MAGIC) {
+            return Err(foreign("no MCAP magic at its start".into()));
+        }
+        let stream = mcap::MessageStream::new_with_options(bytes, Options::IgnoreEndMagic.into())
+            .map_err(|e| foreign(e.to_string()))?;
+        let mut reader = Reader::default();
+        let mut truncated = None;
+        for message in stream {
+            match message {
+                Ok(m) => reader
+                    .message(&m.channel.topic, m.log_time, &m.data)
+                    .map_err(&foreign)?,
+                Err(e) => {
+                    truncated = Some(e.to_string());
+                    break;
+                }
+            }
+        }
+        let header = reader
+            .header
+            .ok_or_else(|| foreign(format!("no {} header", topic::SESSION)))?;
+        if header.format != FORMAT_VERSION || header.protocol_version != PROTOCOL_VERSION {
+            return Err(ReplayError::Version {
+                file: file.to_owned(),
+                format: header.format,
+                protocol: header.protocol_version,
+            });
+        }
+        let mut events = reader.events.into_iter();
+        let start = match (events.next(), events.next()) {
+            (Some(Recorded::Configure(c)), Some(Recorded::World(w))) => (*c, w),
+            _ => {
+                return Err(foreign(
+                    "no start settings and world after the header".into(),
+                ))
+            }
+        };
+        Ok(Self {
+            header,
+            start,
+            events: events.collect(),
+            closed: reader.closed,
+            truncated,
+        })
+    }
+
+    /// The recorded ticks.
+    pub fn ticks(&self) -> impl Iterator<Item = &Tick> {
+        self.events.iter().filter_map(|e| match e {
+            Recorded::Tick(t) => Some(&**t),
+            _ => None,
+        })
+    }
+}
+
+/// Messages to events.
+#[derive(Default)]
+struct Reader {
+    header: Option<Header>,
+    events: Vec<Recorded>,
+    pending: Option<(u64, wire::GoalUpdate)>,
+    closed: Option<Closed>,
+}
+
+impl Reader {
+    fn message(&mut self, topic: &str, log_time: u64, data: &[u8]) -> Result<(), String> {
+        let bad = |what: &str| format!("a malformed {topic} message ({what})");
+        fn bincode<T: serde::de::DeserializeOwned>(data: &[u8]) -> Result<T, String> {
+            bincode::serde::decode_from_slice(data, bincode::config::standard())
+                .map(|(v, _)| v)
+                .map_err(|e| e.to_string())
+        }
+        if self.header.is_none() && topic != topic::SESSION {
+            return Err(format!("{topic} before the {} header", topic::SESSION));
+        }
+        match topic {
+            topic::SESSION => {
+                let header: Header =
+                    serde_json::from_slice(data).map_err(|e| bad(&e.to_string()))?;
+                self.header = Some(header);
+            }
+            topic::GOAL_UPDATE => {
+                let update = from_wire_bytes(data).ok_or_else(|| bad("size"))?;
+                self.pending = Some((log_time, update));
+            }
+            topic::ANSWER => {
+                let n = size_of::<wire::Answer>();
+                if data.len() != n + TickTrailer::SIZE {
+                    return Err(bad("size"));
+                }
+                let answer = from_wire_bytes(&data[..n]).ok_or_else(|| bad("size"))?;
+                let trailer = TickTrailer::from_bytes(data[n..].try_into().expect("16 bytes"));
+                let (received_ns, update) = self
+                    .pending
+                    .take()
+                    .ok_or_else(|| bad("no goal update before it"))?;
+                self.events.push(Recorded::Tick(Box::new(Tick {
+                    received_ns,
+                    sent_ns: log_time,
+                    update,
+                    answer,
+                    trailer,
+                })));
+            }
+            topic::CONFIGURE => self
+                .events
+                .push(Recorded::Configure(bincode(data).map_err(|e| bad(&e))?)),
+            topic::RESET => self
+                .events
+                .push(Recorded::Reset(bincode(data).map_err(|e| bad(&e))?)),
+            topic::WORLD => self
+                .events
+                .push(Recorded::World(bincode(data).map_err(|e| bad(&e))?)),
+            topic::TELEMETRY => {
+                let t = from_wire_bytes(data).ok_or_else(|| bad("size"))?;
+                self.events.push(Recorded::Telemetry(Box::new(t)));
+            }
+            topic::CLOSE => {
+                self.closed = Some(serde_json::from_slice(data).map_err(|e| bad(&e.to_string()))?);
+            }
+            _ => {} // another tool's channel: not ours to replay
+        }
+        Ok(())
+    }
+}
+
+/// Where a replayed answer first differed from the recorded one.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Divergence {
+    /// The tick's index among the recorded ticks (0-based).
+    pub tick: usize,
+    /// The update's sequence number.
+    pub sequence: u64,
+    /// Joints that differ: index, recorded, replayed.
+    pub joints: Vec<(usize, f64, f64)>,
+    /// Other fields that differ, by name.
+    pub fields: Vec<&'static str>,
+}
+
+/// What a replay found.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ReplayReport {
+    /// Ticks replayed.
+    pub ticks: usize,
+    /// Of them, matching bit for bit.
+    pub matched: usize,
+    /// Budget-cut ticks repeated at their recorded deadline check.
+    pub cut_replayed: usize,
+    /// PANOC ticks cut by their own clock (not repeatable).
+    pub cut_by_clock: usize,
+    /// The first tick that did not match.
+    pub first_divergence: Option<Divergence>,
+    /// Where the comparison stopped because the recording dropped events (tick index).
+    pub gap_at: Option<usize>,
+}
+
+/// Replays `recording` (see the module doc).
+pub fn replay(recording: &Recording, file: &str) -> Result<ReplayReport, ReplayError> {
+    let h = &recording.header;
+    let robot_error = |why: String| ReplayError::Robot {
+        file: file.to_owned(),
+        why,
+    };
+    if fnv1a_hex(h.urdf.as_bytes()) != h.urdf_fnv1a {
+        return Err(robot_error(
+            "the URDF's text does not match its recorded hash".into(),
+        ));
+    }
+    let mut robot = Robot::from_toml_str(&h.robot_config, &h.robot_file, |_| Ok(h.urdf.clone()))
+        .map_err(|e| robot_error(e.to_string()))?;
+    let (start, world) = &recording.start;
+    robot.tasks = start.tasks;
+    robot.solver = start.solver;
+    let spec = SessionSpec {
+        id: h.session,
+        service: String::new(),
+        telemetry_service: String::new(),
+        answer_service: String::new(),
+        robot,
+        q0: h.q0.clone(),
+        budget_us: start.budget_us,
+        echo: h.echo,
+        world: world.world(),
+    };
+    let mut worker = SessionWorker::new(&spec).map_err(|e| robot_error(e.to_string()))?;
+    let mut report = ReplayReport {
+        ticks: 0,
+        matched: 0,
+        cut_replayed: 0,
+        cut_by_clock: 0,
+        first_divergence: None,
+        gap_at: None,
+    };
+    for event in &recording.events {
+        let (applied, _done) = mpsc::sync_channel(1);
+        let command = match event {
+            Recorded::Configure(c) => Command::Configure {
+                tasks: Box::new(c.tasks),
+                solver: c.solver,
+                budget_us: c.budget_us,
+                applied,
+            },
+            Recorded::Reset(r) => Command::Reset {
+                q0: r.q0.clone(),
+                too_close: r.too_close,
+                applied,
+            },
+            Recorded::World(w) => Command::World {
+                world: std::sync::Arc::new(w.world()),
+                applied,
+            },
+            Recorded::Telemetry(_) => {
+                // As the live worker did between the same two ticks (its losses are evaluated
+                // at the last answer).
+                let _ = worker.telemetry();
+                continue;
+            }
+            Recorded::Tick(t) => {
+                if t.trailer.dropped_before > 0 {
+                    report.gap_at = Some(report.ticks);
+                    break;
+                }
+                compare_tick(&mut worker, t, &mut report);
+                continue;
+            }
+        };
+        // A change the recorded session refused is refused here as well.
+        let _ = worker.apply(command);
+    }
+    Ok(report)
+}
+
+fn compare_tick(worker: &mut SessionWorker, t: &Tick, report: &mut ReplayReport) {
+    let recorded = t.answer;
+    let replayed = if recorded.status == Status::Budget as u32 && t.trailer.deadline_check == 0 {
+        report.cut_by_clock += 1;
+        worker.answer(&t.update, Instant::now())
+    } else {
+        report.cut_replayed += usize::from(t.trailer.deadline_check != 0);
+        worker.replay_answer(&t.update, t.trailer.deadline_check)
+    };
+    let index = report.ticks;
+    report.ticks += 1;
+    let timeless = |a: &wire::Answer| wire::Answer {
+        solve_time_ns: 0,
+        deadline_missed: 0,
+        worker_cpu: 0,
+        ..*a
+    };
+    if wire_bytes(&timeless(&recorded)) == wire_bytes(&timeless(&replayed)) {
+        report.matched += 1;
+    } else if report.first_divergence.is_none() {
+        report.first_divergence = Some(divergence(index, &recorded, &replayed));
+    }
+}
+
+fn divergence(tick: usize, recorded: &wire::Answer, replayed: &wire::Answer) -> Divergence {
+    let joints = (0..wire::MAX_DOF)
+        .filter(|&j| recorded.q[j].to_bits() != replayed.q[j].to_bits())
+        .map(|j| (j, recorded.q[j], replayed.q[j]))
+        .collect();
+    let mut fields = Vec::new();
+    let bits = |a: f64, b: f64| a.to_bits() != b.to_bits();
+    let checks: [(&'static str, bool); 9] = [
+        ("status", recorded.status != replayed.status),
+        ("iterations", recorded.iterations != replayed.iterations),
+        ("loss", bits(recorded.loss, replayed.loss)),
+        (
+            "pose_errors",
+            recorded
+                .pose_errors
+                .as_flattened()
+                .iter()
+                .zip(replayed.pose_errors.as_flattened())
+                .any(|(a, b)| bits(*a, *b)),
+        ),
+        ("goals_held", recorded.goals_held != replayed.goals_held),
+        (
+            "error",
+            recorded.error != replayed.error || recorded.error_detail != replayed.error_detail,
+        ),
+        ("limited", recorded.limited != replayed.limited),
+        ("flags", recorded.flags != replayed.flags),
+        (
+            "distances",
+            bits(recorded.world_distance, replayed.world_distance)
+                || bits(recorded.self_distance, replayed.self_distance)
+                || bits(recorded.look_at_angle, replayed.look_at_angle),
+        ),
+    ];
+    for (name, differs) in checks {
+        if differs {
+            fields.push(name);
+        }
+    }
+    Divergence {
+        tick,
+        sequence: recorded.sequence,
+        joints,
+        fields,
+    }
+}
