@@ -27,8 +27,8 @@ use common::alloc::Recording;
 use rangedik_client::protocol::{ChainGoal, WaitStrategy};
 use rangedik_core::robot::Robot;
 use rangedik_daemon::pool::{self, Assignment, WorkerSpec};
-use rangedik_daemon::{recording, replay};
 use rangedik_daemon::session::{self, SessionSpec};
+use rangedik_daemon::{recording, replay};
 
 static ON: AtomicBool = AtomicBool::new(false);
 static COUNT: AtomicUsize = AtomicUsize::new(0);

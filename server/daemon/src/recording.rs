@@ -30,7 +30,7 @@ use std::collections::{HashMap, VecDeque};
 use std::fs::File;
 use std::io::BufWriter;
 use std::path::{Path, PathBuf};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::thread::JoinHandle;
 use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
@@ -287,7 +287,7 @@ impl TickTrailer {
 /// How a session ended, last in its file.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Closed {
-    /// Ticks recorded.
+    /// Ticks answered (recorded, or dropped).
     pub ticks: u64,
     /// Events dropped because the queue was full.
     pub dropped: u64,
@@ -503,13 +503,14 @@ impl Recorder {
     /// Starts recording into `dir` (created if needed; a file is written and removed there
     /// first, so that a directory that cannot be written is an error now, not a lost recording).
     pub fn start(dir: &Path) -> Result<Self, RecordError> {
-        Self::start_with_delay(dir, None)
+        Self::start_with_delay(dir, Arc::new(AtomicU64::new(0)))
     }
 
-    /// [`Self::start`], the recorder thread sleeping `per_event` after each event it writes (a
-    /// slow disk, for tests of a full queue).
+    /// [`Self::start`], the recorder thread sleeping `delay_ns` (read before each event, so it
+    /// can change while it runs) after each event it writes: a slow disk, for tests of a full
+    /// queue.
     #[doc(hidden)]
-    pub fn start_with_delay(dir: &Path, per_event: Option<Duration>) -> Result<Self, RecordError> {
+    pub fn start_with_delay(dir: &Path, delay_ns: Arc<AtomicU64>) -> Result<Self, RecordError> {
         let fail = |why: String| RecordError {
             dir: dir.display().to_string(),
             why,
@@ -525,7 +526,7 @@ impl Recorder {
             files: HashMap::new(),
             origin: (Instant::now(), unix_ns(SystemTime::now())),
             started: unix_ns(SystemTime::now()) / 1_000_000,
-            slow: per_event,
+            slow: delay_ns,
         };
         let (q, s) = (Arc::clone(&queue), Arc::clone(&stop));
         let thread = std::thread::Builder::new()
@@ -594,7 +595,8 @@ struct Writer {
     origin: (Instant, u64),
     /// When recording started (ms since the epoch), in each file's name.
     started: u64,
-    slow: Option<Duration>,
+    /// Sleep after each event (ns; tests).
+    slow: Arc<AtomicU64>,
 }
 
 impl Writer {
@@ -605,8 +607,9 @@ impl Writer {
             while let Some(q) = queue.pop() {
                 self.write(q);
                 written += 1;
-                if let Some(d) = self.slow {
-                    std::thread::sleep(d);
+                let slow = self.slow.load(Ordering::Relaxed);
+                if slow > 0 {
+                    std::thread::sleep(Duration::from_nanos(slow));
                 }
                 if written >= 1024 || last_flush.elapsed() >= FLUSH_PERIOD {
                     break;

@@ -1,0 +1,300 @@
+//! Session recordings (`serve --record DIR`) made by the real daemon binary for real SDK
+//! clients, read back and replayed with `rangedik replay`; a daemon killed while recording; a
+//! recorder too slow for its queue; bad record directories and bad files.
+
+#[path = "../client-sdk/examples/common/mod.rs"]
+mod circle;
+#[path = "common/daemon.rs"]
+mod daemon_process;
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::sync::atomic::AtomicU64;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use daemon_process::{connect_when_serving, open_when_room, unique_prefix, Daemon};
+use rangedik_client::protocol::{Change, ObstacleShape, Status};
+use rangedik_daemon::recording::{self, Recorder};
+use rangedik_daemon::replay::{replay, Recorded, Recording};
+
+const TIMEOUT: Duration = Duration::from_secs(5);
+
+/// A fresh directory, removed on drop.
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new(name: &str) -> Self {
+        let dir = std::env::temp_dir().join(format!("rdk-rec-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        Self(dir)
+    }
+
+    fn files(&self) -> Vec<PathBuf> {
+        let mut files: Vec<PathBuf> = std::fs::read_dir(&self.0)
+            .unwrap()
+            .map(|e| e.unwrap().path())
+            .filter(|p| p.extension().is_some_and(|e| e == "mcap"))
+            .collect();
+        files.sort();
+        files
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+fn replay_json(file: &Path) -> (std::process::ExitStatus, serde_json::Value, String) {
+    let out = Command::new(env!("CARGO_BIN_EXE_rangedik"))
+        .arg("replay")
+        .arg(file)
+        .arg("--json")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).into_owned();
+    let json = serde_json::from_slice(&out.stdout).unwrap_or(serde_json::Value::Null);
+    (out.status, json, stderr)
+}
+
+/// Streams `ticks` circle goals, 1 ms apart (the SDK stamps each with the real clock).
+fn stream(session: &mut rangedik_client::Session, from: usize, ticks: usize) -> Vec<u32> {
+    (from..from + ticks)
+        .map(|k| {
+            std::thread::sleep(Duration::from_millis(1));
+            let goal = circle::ur5_circle_goal(session, 0.02 * k as f64);
+            session.solve(&goal, TIMEOUT).unwrap().status
+        })
+        .collect()
+}
+
+#[test]
+fn a_recorded_session_replays_bit_for_bit() {
+    let dir = TempDir::new("replay");
+    let prefix = unique_prefix();
+    let mut daemon = Daemon::start(&prefix, &["--record", dir.0.to_str().unwrap()]);
+    let client = connect_when_serving(&prefix);
+    let mut session = open_when_room(&client, "ur5");
+    let q0 = session.info().robot.q0.clone();
+    let mut statuses = stream(&mut session, 0, 60);
+    // A 50 µs budget (the solver gets part of it): a debug daemon cuts most ticks short.
+    session.configure(vec![Change::BudgetMicros(50.0)]).unwrap();
+    statuses.extend(stream(&mut session, 60, 40));
+    session
+        .configure(vec![Change::BudgetMicros(1000.0)])
+        .unwrap();
+    client
+        .add_obstacle(
+            "ball",
+            ObstacleShape::Sphere { radius: 0.05 },
+            [0.3, -0.5, 0.3],
+            [0.0, 0.0, 0.0, 1.0],
+        )
+        .unwrap();
+    statuses.extend(stream(&mut session, 100, 20));
+    session.reset(&q0).unwrap();
+    statuses.extend(stream(&mut session, 0, 20));
+    drop(session);
+    // The worker closes the session (its close record) before the daemon stops.
+    std::thread::sleep(Duration::from_millis(300));
+    daemon.signal("-INT");
+    assert!(daemon.wait_exit(Duration::from_secs(20)).success());
+
+    let files = dir.files();
+    assert_eq!(files.len(), 1, "one file per session: {files:?}");
+    let recorded = Recording::read(&files[0]).unwrap();
+    assert_eq!(recorded.header.robot, "ur5");
+    assert_eq!(recorded.ticks().count(), 140);
+    assert_eq!(
+        recorded.closed.as_ref().map(|c| (c.ticks, c.dropped)),
+        Some((140, 0))
+    );
+    let count = |f: fn(&Recorded) -> bool| recorded.events.iter().filter(|e| f(e)).count();
+    assert_eq!(count(|e| matches!(e, Recorded::Configure(_))), 2);
+    assert_eq!(count(|e| matches!(e, Recorded::World(_))), 1);
+    assert_eq!(count(|e| matches!(e, Recorded::Reset(_))), 1);
+    // The recorded answers are the ones the client got.
+    let got: Vec<u32> = recorded.ticks().map(|t| t.answer.status).collect();
+    assert_eq!(got, statuses);
+    let cut = statuses
+        .iter()
+        .filter(|&&s| s == Status::Budget as u32)
+        .count();
+    if cfg!(debug_assertions) {
+        assert!(
+            cut > 0,
+            "a debug daemon on a 50 µs budget cut no tick short"
+        );
+    }
+
+    let (status, json, stderr) = replay_json(&files[0]);
+    assert!(status.success(), "{stderr}\n{json}");
+    assert_eq!(json["ticks"], 140, "{json}");
+    assert_eq!(json["matched"], 140, "{json}");
+    assert_eq!(json["budget_cut_replayed"], cut, "{json}");
+    assert_eq!(json["closed"], true);
+    eprintln!("{json}");
+}
+
+#[test]
+fn a_killed_daemon_leaves_a_readable_recording() {
+    let dir = TempDir::new("killed");
+    let prefix = unique_prefix();
+    let mut daemon = Daemon::start(&prefix, &["--record", dir.0.to_str().unwrap()]);
+    let client = connect_when_serving(&prefix);
+    let mut session = open_when_room(&client, "ur5");
+    // Over a second of ticks, so that chunks were closed and written before the kill.
+    let start = Instant::now();
+    let mut sent = 0;
+    while start.elapsed() < Duration::from_millis(1500) {
+        sent += stream(&mut session, sent, 10).len();
+    }
+    daemon.signal("-KILL");
+    let _ = daemon.wait_exit(Duration::from_secs(10));
+    std::mem::forget(session); // its daemon is gone
+
+    let files = dir.files();
+    assert_eq!(files.len(), 1);
+    let bytes = std::fs::read(&files[0]).unwrap();
+    let recorded = Recording::read(&files[0]).unwrap();
+    assert!(recorded.closed.is_none(), "a killed daemon wrote no close");
+    let read = recorded.ticks().count();
+    assert!(read > 0 && read <= sent, "{read} of {sent} ticks readable");
+    eprintln!(
+        "killed after {sent} ticks: {read} readable, {} lost ({} bytes on disk)",
+        sent - read,
+        bytes.len()
+    );
+    let report = replay(&recorded, "killed").unwrap();
+    assert_eq!(report.ticks, read);
+    assert_eq!(report.matched, read, "{report:?}");
+    // The CLI says so, and it is not an error.
+    let out = Command::new(env!("CARGO_BIN_EXE_rangedik"))
+        .arg("replay")
+        .arg(&files[0])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        text.contains("the daemon stopped while recording") || text.contains("has no close"),
+        "{text}"
+    );
+}
+
+#[test]
+fn a_full_queue_drops_ticks_and_counts_them_without_waiting() {
+    let dir = TempDir::new("full");
+    let robot = rangedik_core::robot::Robot::builtin_ur5();
+    // A recorder that takes 2 ms per event: the queue (4096 events) fills.
+    let delay = Arc::new(AtomicU64::new(2_000_000));
+    let recorder = Recorder::start_with_delay(&dir.0, Arc::clone(&delay)).unwrap();
+    let spec = rangedik_daemon::session::SessionSpec {
+        id: 7,
+        service: String::new(),
+        telemetry_service: String::new(),
+        answer_service: String::new(),
+        q0: robot.q0.clone(),
+        budget_us: 100_000.0,
+        echo: false,
+        world: Default::default(),
+        robot: robot.clone(),
+    };
+    let mut recording = recorder.session((
+        recording::header(7, &robot, &robot.q0, false),
+        recording::Configured {
+            tasks: robot.tasks,
+            solver: robot.solver,
+            budget_us: 100_000.0,
+        },
+        recording::RecordedWorld::of(&Default::default()),
+    ));
+    let mut worker = rangedik_daemon::session::SessionWorker::new(&spec).unwrap();
+    let ticks = 6000;
+    let mut slowest = Duration::ZERO;
+    for k in 0..ticks {
+        let mut update = rangedik_client::protocol::GoalUpdate::new(7, 6);
+        update.sequence = k;
+        update.timestamp_ns = 1 + k * 1_000_000;
+        update.chains[0] = rangedik_client::protocol::ChainGoal::with_tolerances(
+            [
+                circle::UR5_START[0],
+                circle::UR5_START[1],
+                circle::UR5_START[2] + 0.01 * (k as f64 * 0.01).sin(),
+            ],
+            circle::DOWN,
+            [0.0, 0.0, 0.0, 0.1, 0.1, f64::INFINITY],
+        );
+        let received = Instant::now();
+        let answer = worker.answer(&update, received);
+        let before = Instant::now();
+        recording.tick(received, &update, &answer, worker.last_deadline_check());
+        slowest = slowest.max(before.elapsed());
+    }
+    let dropped = recording.dropped();
+    assert!(
+        dropped > 0,
+        "a 2 ms-per-event recorder kept up with {ticks} ticks"
+    );
+    // The rest at full speed.
+    delay.store(0, std::sync::atomic::Ordering::Relaxed);
+    recording.close(Duration::from_secs(5));
+    recorder.stop();
+    eprintln!("{ticks} ticks, {dropped} dropped; the slowest hand-over took {slowest:?}");
+
+    let files = dir.files();
+    let recorded = Recording::read(&files[0]).unwrap();
+    let closed = recorded.closed.clone().expect("the close is never dropped");
+    assert_eq!((closed.ticks, closed.dropped), (ticks, dropped));
+    assert_eq!(recorded.ticks().count() as u64 + dropped, ticks);
+    // The ticks before the first drop replay bit for bit; the comparison stops at the gap.
+    let report = replay(&recorded, "full").unwrap();
+    let gap = report.gap_at.expect("the gap is found");
+    assert!(gap > 0);
+    assert_eq!(report.matched, gap, "{report:?}");
+}
+
+#[test]
+fn a_record_directory_that_cannot_be_written_stops_the_daemon_with_the_reason() {
+    let file = std::env::temp_dir().join(format!("rdk-rec-notadir-{}", std::process::id()));
+    std::fs::write(&file, b"a file, not a directory").unwrap();
+    let below = file.join("recordings");
+    let out = Command::new(env!("CARGO_BIN_EXE_rangedik"))
+        .args(["serve", "--prefix", &unique_prefix(), "--record"])
+        .arg(&below)
+        .stdin(Stdio::null())
+        .output()
+        .unwrap();
+    let _ = std::fs::remove_file(&file);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("record directory") && err.contains("cannot be created"),
+        "{err}"
+    );
+}
+
+#[test]
+fn replay_refuses_foreign_and_damaged_files_with_a_reason() {
+    let dir = TempDir::new("bad");
+    let foreign = dir.0.join("foreign.mcap");
+    std::fs::write(&foreign, b"not an MCAP file at all").unwrap();
+    let (status, _, err) = replay_json(&foreign);
+    assert_eq!(status.code(), Some(1), "{err}");
+    assert!(err.contains("not a rangedik session recording"), "{err}");
+    // An MCAP file cut inside its header message.
+    let mut bytes = mcap::MAGIC.to_vec();
+    bytes.extend_from_slice(&[0x01, 0xff, 0, 0, 0, 0, 0, 0, 0]);
+    let cut = dir.0.join("cut.mcap");
+    std::fs::write(&cut, bytes).unwrap();
+    let (status, _, err) = replay_json(&cut);
+    assert_eq!(status.code(), Some(1), "{err}");
+    assert!(err.contains("not a rangedik session recording"), "{err}");
+    let missing = dir.0.join("missing.mcap");
+    let (status, _, err) = replay_json(&missing);
+    assert_eq!(status.code(), Some(1), "{err}");
+    assert!(err.contains("missing.mcap"), "{err}");
+}
