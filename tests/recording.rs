@@ -137,6 +137,54 @@ fn a_recorded_session_replays_bit_for_bit() {
     assert_eq!(json["budget_cut_replayed"], cut, "{json}");
     assert_eq!(json["closed"], true);
     eprintln!("{json}");
+
+    // Exported as `track`'s goal and output CSVs, which `track` runs on.
+    let (goals, out) = (dir.0.join("goals.csv"), dir.0.join("answers.csv"));
+    let export = Command::new(env!("CARGO_BIN_EXE_rangedik"))
+        .arg("replay")
+        .arg(&files[0])
+        .arg("--goals")
+        .arg(&goals)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(
+        export.status.success(),
+        "{}",
+        String::from_utf8_lossy(&export.stderr)
+    );
+    let answers = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(answers.lines().count(), 141, "a header and 140 rows");
+    let first = answers.lines().nth(1).unwrap();
+    let q: Vec<f64> = first
+        .split(',')
+        .skip(1)
+        .take(6)
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let recorded_q = recorded.ticks().next().unwrap().answer.q;
+    for (a, b) in q.iter().zip(recorded_q) {
+        assert!((a - b).abs() < 1e-11, "{a} vs {b}");
+    }
+    let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/robots/ur5.toml");
+    let track = Command::new(env!("CARGO_BIN_EXE_rangedik"))
+        .args(["track", "--robot"])
+        .arg(&config)
+        .arg("--goals")
+        .arg(&goals)
+        .arg("--out")
+        .arg(dir.0.join("tracked.csv"))
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(
+        track.status.success(),
+        "{}",
+        String::from_utf8_lossy(&track.stderr)
+    );
+    let summary: serde_json::Value = serde_json::from_slice(&track.stdout).unwrap();
+    assert_eq!(summary["rows"], 140, "{summary}");
 }
 
 #[test]

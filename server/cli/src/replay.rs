@@ -2,7 +2,7 @@
 
 use std::path::PathBuf;
 
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
 use rangedik_daemon::replay::{replay, Recording};
 
 /// The arguments of `rangedik replay`.
@@ -13,6 +13,40 @@ pub struct ReplayArgs {
     /// Print the result as JSON.
     #[arg(long)]
     pub json: bool,
+    /// Write the recorded goal updates as `rangedik track`'s goal CSV.
+    #[arg(long)]
+    pub goals: Option<PathBuf>,
+    /// Write the recorded answers as `rangedik track`'s output CSV.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+}
+
+/// `--goals` and `--out`.
+fn export(args: &ReplayArgs, recording: &Recording) -> Result<()> {
+    if args.goals.is_none() && args.out.is_none() {
+        return Ok(());
+    }
+    let h = &recording.header;
+    let robot = rangedik_core::robot::Robot::from_toml_str(&h.robot_config, &h.robot_file, |_| {
+        Ok(h.urdf.clone())
+    })?;
+    if let Some(path) = &args.goals {
+        let (csv, widened) =
+            rangedik_daemon::replay::goals_csv(recording, robot.model.chains.len());
+        std::fs::write(path, csv).with_context(|| format!("cannot write {}", path.display()))?;
+        if widened > 0 {
+            eprintln!(
+                "note: {widened} goal rows had a range asymmetric about the goal or a preferred \
+                 value, which a goal CSV cannot hold: written as the smallest symmetric range \
+                 containing it"
+            );
+        }
+    }
+    if let Some(path) = &args.out {
+        let csv = rangedik_daemon::replay::answers_csv(recording, robot.model.dof());
+        std::fs::write(path, csv).with_context(|| format!("cannot write {}", path.display()))?;
+    }
+    Ok(())
 }
 
 /// Replays; fails (exit status 1) when an answer differs.
@@ -21,6 +55,7 @@ pub fn run(args: ReplayArgs) -> Result<()> {
     let recording = Recording::read(&args.file)?;
     let report = replay(&recording, &file)?;
     let h = &recording.header;
+    export(&args, &recording)?;
     let divergence = report.first_divergence.as_ref().map(|d| {
         serde_json::json!({
             "tick": d.tick,

@@ -425,3 +425,125 @@ fn divergence(tick: usize, recorded: &wire::Answer, replayed: &wire::Answer) -> 
         fields,
     }
 }
+
+/// The recorded goal updates as `rangedik track`'s goal CSV (`t`, then per chain position,
+/// quaternion and six half-widths; see `rangedik_eval::track`), and how many rows had a range
+/// that CSV cannot hold (asymmetric about the goal, or a preferred value), written as the
+/// smallest symmetric range that contains it. `t` is the client's timestamp since the first
+/// update's (its receive time where the client sent none). An inactive chain is free.
+pub fn goals_csv(recording: &Recording, chains: usize) -> (String, usize) {
+    use std::fmt::Write as _;
+    let mut s = String::from("t");
+    for c in 0..chains {
+        for name in [
+            "x", "y", "z", "qx", "qy", "qz", "qw", "tol_x", "tol_y", "tol_z", "tol_rx", "tol_ry",
+            "tol_rz",
+        ] {
+            let _ = write!(
+                s,
+                ",{name}{}",
+                if c == 0 { String::new() } else { c.to_string() }
+            );
+        }
+    }
+    s.push('\n');
+    let mut widened = 0;
+    for (t, tick) in tick_times(recording) {
+        let _ = write!(s, "{t:.9}");
+        let mut wide = false;
+        for c in &tick.update.chains[..chains.min(wire::MAX_CHAINS)] {
+            let (p, q) = if c.active != 0 {
+                (c.position, c.quaternion)
+            } else {
+                ([0.0; 3], [0.0, 0.0, 0.0, 1.0])
+            };
+            for v in p.iter().chain(&q) {
+                let _ = write!(s, ",{v:.17e}");
+            }
+            for i in 0..6 {
+                let half = if c.active == 0 {
+                    f64::INFINITY
+                } else {
+                    wide |= c.lower[i] != -c.upper[i] || !c.preferred[i].is_nan();
+                    c.lower[i].abs().max(c.upper[i].abs())
+                };
+                if half.is_infinite() {
+                    s.push_str(",inf");
+                } else {
+                    let _ = write!(s, ",{half:.17e}");
+                }
+            }
+        }
+        widened += usize::from(wide);
+        s.push('\n');
+    }
+    (s, widened)
+}
+
+/// The recorded answers as `rangedik track`'s output CSV (`t`, the joints, then `solve_us`,
+/// `iterations`, `status`, `evaluations` — not recorded, left empty —, `limited` (joints held),
+/// `self_distance`, `world_distance`, `distance_limited`), `t` as in [`goals_csv`].
+pub fn answers_csv(recording: &Recording, dof: usize) -> String {
+    use std::fmt::Write as _;
+    let mut s = String::from("t");
+    for i in 0..dof {
+        let _ = write!(s, ",q{i}");
+    }
+    s.push_str(
+        ",solve_us,iterations,status,evaluations,limited,self_distance,world_distance,\
+         distance_limited\n",
+    );
+    let distance = |d: f64| {
+        if d.is_nan() {
+            String::new()
+        } else {
+            format!("{d:.6}")
+        }
+    };
+    for (t, tick) in tick_times(recording) {
+        let a = &tick.answer;
+        let _ = write!(s, "{t:.9}");
+        for q in &a.q[..dof.min(wire::MAX_DOF)] {
+            let _ = write!(s, ",{q:.12}");
+        }
+        let status = match Status::from_u32(a.status) {
+            Some(Status::Converged) => "converged",
+            Some(Status::IterationCap) => "iteration_cap",
+            Some(Status::Budget) => "budget",
+            Some(Status::Rejected) => "rejected",
+            Some(Status::NumericalFailure) | None => "numerical_failure",
+        };
+        let _ = writeln!(
+            s,
+            ",{:.3},{},{status},,{},{},{},{}",
+            a.solve_time_ns as f64 * 1e-3,
+            a.iterations,
+            a.limited.count_ones(),
+            distance(a.self_distance),
+            distance(a.world_distance),
+            u8::from(a.flags & wire::ANSWER_DISTANCE_LIMITED != 0)
+        );
+    }
+    s
+}
+
+/// Each tick with its time (s) since the first.
+fn tick_times(recording: &Recording) -> impl Iterator<Item = (f64, &Tick)> {
+    let first = recording.ticks().next();
+    let stamped = first.is_some_and(|t| t.update.timestamp_ns != 0);
+    let origin = first.map_or(0, |t| {
+        if stamped {
+            t.update.timestamp_ns
+        } else {
+            t.received_ns
+        }
+    });
+    recording.ticks().map(move |t| {
+        let at = if stamped {
+            t.update.timestamp_ns
+        } else {
+            t.received_ns
+        };
+        (at.saturating_sub(origin) as f64 * 1e-9, t)
+    })
+}
