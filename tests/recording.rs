@@ -185,6 +185,41 @@ fn a_recorded_session_replays_bit_for_bit() {
     );
     let summary: serde_json::Value = serde_json::from_slice(&track.stdout).unwrap();
     assert_eq!(summary["rows"], 140, "{summary}");
+
+    // The report: its table from the recording, and the four plots.
+    let report_dir = dir.0.join("report");
+    let report = Command::new(env!("CARGO_BIN_EXE_rangedik"))
+        .arg("report")
+        .arg(&files[0])
+        .arg("--out")
+        .arg(&report_dir)
+        .output()
+        .unwrap();
+    assert!(
+        report.status.success(),
+        "{}",
+        String::from_utf8_lossy(&report.stderr)
+    );
+    let md = std::fs::read_to_string(report_dir.join("report.md")).unwrap();
+    assert!(md.contains("| ticks | 140 |"), "{md}");
+    assert!(
+        md.contains(&format!("| budget-cut ticks | {cut} |")),
+        "{md}"
+    );
+    assert!(md.contains("| ticks outside a range | 0 |"), "{md}");
+    for plot in [
+        "joints.svg",
+        "velocities.svg",
+        "pose_errors.svg",
+        "solve_time.svg",
+    ] {
+        let svg = std::fs::read_to_string(report_dir.join(plot)).unwrap();
+        assert!(
+            svg.starts_with("<svg") && svg.contains("<polyline"),
+            "{plot}"
+        );
+        assert!(md.contains(&format!("({plot})")), "{md}");
+    }
 }
 
 #[test]

@@ -1,8 +1,9 @@
-//! The `rangedik` command: `serve` (the daemon), `fk`, `track`, `eval`, `replay`, `robot init|check`.
+//! The `rangedik` command: `serve` (the daemon), `fk`, `track`, `eval`, `replay`, `report`, `robot init|check`.
 
 mod eval;
 mod fk;
 mod replay;
+mod report;
 mod robot;
 mod serve;
 mod track;
@@ -34,6 +35,8 @@ enum Command {
     Eval(eval::EvalArgs),
     /// Re-run a session recording through a fresh solver and compare every answer, bit for bit.
     Replay(replay::ReplayArgs),
+    /// A session recording's figures as Markdown, and SVG plots over time, in --out.
+    Report(report::ReportArgs),
     /// Set up a robot from its URDF.
     Robot {
         #[command(subcommand)]
@@ -48,6 +51,7 @@ fn main() -> Result<()> {
         Command::Track(args) => track::run(args),
         Command::Eval(args) => eval::run(args),
         Command::Replay(args) => replay::run(args),
+        Command::Report(args) => report::run(args),
         Command::Robot { command } => robot::run(command),
     }
 }
