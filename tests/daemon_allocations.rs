@@ -97,15 +97,16 @@ fn session_ticks_allocate_nothing_of_ours(wait: WaitStrategy, record: bool) {
     let dir = std::env::temp_dir().join(format!("{prefix}_recordings"));
     let recorder = record.then(|| recording::Recorder::start(&dir).unwrap());
     let session_recording = recorder.as_ref().map(|r| {
-        r.session((
-            recording::header(1, &robot, &robot.q0, false),
-            recording::Configured {
+        r.session(recording::Opening {
+            header: recording::header(1, &robot, &robot.q0, false),
+            start: recording::Configured {
                 tasks: robot.tasks,
                 solver: robot.solver,
                 budget_us: 100_000.0,
             },
-            recording::RecordedWorld::of(&Default::default()),
-        ))
+            world: recording::RecordedWorld::of(&Default::default()),
+            robot: robot.clone(),
+        })
     });
     let service = format!("{prefix}/session/1");
     let spec = SessionSpec {

@@ -5,7 +5,9 @@
 #   2. `cmake --install`, then client-c/examples as a consumer through
 #      find_package(rangedik CONFIG REQUIRED), and again through add_subdirectory;
 #   3. a fresh venv, `pip install ./client-python`, mypy's stubtest of the type stubs, the pytest
-#      suite and examples/circle.py.
+#      suite and examples/circle.py;
+#   4. a recording daemon (--record) for the camera and moving-obstacle examples, its files'
+#      Foxglove scene decoded by PyPI's mcap and mcap-protobuf-support (tools/check_scene.py).
 # Needs cmake, g++ and python3 (with venv); as root with apt, missing cmake and g++ are installed.
 #
 #   bash tools/test-clients.sh [debug|release]
@@ -83,3 +85,22 @@ kill -TERM "$daemon"
 wait "$daemon"
 daemon=
 echo "clients: ok"
+
+echo "== recorded scenes, decoded by PyPI's mcap and mcap-protobuf-support (tools/check_scene.py)"
+cargo build --locked $flag -p rangedik-client --examples
+"target/$profile/rangedik" serve --prefix "${prefix}_rec" --record "$work/recordings" 2>"$work/daemon_rec.log" &
+daemon=$!
+ok=0
+for _ in $(seq 1 100); do
+  if timeout 120 "target/$profile/examples/camera_look_at" "${prefix}_rec" > "$work/camera.log" 2>&1; then ok=1; break; fi
+  sleep 0.2
+done
+tail -n 1 "$work/camera.log"
+[ "$ok" = 1 ] || { echo "camera_look_at failed" >&2; exit 1; }
+timeout 120 "target/$profile/examples/moving_obstacle" "${prefix}_rec" 1 | tail -n 1
+kill -TERM "$daemon"
+wait "$daemon"
+daemon=
+"$work/venv/bin/pip" install -q mcap mcap-protobuf-support
+"$work/venv/bin/python" tools/check_scene.py "$work"/recordings/*.mcap --look-at --obstacles
+echo "scenes: ok"

@@ -16,6 +16,7 @@ pub mod histogram;
 pub mod pool;
 pub mod recording;
 pub mod replay;
+pub mod scene;
 pub mod session;
 pub mod wire;
 
@@ -642,15 +643,16 @@ impl Daemon {
         let (finished, quiet) = (Arc::new(AtomicBool::new(false)), Arc::default());
         let worker = pool.least_loaded();
         let recording = self.recorder.as_ref().map(|recorder| {
-            recorder.session((
-                recording::header(id, &r, &spec.q0, spec.echo),
-                recording::Configured {
+            recorder.session(recording::Opening {
+                header: recording::header(id, &r, &spec.q0, spec.echo),
+                start: recording::Configured {
                     tasks: r.tasks,
                     solver: r.solver,
                     budget_us: spec.budget_us,
                 },
-                recording::RecordedWorld::of(&spec.world),
-            ))
+                world: recording::RecordedWorld::of(&spec.world),
+                robot: r.clone(),
+            })
         });
         let assignment = Assignment {
             parts,

@@ -25,6 +25,9 @@
 //! | `/rangedik/world` | `bincode` | a [`RecordedWorld`] (the start world, then each update) |
 //! | `/rangedik/telemetry` | `rangedik.wire` | the `Telemetry`'s bytes, with `record_drops` |
 //! | `/rangedik/close` | `json` | a [`Closed`], last |
+//!
+//! and the 3D scene in Foxglove's schemas ([`crate::scene`]: `/tf`, `/joint_states`,
+//! `/scene/robot`, `/scene/goals`, `/scene/world`).
 
 use std::collections::{HashMap, VecDeque};
 use std::fs::File;
@@ -42,6 +45,8 @@ use rangedik_core::settings::{SolverSettings, TaskSettings};
 use rangedik_core::world::{Obstacle, Shape, World};
 use serde::{Deserialize, Serialize};
 use tracing::{info, warn};
+
+use crate::scene;
 
 /// The recording format's version (in the [`Header`]).
 pub const FORMAT_VERSION: u32 = 1;
@@ -293,12 +298,24 @@ pub struct Closed {
     pub dropped: u64,
 }
 
+/// What a session's recording starts with.
+pub struct Opening {
+    /// The header.
+    pub header: Header,
+    /// The settings at the start.
+    pub start: Configured,
+    /// The world at the start.
+    pub world: RecordedWorld,
+    /// The robot (for the scene: its capsules, its kinematics).
+    pub robot: Robot,
+}
+
 /// One thing to record. A tick is by far the largest and the most frequent: it is held by value
 /// (the queue's slots are allocated once), so that the tick path allocates nothing.
 #[allow(clippy::large_enum_variant)]
 pub enum Event {
     /// The session opened.
-    Open(Box<(Header, Configured, RecordedWorld)>),
+    Open(Box<Opening>),
     /// A goal update and its answer.
     Tick {
         /// When the update was received.
@@ -548,10 +565,10 @@ impl Recorder {
     }
 
     /// A session's side, its header, start settings and world recorded first.
-    pub fn session(&self, open: (Header, Configured, RecordedWorld)) -> SessionRecording {
+    pub fn session(&self, open: Opening) -> SessionRecording {
         let mut s = SessionRecording {
             queue: Arc::clone(&self.queue),
-            session: open.0.session,
+            session: open.header.session,
             backlog: VecDeque::new(),
             dropped: 0,
             ticks: 0,
@@ -640,10 +657,10 @@ impl Writer {
         if let Event::Open(open) = q.event {
             let name = format!(
                 "rangedik-{}-session{}-{}.mcap",
-                self.started, q.session, open.0.robot
+                self.started, q.session, open.header.robot
             );
             let path = self.dir.join(name);
-            match SessionFile::create(&path) {
+            match SessionFile::create(&path, open.robot.clone()) {
                 Ok(mut f) => {
                     if f.open(at, &open).is_ok() {
                         info!(session = q.session, file = %path.display(), "recording");
@@ -672,9 +689,15 @@ impl Writer {
                 let (received, sent) = (unix_ns_at(origin, received), unix_ns_at(origin, sent));
                 file.tick(received, sent, &update, &answer, trailer)
             }
-            Event::Configure(c) => file.bincode(file.channels.configure, at, &*c),
+            Event::Configure(c) => {
+                file.look_at_cone = c.tasks.look_at_cone;
+                file.bincode(file.channels.configure, at, &*c)
+            }
             Event::Reset(r) => file.bincode(file.channels.reset, at, &*r),
-            Event::World(w) => file.bincode(file.channels.world, at, &*w),
+            Event::World(w) => file.bincode(file.channels.world, at, &*w).and_then(|()| {
+                let scene = scene::encode(&scene::world_scene(at, &w));
+                file.message(file.channels.scene_world, at, &scene)
+            }),
             Event::Telemetry(t) => file.message(file.channels.telemetry, at, wire_bytes(&t)),
             Event::Close(c) => {
                 let json = serde_json::to_vec(&c).unwrap_or_default();
@@ -705,6 +728,11 @@ struct Channels {
     world: u16,
     telemetry: u16,
     close: u16,
+    tf: u16,
+    joint_states: u16,
+    scene_robot: u16,
+    scene_goals: u16,
+    scene_world: u16,
 }
 
 /// One session's MCAP file.
@@ -713,10 +741,12 @@ struct SessionFile {
     channels: Channels,
     sequence: u32,
     path: PathBuf,
+    scene: scene::SceneState,
+    look_at_cone: f64,
 }
 
 impl SessionFile {
-    fn create(path: &Path) -> mcap::McapResult<Self> {
+    fn create(path: &Path, robot: Robot) -> mcap::McapResult<Self> {
         let file = File::create(path)?;
         let mut mcap = mcap::WriteOptions::new()
             .compression(Some(mcap::Compression::Lz4))
@@ -725,8 +755,26 @@ impl SessionFile {
             .library(concat!("rangedik ", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))?;
         let none = std::collections::BTreeMap::new();
+        let mut foxglove = |topic: &str, (name, encoding, data): (String, String, Vec<u8>)| {
+            let schema = mcap.add_schema(&name, &encoding, &data)?;
+            mcap.add_channel(schema, topic, "protobuf", &none)
+        };
+        use foxglove::messages as fm;
+        let tf = foxglove(scene::topic::TF, scene::schema::<fm::FrameTransforms>())?;
+        let joint_states = foxglove(
+            scene::topic::JOINT_STATES,
+            scene::schema::<fm::JointStates>(),
+        )?;
+        let scene_robot = foxglove(scene::topic::ROBOT, scene::schema::<fm::SceneUpdate>())?;
+        let scene_goals = foxglove(scene::topic::GOALS, scene::schema::<fm::SceneUpdate>())?;
+        let scene_world = foxglove(scene::topic::WORLD, scene::schema::<fm::SceneUpdate>())?;
         let mut channel = |topic: &str, encoding: &str| mcap.add_channel(0, topic, encoding, &none);
         let channels = Channels {
+            tf,
+            joint_states,
+            scene_robot,
+            scene_goals,
+            scene_world,
             session: channel(topic::SESSION, "json")?,
             goal_update: channel(topic::GOAL_UPDATE, "rangedik.wire")?,
             answer: channel(topic::ANSWER, "rangedik.wire")?,
@@ -741,18 +789,21 @@ impl SessionFile {
             channels,
             sequence: 0,
             path: path.to_path_buf(),
+            look_at_cone: robot.tasks.look_at_cone,
+            scene: scene::SceneState::new(robot),
         })
     }
 
-    fn open(
-        &mut self,
-        at: u64,
-        open: &(Header, Configured, RecordedWorld),
-    ) -> mcap::McapResult<()> {
-        let json = serde_json::to_vec(&open.0).unwrap_or_default();
+    fn open(&mut self, at: u64, open: &Opening) -> mcap::McapResult<()> {
+        let json = serde_json::to_vec(&open.header).unwrap_or_default();
         self.message(self.channels.session, at, &json)?;
-        self.bincode(self.channels.configure, at, &open.1)?;
-        self.bincode(self.channels.world, at, &open.2)?;
+        self.bincode(self.channels.configure, at, &open.start)?;
+        self.bincode(self.channels.world, at, &open.world)?;
+        self.look_at_cone = open.start.tasks.look_at_cone;
+        let robot = scene::encode(&scene::robot_scene(at, self.scene.robot()));
+        self.message(self.channels.scene_robot, at, &robot)?;
+        let world = scene::encode(&scene::world_scene(at, &open.world));
+        self.message(self.channels.scene_world, at, &world)?;
         // The header on disk at once: the file names its session from the start.
         self.mcap.flush()
     }
@@ -788,7 +839,16 @@ impl SessionFile {
         let mut bytes = [0u8; size_of::<wire::Answer>() + TickTrailer::SIZE];
         bytes[..size_of::<wire::Answer>()].copy_from_slice(wire_bytes(answer));
         bytes[size_of::<wire::Answer>()..].copy_from_slice(&trailer.to_bytes());
-        self.message(self.channels.answer, sent, &bytes)
+        self.message(self.channels.answer, sent, &bytes)?;
+        if let Some(sample) = self.scene.sample(sent, update, answer, self.look_at_cone) {
+            let tf = scene::encode(&sample.transforms);
+            self.message(self.channels.tf, sent, &tf)?;
+            let joints = scene::encode(&sample.joints);
+            self.message(self.channels.joint_states, sent, &joints)?;
+            let goals = scene::encode(&sample.goals);
+            self.message(self.channels.scene_goals, sent, &goals)?;
+        }
+        Ok(())
     }
 
     /// Closes the open chunk and writes it out; whether the file is still good.
