@@ -382,3 +382,42 @@ fn replay_refuses_foreign_and_damaged_files_with_a_reason() {
     assert_eq!(status.code(), Some(1), "{err}");
     assert!(err.contains("missing.mcap"), "{err}");
 }
+
+#[test]
+fn a_recording_of_another_protocol_version_is_refused_with_both_versions() {
+    let dir = TempDir::new("version");
+    let robot = rangedik_core::robot::Robot::builtin_ur5();
+    let mut header = recording::header(1, &robot, &robot.q0, false);
+    header.protocol_version = 999;
+    let path = dir.0.join("old.mcap");
+    let mut writer = mcap::Writer::new(std::io::BufWriter::new(
+        std::fs::File::create(&path).unwrap(),
+    ))
+    .unwrap();
+    let channel = writer
+        .add_channel(0, recording::topic::SESSION, "json", &Default::default())
+        .unwrap();
+    writer
+        .write_to_known_channel(
+            &mcap::records::MessageHeader {
+                channel_id: channel,
+                sequence: 1,
+                log_time: 1,
+                publish_time: 1,
+            },
+            &serde_json::to_vec(&header).unwrap(),
+        )
+        .unwrap();
+    writer.finish().unwrap();
+    drop(writer);
+    let (status, _, err) = replay_json(&path);
+    assert_eq!(status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("protocol 999")
+            && err.contains(&format!(
+                "protocol {}",
+                rangedik_client::protocol::PROTOCOL_VERSION
+            )),
+        "{err}"
+    );
+}

@@ -685,6 +685,8 @@ impl Session {
         let d = PyDict::new(py);
         d.set_item("answers", t.answers)?;
         d.set_item("deadline_misses", t.deadline_misses)?;
+        // Recorded events dropped by a recording daemon's full queue (0 when not recording).
+        d.set_item("record_drops", t.record_drops)?;
         let counts = PyDict::new(py);
         for (status, count) in t.status_counts.iter().enumerate() {
             counts.set_item(status_name(status as u32), count)?;

@@ -128,6 +128,7 @@ def test_configure_reset_wait_and_telemetry(session):
     assert set(telemetry["task_losses"]) == set(rangedik.TASKS)
     assert sum(telemetry["status_counts"].values()) <= telemetry["answers"]
     assert 0 < telemetry["latency_p50_ns"] <= telemetry["latency_max_ns"]
+    assert telemetry["record_drops"] == 0  # the test daemon does not record
 
 
 def test_errors_carry_the_daemons_message(daemon):
