@@ -346,6 +346,7 @@ fn a_c_client_solves_configures_streams_and_reads_telemetry() {
     }
     assert!(t.status_counts.iter().sum::<u64>() <= t.answers);
     assert!(t.latency_p50_ns > 0 && t.latency_p50_ns <= t.latency_max_ns);
+    assert_eq!(t.record_drops, 0, "this daemon does not record");
 
     // SAFETY: live handles, each freed once; the client first (the session keeps it alive).
     unsafe {

@@ -330,6 +330,9 @@ typedef struct rdk_telemetry {
   uint64_t latency_max_ns;
   // Weighted loss per task at the last answer (index: `RDK_TASK_*`).
   double task_losses[10];
+  // Recorded events of the session a recording daemon dropped because its recorder's queue
+  // was full (0 when the daemon does not record).
+  uint64_t record_drops;
 } rdk_telemetry;
 
 #ifdef __cplusplus

@@ -299,6 +299,9 @@ pub struct rdk_telemetry {
     pub latency_max_ns: u64,
     /// Weighted loss per task at the last answer (index: `RDK_TASK_*`).
     pub task_losses: [f64; 10],
+    /// Recorded events of the session a recording daemon dropped because its recorder's queue
+    /// was full (0 when the daemon does not record).
+    pub record_drops: u64,
 }
 
 /// A connection to a daemon. Opaque.
@@ -1660,6 +1663,7 @@ pub unsafe extern "C" fn rdk_session_telemetry(
                 latency_p99_ns: t.latency_p99_ns,
                 latency_max_ns: t.latency_max_ns,
                 task_losses: t.task_losses,
+                record_drops: u64::from(t.record_drops),
             }
         };
         Ok(RDK_OK)
