@@ -235,6 +235,13 @@ fn a_killed_daemon_leaves_a_readable_recording() {
     while start.elapsed() < Duration::from_millis(1500) {
         sent += stream(&mut session, sent, 10).len();
     }
+    // Readable while the session runs: the chunks closed so far hold the header and ticks.
+    let files = dir.files();
+    assert_eq!(files.len(), 1);
+    let live = Recording::read(&files[0]).unwrap();
+    assert!(live.closed.is_none());
+    let live_ticks = live.ticks().count();
+    assert!(live_ticks > 0, "nothing readable after {sent} ticks");
     daemon.signal("-KILL");
     let _ = daemon.wait_exit(Duration::from_secs(10));
     std::mem::forget(session); // its daemon is gone
@@ -245,7 +252,10 @@ fn a_killed_daemon_leaves_a_readable_recording() {
     let recorded = Recording::read(&files[0]).unwrap();
     assert!(recorded.closed.is_none(), "a killed daemon wrote no close");
     let read = recorded.ticks().count();
-    assert!(read > 0 && read <= sent, "{read} of {sent} ticks readable");
+    assert!(
+        read >= live_ticks && read <= sent,
+        "{read} of {sent} ticks readable"
+    );
     eprintln!(
         "killed after {sent} ticks: {read} readable, {} lost ({} bytes on disk)",
         sent - read,
