@@ -393,6 +393,78 @@ fn replay_refuses_foreign_and_damaged_files_with_a_reason() {
     assert!(err.contains("missing.mcap"), "{err}");
 }
 
+/// Writes an MCAP file of `(topic, encoding, bytes)` messages, in order.
+fn write_mcap(path: &Path, messages: &[(&str, &str, Vec<u8>)]) {
+    let mut writer = mcap::Writer::new(std::io::BufWriter::new(
+        std::fs::File::create(path).unwrap(),
+    ))
+    .unwrap();
+    for (k, (topic, encoding, data)) in messages.iter().enumerate() {
+        let channel = writer
+            .add_channel(0, topic, encoding, &Default::default())
+            .unwrap();
+        let t = k as u64 + 1;
+        let header = mcap::records::MessageHeader {
+            channel_id: channel,
+            sequence: t as u32,
+            log_time: t,
+            publish_time: t,
+        };
+        writer.write_to_known_channel(&header, data).unwrap();
+    }
+    writer.finish().unwrap();
+}
+
+#[test]
+fn a_recording_with_settings_the_daemon_would_refuse_is_an_error_not_a_panic() {
+    let dir = TempDir::new("settings");
+    let robot = rangedik_core::robot::Robot::builtin_ur5();
+    let header = serde_json::to_vec(&recording::header(1, &robot, &robot.q0, false)).unwrap();
+    let world = bincode(&recording::RecordedWorld::of(&Default::default()));
+    for (what, start) in [
+        (
+            "solver.tolerance",
+            recording::Configured {
+                tasks: robot.tasks,
+                solver: rangedik_core::settings::SolverSettings {
+                    tolerance: -1.0,
+                    ..robot.solver
+                },
+                budget_us: 1000.0,
+            },
+        ),
+        (
+            "budget_us",
+            recording::Configured {
+                tasks: robot.tasks,
+                solver: robot.solver,
+                budget_us: 1e300,
+            },
+        ),
+    ] {
+        let path = dir.0.join("bad.mcap");
+        write_mcap(
+            &path,
+            &[
+                (recording::topic::SESSION, "json", header.clone()),
+                (recording::topic::CONFIGURE, "bincode", bincode(&start)),
+                (recording::topic::WORLD, "bincode", world.clone()),
+            ],
+        );
+        let (status, _, err) = replay_json(&path);
+        assert_eq!(status.code(), Some(1), "{what}: {err}");
+        assert!(
+            err.contains("start settings") && err.contains(what),
+            "{err}"
+        );
+    }
+}
+
+/// bincode, as the recorder writes it.
+fn bincode<T: serde::Serialize>(value: &T) -> Vec<u8> {
+    bincode::serde::encode_to_vec(value, bincode::config::standard()).unwrap()
+}
+
 #[test]
 fn a_recording_of_another_protocol_version_is_refused_with_both_versions() {
     let dir = TempDir::new("version");
@@ -400,26 +472,14 @@ fn a_recording_of_another_protocol_version_is_refused_with_both_versions() {
     let mut header = recording::header(1, &robot, &robot.q0, false);
     header.protocol_version = 999;
     let path = dir.0.join("old.mcap");
-    let mut writer = mcap::Writer::new(std::io::BufWriter::new(
-        std::fs::File::create(&path).unwrap(),
-    ))
-    .unwrap();
-    let channel = writer
-        .add_channel(0, recording::topic::SESSION, "json", &Default::default())
-        .unwrap();
-    writer
-        .write_to_known_channel(
-            &mcap::records::MessageHeader {
-                channel_id: channel,
-                sequence: 1,
-                log_time: 1,
-                publish_time: 1,
-            },
-            &serde_json::to_vec(&header).unwrap(),
-        )
-        .unwrap();
-    writer.finish().unwrap();
-    drop(writer);
+    write_mcap(
+        &path,
+        &[(
+            recording::topic::SESSION,
+            "json",
+            serde_json::to_vec(&header).unwrap(),
+        )],
+    );
     let (status, _, err) = replay_json(&path);
     assert_eq!(status.code(), Some(1), "{err}");
     assert!(

@@ -194,7 +194,10 @@ impl Figures {
         let (mut pos, mut rot, mut exceeded) = (Vec::new(), Vec::new(), 0);
         for t in &solved {
             let mut out = false;
-            for (c, goal) in t.update.chains[..chains].iter().enumerate() {
+            for (c, goal) in t.update.chains[..chains.min(wire::MAX_CHAINS)]
+                .iter()
+                .enumerate()
+            {
                 if goal.active == 0 {
                     continue;
                 }

@@ -1036,7 +1036,12 @@ impl MotionGenerator {
                 status = Status::IterationCap;
                 break;
             }
-            let budget = match self.settings.budget() {
+            // Replaying, no clock: a tick that PANOC finished live finishes here too.
+            let clock = self
+                .settings
+                .budget()
+                .filter(|_| self.deadline.replay.is_none());
+            let budget = match clock {
                 Some(b) => match b.checked_sub(start.elapsed()) {
                     Some(left) if !left.is_zero() => Some(left),
                     // The first solve always runs (PANOC checks its clock after each

@@ -385,6 +385,8 @@ pub fn serve(
     debug!(worker = spec.index, "worker serving");
 
     let mut slots: Vec<Slot> = Vec::with_capacity(spec.max_sessions);
+    // Closed sessions' recordings whose last events wait for room in the recorder's queue.
+    let mut closing: Vec<SessionRecording> = Vec::new();
     let mut pacing = Pacing::new(spec.spin_us);
     let mut idle_polls = 0u32;
     loop {
@@ -401,9 +403,10 @@ pub fn serve(
                 if slots[k].housekeep() {
                     k += 1;
                 } else {
-                    slots.swap_remove(k).finish(load, retire);
+                    closing.extend(slots.swap_remove(k).finish(load, retire));
                 }
             }
+            closing.retain_mut(|r| !r.drain_backlog());
         }
         if pass(&mut slots, &mut pacing) > 0 {
             idle_polls = 0;
@@ -429,8 +432,14 @@ pub fn serve(
             idle_polls = idle_polls.wrapping_add(1);
         }
     }
-    for slot in slots {
-        slot.finish(load, retire);
+    closing.extend(
+        slots
+            .into_iter()
+            .filter_map(|slot| slot.finish(load, retire)),
+    );
+    // Stopping: the recorder runs until the workers are joined, so waiting here loses nothing.
+    for r in closing {
+        r.wait_closed(CLOSE_PATIENCE);
     }
     debug!(worker = spec.index, "worker stopped");
 }
@@ -600,8 +609,11 @@ impl Slot {
             self.last_request = received;
             pacing.arrived(received);
             // Copied only when recording: the update's sample goes back to the client below.
+            // Recording, the copy is what is solved: a client rewriting its sent sample cannot
+            // make the recorded input differ from the solved one.
             let recorded = self.recording.is_some().then(|| *request.payload());
-            let mut answer = self.worker.answer(request.payload(), received);
+            let update = recorded.as_ref().unwrap_or_else(|| request.payload());
+            let mut answer = self.worker.answer(update, received);
             answer.worker_cpu = rangedik_client::current_cpu()
                 .and_then(|cpu| u16::try_from(cpu + 1).ok())
                 .unwrap_or(0);
@@ -635,10 +647,12 @@ impl Slot {
 
     /// Takes the session off the load and sends its ports to the control thread to be dropped
     /// (or drops them here, if the control thread has gone).
-    fn finish(mut self, load: &AtomicUsize, retire: &Sender<Retired>) {
-        if let Some(r) = self.recording.take() {
-            r.close(CLOSE_PATIENCE);
-        }
+    /// Returns the session's recording if its close still waits for room in the queue.
+    fn finish(mut self, load: &AtomicUsize, retire: &Sender<Retired>) -> Option<SessionRecording> {
+        let recording = self
+            .recording
+            .take()
+            .and_then(SessionRecording::close_without_waiting);
         let (answers, deadline_misses) = self.worker.answers();
         info!(
             session = self.id,
@@ -652,10 +666,12 @@ impl Slot {
         if let Err(mpsc::SendError(r)) = retire.send(retired) {
             r.drop_now();
         }
+        recording
     }
 }
 
-/// How long a closing session waits for room in a full recorder queue for its last events.
+/// How long a stopping worker waits for room in a full recorder queue for its sessions' last
+/// events (a worker that goes on serving never waits: it keeps them and retries).
 const CLOSE_PATIENCE: Duration = Duration::from_millis(100);
 
 /// Records a command before it is applied (one the worker refuses is refused again on replay).

@@ -294,6 +294,10 @@ pub fn replay(recording: &Recording, file: &str) -> Result<ReplayReport, ReplayE
     let mut robot = Robot::from_toml_str(&h.robot_config, &h.robot_file, |_| Ok(h.urdf.clone()))
         .map_err(|e| robot_error(e.to_string()))?;
     let (start, world) = &recording.start;
+    checked(start).map_err(|why| ReplayError::Foreign {
+        file: file.to_owned(),
+        why: format!("its start settings: {why}"),
+    })?;
     robot.tasks = start.tasks;
     robot.solver = start.solver;
     let spec = SessionSpec {
@@ -319,12 +323,20 @@ pub fn replay(recording: &Recording, file: &str) -> Result<ReplayReport, ReplayE
     for event in &recording.events {
         let (applied, _done) = mpsc::sync_channel(1);
         let command = match event {
-            Recorded::Configure(c) => Command::Configure {
-                tasks: Box::new(c.tasks),
-                solver: c.solver,
-                budget_us: c.budget_us,
-                applied,
-            },
+            Recorded::Configure(c) => {
+                // The live daemon validated every change it applied: one that fails here is a
+                // damaged file (and could not be applied without panicking).
+                checked(c).map_err(|why| ReplayError::Foreign {
+                    file: file.to_owned(),
+                    why: format!("a configure before tick {}: {why}", report.ticks),
+                })?;
+                Command::Configure {
+                    tasks: Box::new(c.tasks),
+                    solver: c.solver,
+                    budget_us: c.budget_us,
+                    applied,
+                }
+            }
             Recorded::Reset(r) => Command::Reset {
                 q0: r.q0.clone(),
                 too_close: r.too_close,
@@ -353,6 +365,14 @@ pub fn replay(recording: &Recording, file: &str) -> Result<ReplayReport, ReplayE
         let _ = worker.apply(command);
     }
     Ok(report)
+}
+
+/// Recorded settings as the daemon checks them before it applies them.
+fn checked(c: &Configured) -> Result<(), String> {
+    c.tasks.validate().map_err(|e| e.to_string())?;
+    c.solver.validate().map_err(|e| e.to_string())?;
+    crate::config::check_budget_us(c.budget_us)
+        .map_err(|why| format!("budget_us {}: {why}", c.budget_us))
 }
 
 fn compare_tick(worker: &mut SessionWorker, t: &Tick, report: &mut ReplayReport) {

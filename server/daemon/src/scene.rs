@@ -341,7 +341,8 @@ impl SceneState {
         let model = &self.robot.model;
         let base_frame = &model.links[0].name;
         let mut entities = Vec::new();
-        for (c, goal) in update.chains[..model.chains.len()].iter().enumerate() {
+        let chains = model.chains.len().min(wire::MAX_CHAINS);
+        for (c, goal) in update.chains[..chains].iter().enumerate() {
             if goal.active == 0 {
                 continue;
             }

@@ -228,13 +228,26 @@ impl SessionRecording {
         }
     }
 
-    /// Records the close, waiting up to `patience` for room in the queue.
-    pub fn close(mut self, patience: Duration) {
+    /// Records the close without waiting: `None` once it is queued, else the recording, whose
+    /// backlog [`Self::drain_backlog`] moves on later (a worker keeps it and goes on serving).
+    pub fn close_without_waiting(mut self) -> Option<Self> {
         let closed = Closed {
             ticks: self.ticks,
             dropped: self.dropped,
         };
         self.keep(Event::Close(closed));
+        (!self.backlog.is_empty()).then_some(self)
+    }
+
+    /// Records the close, waiting up to `patience` for room in the queue.
+    pub fn close(self, patience: Duration) {
+        if let Some(r) = self.close_without_waiting() {
+            r.wait_closed(patience);
+        }
+    }
+
+    /// Waits up to `patience` for a closed recording's backlog to be queued.
+    pub fn wait_closed(mut self, patience: Duration) {
         let start = Instant::now();
         while !self.drain_backlog() && start.elapsed() < patience {
             std::thread::sleep(Duration::from_millis(1));

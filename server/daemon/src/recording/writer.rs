@@ -91,7 +91,18 @@ impl Writer {
         if let Event::Open(open) = q.event {
             let name = format!(
                 "rangedik-{}-session{}-{}.mcap",
-                self.started, q.session, open.header.robot
+                self.started,
+                q.session,
+                // A file name, whatever the robot is called.
+                open.header
+                    .robot
+                    .chars()
+                    .map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' {
+                        c
+                    } else {
+                        '_'
+                    })
+                    .collect::<String>()
             );
             let path = self.dir.join(name);
             match SessionFile::create(&path, open.robot.clone()) {
