@@ -30,8 +30,14 @@ gate=(
 )
 
 command -v valgrind >/dev/null || { echo "instructions.sh: valgrind is not installed" >&2; exit 2; }
-cargo build --release --locked -q -p rangedik
-binary=target/release/rangedik
+# RANGEDIK_BINARY=PATH counts that binary instead of building (an earlier build kept aside, to
+# compare before and after a change side by side).
+if [ -n "${RANGEDIK_BINARY:-}" ]; then
+  binary=$RANGEDIK_BINARY
+else
+  cargo build --release --locked -q -p rangedik
+  binary=target/release/rangedik
+fi
 
 # count ROBOT.toml GOALS.csv ROWS: prints the instructions per step (integer).
 count() {

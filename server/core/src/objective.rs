@@ -25,13 +25,15 @@ use crate::world::World;
 pub struct Objective {
     model: Arc<RobotModel>,
     kin: KinematicState,
+    /// The configuration `kin` holds (NaN before the first).
+    kin_q: [f64; MAX_DOF],
     jacobian: Jacobian,
     scratch: [f64; MAX_DOF],
     settings: TaskSettings,
     self_collision: SelfCollision,
     placed: Vec<PlacedCapsule>,
     /// The self-collision pairs' distances where the last evaluation computed them (NaN
-    /// elsewhere), at `memo_q` when `placed_at_memo`.
+    /// elsewhere), at `kin_q` when `placed_valid`.
     pair_distances: Vec<f64>,
     world: WorldCollision,
     camera: Option<Camera>,
@@ -46,11 +48,15 @@ pub struct Objective {
     memo_grad: [f64; MAX_DOF],
     memo: Memo,
     evaluations: u64,
+    /// How far any point of the robot can be from a joint axis (m), for [`Terms::reach`].
+    reach: f64,
+    /// [`Terms::neglected`] of the evaluation at `memo_q` when the memo has its gradient.
+    memo_neglected: f64,
     /// Bumped whenever the collision geometry changes (the world, a `min_distance`).
     geometry_epoch: u64,
-    /// Whether `placed` holds the self-collision capsules at `memo_q` (the last evaluation ran
-    /// the self-collision task there).
-    placed_at_memo: bool,
+    /// Whether `placed` and `pair_distances` hold the self-collision capsules at `kin_q` (the
+    /// last evaluation ran the self-collision task there).
+    placed_valid: bool,
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -75,6 +81,19 @@ impl Objective {
         settings: TaskSettings,
     ) -> Self {
         let velocity_limits: Vec<f64> = model.vars.iter().map(|v| v.velocity).collect();
+        // Every link origin is within the sum of the joint offsets of the base; a capsule
+        // reaches its endpoints' offsets and radius beyond its link's origin.
+        let offsets: f64 = model
+            .links
+            .iter()
+            .map(|l| l.origin.translation.vector.norm())
+            .sum();
+        let beyond = self_collision
+            .capsules
+            .iter()
+            .map(|c| c.start.coords.norm().max(c.end.coords.norm()) + c.radius)
+            .fold(0.0, f64::max);
+        let reach = 2.0 * (offsets + beyond).max(0.1);
         let mut history = [0.0; MAX_DOF];
         history[..q0.len()].copy_from_slice(q0);
         let smoothness = Smoothness::new(
@@ -85,6 +104,7 @@ impl Objective {
         );
         Self {
             kin: KinematicState::new(&model),
+            kin_q: [f64::NAN; MAX_DOF],
             jacobian: Jacobian::zeros(),
             scratch: [0.0; MAX_DOF],
             smoothness,
@@ -102,8 +122,10 @@ impl Objective {
             memo_grad: [0.0; MAX_DOF],
             memo: Memo::Empty,
             evaluations: 0,
+            reach,
+            memo_neglected: f64::INFINITY,
             geometry_epoch: 0,
-            placed_at_memo: false,
+            placed_valid: false,
             model,
         }
     }
@@ -132,13 +154,20 @@ impl Objective {
         &self.self_collision
     }
 
-    /// The kinematics at `q`: redone only if the last evaluation was elsewhere.
+    /// The kinematics at `q`: redone only if they are elsewhere.
     fn kinematics_at(&mut self, q: &[f64]) {
-        if self.memo == Memo::Empty || &self.memo_q[..q.len()] != q {
+        if &self.kin_q[..q.len()] != q {
             self.kin.update(&self.model, q);
-            self.memo = Memo::Empty;
-            self.placed_at_memo = false;
+            self.kin_q[..q.len()].copy_from_slice(q);
+            self.placed_valid = false;
         }
+    }
+
+    /// Moves the kinematics (and so [`Self::kinematics`], the look-at angle, the distances) to
+    /// `q` without evaluating the objective there: for an answer whose value the solver
+    /// predicted.
+    pub fn move_to(&mut self, q: &[f64]) {
+        self.kinematics_at(q);
     }
 
     /// The distance limits at `q` ([`Clearance::measure`], with these floors).
@@ -149,7 +178,8 @@ impl Objective {
         floors: &[Below],
     ) -> Measure {
         self.kinematics_at(q);
-        let placed = (self.memo != Memo::Empty && self.placed_at_memo)
+        let placed = self
+            .placed_valid
             .then_some((&self.placed[..], &self.pair_distances[..]));
         clearance.measure(&self.kin, &self.self_collision, &self.world, floors, placed)
     }
@@ -285,11 +315,19 @@ impl Objective {
         value
     }
 
+    /// A bound on the error of the Gauss–Newton model of the last evaluation, at `q`, over a
+    /// step of 1-norm `step_l1` (to second order in it): `½ Σ |w f'| κ ‖d‖₁²` over the tasks
+    /// whose functions curve (see [`Terms::add_neglected`]). `None` unless the last evaluation
+    /// was at `q`, with its derivatives.
+    pub fn model_error_bound(&self, q: &[f64], step_l1: f64) -> Option<f64> {
+        (self.memo == Memo::ValueAndGradient && q == &self.memo_q[..q.len()])
+            .then(|| 0.5 * self.memo_neglected * step_l1 * step_l1)
+    }
+
     /// Per-task-kind losses at `q`.
     pub fn breakdown(&mut self, q: &[f64]) -> TaskLosses {
         let mut losses = TaskLosses::default();
         self.evaluate(q, false, None, Some(&mut losses));
-        self.memo = Memo::Empty;
         losses
     }
 
@@ -309,7 +347,8 @@ impl Objective {
         parts: Option<&mut TaskLosses>,
     ) -> f64 {
         self.evaluations += 1;
-        self.placed_at_memo = self.settings.weights[TaskKind::SelfCollision] != 0.0
+        self.kinematics_at(q);
+        self.placed_valid = self.settings.weights[TaskKind::SelfCollision] != 0.0
             && !self.self_collision.pairs.is_empty();
         // Disjoint borrows of the fields: the model is read through its `Arc`, never cloned.
         let Self {
@@ -327,13 +366,15 @@ impl Objective {
             goals,
             history,
             memo_grad,
+            memo_neglected,
+            reach,
             ..
         } = self;
         let model: &RobotModel = model;
         let n = model.dof();
-        kin.update(model, q);
         let with_grad = with_grad || hess.is_some();
-        let mut terms = Terms::new(n, with_grad.then_some(&mut memo_grad[..n]), hess, parts);
+        let mut terms =
+            Terms::new(n, with_grad.then_some(&mut memo_grad[..n]), hess, parts).with_reach(*reach);
 
         for (c, chain) in model.chains.iter().enumerate().take(MAX_CHAINS) {
             let pose_goal = goals.poses[c].as_ref();
@@ -359,13 +400,17 @@ impl Objective {
         if let (Some(camera), Some(target)) = (camera.as_ref(), goals.look_at.as_ref()) {
             look_at::add_terms(&mut terms, kin, model, camera, target, settings, scratch);
         }
+        *memo_neglected = if with_grad {
+            terms.neglected()
+        } else {
+            f64::INFINITY
+        };
         terms.total()
     }
 
     /// The distance of every checked capsule pair at `q` (for tests and telemetry).
     pub fn pair_distances(&mut self, q: &[f64], out: &mut Vec<f64>) {
-        self.kin.update(&self.model, q);
-        self.memo = Memo::Empty;
+        self.kinematics_at(q);
         self.self_collision.pair_distances(&self.kin, out);
     }
 

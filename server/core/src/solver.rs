@@ -90,7 +90,9 @@ pub struct Answer {
     pub iterations: usize,
     /// Objective evaluations (each one FK pass) this tick.
     pub evaluations: u64,
-    /// The objective's value at `q`.
+    /// The objective's value at `q`: evaluated there, or, when the Newton solve's last step
+    /// (at most `final_step`) was taken on its model's prediction, that prediction (within
+    /// 5e-8 of the value on the example circles, whose losses are near −100).
     pub loss: f64,
     /// Wall time of the whole tick (validation, solve, checks).
     pub solve_time: Duration,
@@ -212,6 +214,24 @@ fn newton_direction(
     None
 }
 
+/// `(x − u)ᵀ H (x − u)` over the first `u.len()` joints.
+fn quadratic_form(hess: &Hessian, x: &[f64], u: &[f64]) -> f64 {
+    let n = u.len();
+    let mut d = [0.0; MAX_DOF];
+    for j in 0..n {
+        d[j] = x[j] - u[j];
+    }
+    let mut sum = 0.0;
+    for r in 0..n {
+        let mut row = 0.0;
+        for c in 0..n {
+            row += hess[(r, c)] * d[c];
+        }
+        sum += d[r] * row;
+    }
+    sum
+}
+
 /// Cholesky factor of `H[idx, idx] + μI` into `l`; false if it is not positive definite.
 fn cholesky(hess: &Hessian, idx: &[usize], mu: f64, l: &mut [[f64; MAX_DOF]; MAX_DOF]) -> bool {
     let k = idx.len();
@@ -291,6 +311,9 @@ pub struct MotionGenerator {
     newton: Box<NewtonScratch>,
     /// This tick's deadline.
     deadline: Deadline,
+    /// The objective's value at the Newton solve's answer as its model predicted it, when the
+    /// last step was taken without evaluating its end (see [`MotionGenerator::solve_newton`]).
+    predicted_loss: Option<f64>,
     /// How the distance limits are kept.
     distance_limits: DistanceLimits,
     /// The distance limits' scratch.
@@ -309,6 +332,12 @@ struct NewtonScratch {
     trial_hess: Hessian,
     factor: [[f64; MAX_DOF]; MAX_DOF],
 }
+
+/// The largest share of a final step's predicted decrease that the Hessian model's error bound
+/// may reach for the step to be taken on the prediction, unevaluated: at half, the objective
+/// is sure to fall by at least half the predicted decrease (to second order), where Armijo's
+/// test would ask for 1e-4 of the slope's.
+const MODEL_TRUST: f64 = 0.5;
 
 /// How often a budget-cut answer worse than staying put is halved towards staying.
 const STAY_HALVINGS: usize = 3;
@@ -374,6 +403,7 @@ impl MotionGenerator {
                 factor: [[0.0; MAX_DOF]; MAX_DOF],
             }),
             deadline: Deadline::NONE,
+            predicted_loss: None,
         })
     }
 
@@ -517,6 +547,7 @@ impl MotionGenerator {
             checks: 0,
         };
         let evaluations_before = self.objective.evaluations();
+        self.predicted_loss = None;
         if !(dt.is_finite() && dt > 0.0) {
             return Err(GoalError::BadTimeStep(dt));
         }
@@ -586,9 +617,9 @@ impl MotionGenerator {
         // evaluated first so that the kinematics end at the answer.
         let mut loss;
         if status == Status::TimeBudget {
-            let stay_loss = self.objective.eval(&stay[..n], None);
+            let stay_loss = self.objective.value(&stay[..n]);
             let mut moved = u;
-            loss = self.objective.eval(&moved[..n], None);
+            loss = self.objective.value(&moved[..n]);
             for _ in 0..STAY_HALVINGS {
                 if loss <= stay_loss {
                     break;
@@ -596,16 +627,24 @@ impl MotionGenerator {
                 for j in 0..n {
                     moved[j] = 0.5 * (moved[j] + stay[j]);
                 }
-                loss = self.objective.eval(&moved[..n], None);
+                loss = self.objective.value(&moved[..n]);
             }
             u = moved;
             if loss > stay_loss {
                 u = stay;
-                loss = self.objective.eval(&u[..n], None);
+                loss = self.objective.value(&u[..n]);
                 debug_assert_eq!(loss, stay_loss);
             }
+        } else if let Some(predicted) = self
+            .predicted_loss
+            .filter(|_| status == Status::Converged && u[..n] == target[..n])
+        {
+            // The solve's last step was taken on its model's prediction: the answer's
+            // kinematics are made, not its value.
+            self.objective.move_to(&u[..n]);
+            loss = predicted;
         } else {
-            loss = self.objective.eval(&u[..n], None);
+            loss = self.objective.value(&u[..n]);
         }
 
         // The distance limits: an answer that would bring a pair below its floor is corrected.
@@ -616,7 +655,7 @@ impl MotionGenerator {
             let mut m = self.measure_at(&u[..n], &floors);
             if !m.holds {
                 u = self.keep_clear(&u, &stay, &floors);
-                loss = self.objective.eval(&u[..n], None);
+                loss = self.objective.value(&u[..n]);
                 m = self.measure_at(&u[..n], &floors);
                 debug_assert!(m.holds, "the corrected answer keeps the limits");
                 distance_limited = true;
@@ -962,6 +1001,21 @@ impl MotionGenerator {
                 for j in 0..n {
                     trial[j] = self.joint_box.clamp(j, u[j] + step[j]);
                     decrease += grad[j] * (trial[j] - u[j]);
+                }
+                // The model's change along it, `gᵀd + ½ dᵀHd`: where it predicts a decrease,
+                // the step is taken on the prediction, without evaluating its end (measured on
+                // the example circles: every such step decreased the objective, the prediction
+                // within 5e-8 of the change, against decreases of 1e-12 to 2e-6).
+                let predicted = decrease + 0.5 * quadratic_form(hess, &trial[..n], u);
+                let step_l1: f64 = (0..n).map(|j| (trial[j] - u[j]).abs()).sum();
+                let trusted = self
+                    .objective
+                    .model_error_bound(u, step_l1)
+                    .is_some_and(|bound| bound <= MODEL_TRUST * -predicted);
+                if trusted && predicted < 0.0 && predicted.is_finite() {
+                    u.copy_from_slice(&trial[..n]);
+                    self.predicted_loss = Some(f + predicted);
+                    return Ok((Status::Converged, iteration + 1));
                 }
                 let ft = self.objective.value(&trial[..n]);
                 if ft.is_finite() && ft <= f + 1e-4 * decrease {

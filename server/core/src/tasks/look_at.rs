@@ -101,6 +101,9 @@ pub fn add_terms(
     let (w, loss) = (settings.weights[kind], &settings.losses[kind]);
     let (f, df, d2f) = weighted_jet(&goal(settings), theta, w, loss);
     terms.add_value(kind, f);
+    // The angle's second derivatives grow as the target nears the camera: bounded for a
+    // target at least a tenth of the reach away.
+    terms.add_neglected(df, 10.0 * terms.reach());
     terms.add_gradient(df, &scratch[..n]);
     terms.add_curvature(d2f, &scratch[..]);
 }

@@ -154,6 +154,8 @@ pub fn add_terms(
     };
     let (f, df, d2f) = weighted_jet(&goal, m, settings.weights[kind], &settings.losses[kind]);
     terms.add_value(kind, f);
+    // m is a product of the Jacobian's singular values, each turning by order 1 per rad.
+    terms.add_neglected(df, 3.0 * m);
     terms.add_gradient(df, scratch);
     terms.add_curvature(d2f, scratch);
 }

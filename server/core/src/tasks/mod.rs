@@ -27,6 +27,11 @@ pub struct Terms<'a> {
     grad: Option<&'a mut [f64]>,
     hess: Option<&'a mut Hessian>,
     parts: Option<&'a mut TaskLosses>,
+    /// A bound on the curvature the Hessian model leaves out (see [`Terms::add_neglected`]).
+    neglected: f64,
+    /// How far any point of the robot can be from a joint axis (m): the scale of the task
+    /// functions' second derivatives.
+    reach: f64,
 }
 
 impl<'a> Terms<'a> {
@@ -48,6 +53,8 @@ impl<'a> Terms<'a> {
             grad,
             hess,
             parts,
+            neglected: 0.0,
+            reach: 1.0,
         };
         if let Some(g) = terms.grad.as_deref_mut() {
             g[..n].fill(0.0);
@@ -56,6 +63,37 @@ impl<'a> Terms<'a> {
             h.view_mut((0, 0), (n, n)).fill(0.0);
         }
         terms
+    }
+
+    /// These terms with this reach (see [`Terms::reach`]).
+    pub fn with_reach(mut self, reach: f64) -> Self {
+        self.reach = reach;
+        self
+    }
+
+    /// How far any point of the robot can be from a joint axis (m): a point's second
+    /// derivative in the joints, `|∂²p/∂q_i∂q_j|`, is at most this.
+    #[inline]
+    pub fn reach(&self) -> f64 {
+        self.reach
+    }
+
+    /// Records a task's slope `w f'(χ)` and a bound `κ` on its function's second derivatives
+    /// (`|dᵀ ∇²χ d| ≤ κ ‖d‖₁²`): the Gauss–Newton model leaves out `w f'(χ) ∇²χ`, so over a step
+    /// `d` it is off by at most `½ Σ |w f'| κ ‖d‖₁²` plus the loss's own third-order change
+    /// (see [`Terms::neglected`]). Only with a gradient.
+    #[inline]
+    pub fn add_neglected(&mut self, slope: f64, curvature: f64) {
+        if self.grad.is_some() {
+            self.neglected += slope.abs() * curvature;
+        }
+    }
+
+    /// `Σ |w f'| κ` so far: the Hessian model's error over a step `d` is at most this times
+    /// `½ ‖d‖₁²` (to second order).
+    #[inline]
+    pub fn neglected(&self) -> f64 {
+        self.neglected
     }
 
     /// The number of joints.

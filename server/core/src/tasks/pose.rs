@@ -99,12 +99,16 @@ pub fn add_terms(
         if goal.position_goals[i].is_active() {
             let (f, df, d2f) = weighted_jet(&goal.position_goals[i], ep[i], w_p, loss_p);
             terms.add_value(TaskKind::Position, f);
+            terms.add_neglected(df, terms.reach());
             dp[i] = df;
             curv[i] = d2f;
         }
         if goal.rotation_goals[i].is_active() {
             let (f, df, d2f) = weighted_jet(&goal.rotation_goals[i], er[i], w_r, loss_r);
             terms.add_value(TaskKind::Rotation, f);
+            // A rotation error's second derivatives: the axes' turning (1 per rad²) and the
+            // log map's (of order 1 below π).
+            terms.add_neglected(df, 2.0);
             dr[i] = df;
             curv[i + 3] = d2f;
         }

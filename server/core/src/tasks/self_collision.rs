@@ -273,6 +273,10 @@ impl SelfCollision {
             distances.push(d.distance);
             let (f, df, d2f) = weighted_jet(&goal, d.distance, weight, loss);
             terms.add_value(kind, f);
+            // A distance's second derivatives: the points' (the reach) and the normal's
+            // turning (the reach² over the gap between the segments).
+            let gap = d.distance.max(0.0) + 0.01;
+            terms.add_neglected(df, terms.reach() * (1.0 + terms.reach() / gap));
             if terms.wants_gradient() && df != 0.0 {
                 // ∇d once: the gradient's term, and the Hessian model's when asked for.
                 let mut dd = [0.0; MAX_DOF];

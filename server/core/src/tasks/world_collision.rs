@@ -107,6 +107,10 @@ impl WorldCollision {
                 let d = obstacle.distance(placed);
                 let (f, df, d2f) = weighted_jet(&goal, d.distance, weight, loss);
                 terms.add_value(kind, f);
+                // A distance's second derivatives: the points' (the reach) and the normal's
+                // turning (the reach² over the gap between the segments).
+                let gap = d.distance.max(0.0) + 0.01;
+                terms.add_neglected(df, terms.reach() * (1.0 + terms.reach() / gap));
                 if terms.wants_gradient() && df != 0.0 {
                     let mut dd = [0.0; MAX_DOF];
                     let link = self.capsules[c].link;
