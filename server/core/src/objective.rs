@@ -321,7 +321,7 @@ impl Objective {
     /// was at `q`, with its derivatives.
     pub fn model_error_bound(&self, q: &[f64], step_l1: f64) -> Option<f64> {
         (self.memo == Memo::ValueAndGradient && q == &self.memo_q[..q.len()])
-            .then(|| 0.5 * self.memo_neglected * step_l1 * step_l1)
+            .then_some(0.5 * self.memo_neglected * step_l1 * step_l1)
     }
 
     /// Per-task-kind losses at `q`.
