@@ -166,12 +166,25 @@ pub fn scaled(chi: f64, l: f64, u: f64, one_sided_width: f64) -> (f64, f64) {
     }
 }
 
+/// `x^(n−2)` for an even `n ≥ 2`, with the paper's `n = 20` (every wall's default) unrolled.
+#[inline(always)]
+fn wall_power(x: f64, n: i32) -> f64 {
+    if n == 20 {
+        let x2 = x * x;
+        let x4 = x2 * x2;
+        let x8 = x4 * x4;
+        x8 * x8 * x2
+    } else {
+        powi_even(x, n - 2)
+    }
+}
+
 /// `1 − exp(−(x/b)ⁿ)` and its first and second derivatives in `x`.
 #[inline]
 fn wall_unit(x: f64, n: i32, b: f64) -> Jet {
     let xb = x / b;
     let nf = f64::from(n);
-    let xbn2 = powi_even(xb, n - 2);
+    let xbn2 = wall_power(xb, n);
     let xbn1 = xbn2 * xb;
     let t = xbn1 * xb;
     // Deep inside the range `exp(−t) = 1 − t` to within t²/2 < 5e-25: skip the exponential
@@ -264,7 +277,8 @@ pub struct Centred {
     a2: f64,
     m: i32,
     n: i32,
-    b: f64,
+    /// `1/b`.
+    inv_b: f64,
 }
 
 impl Centred {
@@ -277,28 +291,45 @@ impl Centred {
             a2: p.a2,
             m: p.m,
             n: p.n,
-            b: p.b(),
+            inv_b: 1.0 / p.b(),
         }
     }
 
     /// `w f`, `w f'`, `w f''` at `χ` of the Groove at 0 (`h = ∞`) or of the Swamp Groove over
     /// `[−h, h]` preferring 0: [`Goal::Specific`]`(0)` and [`Goal::RangePreferred`]`(−h, h, 0)`.
+    ///
+    /// `inv_h` is `1/h` (0 for the Groove).
     #[inline]
-    pub fn jet(&self, chi: f64, h: f64) -> Jet {
+    pub fn jet(&self, chi: f64, inv_h: f64) -> Jet {
         let d2 = chi * chi;
-        let e = exp_neg(0.5 * d2 * self.inv_c2);
-        let dm2 = powi_even(chi, self.m - 2);
-        let mf = f64::from(self.m);
+        let inv_c2 = self.inv_c2;
+        let e = exp_neg(0.5 * d2 * inv_c2);
+        let (dm2, mf) = if self.m == 2 {
+            (1.0, 2.0)
+        } else {
+            (powi_even(chi, self.m - 2), f64::from(self.m))
+        };
         let a2 = self.a2;
+        let ec = e * inv_c2;
         let mut f = -e + a2 * dm2 * d2;
-        let mut df = chi * self.inv_c2 * e + a2 * mf * dm2 * chi;
-        let mut d2f = e * self.inv_c2 * (1.0 - d2 * self.inv_c2) + a2 * mf * (mf - 1.0) * dm2;
-        if h.is_finite() {
-            let dx = 1.0 / h;
-            let (w, dw, d2w) = wall_unit(chi * dx, self.n, self.b);
-            f += self.a1 * w;
-            df += self.a1 * dw * dx;
-            d2f += self.a1 * d2w * dx * dx;
+        let mut df = chi * ec + a2 * mf * dm2 * chi;
+        let mut d2f = ec * (1.0 - d2 * inv_c2) + a2 * mf * (mf - 1.0) * dm2;
+        if inv_h != 0.0 {
+            // The wall of `[−h, h]`: `a1 (1 − exp(−(χ/(h b))ⁿ))`.
+            let k = inv_h * self.inv_b;
+            let xb = chi * k;
+            let nf = f64::from(self.n);
+            let xbn2 = wall_power(xb, self.n);
+            let xbn1 = xbn2 * xb;
+            let t = xbn1 * xb;
+            // Deep inside the range `exp(−t) = 1 − t` to within t²/2 < 5e-25: no exponential
+            // (the common case, every joint at every evaluation).
+            let ew = if t < 1e-12 { 1.0 - t } else { exp_neg(t) };
+            let d1 = nf * xbn1;
+            let a1 = self.a1 * ew;
+            f += self.a1 - a1;
+            df += a1 * d1 * k;
+            d2f += a1 * (nf * (nf - 1.0) * xbn2 - d1 * d1) * k * k;
         }
         (self.weight * f, self.weight * df, self.weight * d2f)
     }
@@ -445,7 +476,7 @@ mod tests {
             let centred = Centred::new(&p, w);
             for (goal, h) in [(Goal::RangePreferred(-h, h, 0.0), h), (Goal::Specific(0.0), f64::INFINITY)] {
                 let (f, d, s) = goal.jet(chi, &p);
-                let (cf, cd, cs) = centred.jet(chi, h);
+                let (cf, cd, cs) = centred.jet(chi, if h.is_finite() { 1.0 / h } else { 0.0 });
                 for (got, want) in [(cf, w * f), (cd, w * d), (cs, w * s)] {
                     prop_assert!((got - want).abs() <= 1e-12 * want.abs().max(1.0), "{got} vs {want}");
                 }

@@ -40,10 +40,10 @@ pub struct Smoothness {
     velocity_limits: [f64; MAX_DOF],
     urdf_velocity_limits: [f64; MAX_DOF],
     acceleration_limits: [f64; MAX_DOF],
-    /// This tick's velocity and acceleration ranges `[−h, h]` in per-tick units, preferring 0
-    /// (`h = ∞`: a Groove at 0, the limit being unknown).
-    velocity_widths: [f64; MAX_DOF],
-    acceleration_widths: [f64; MAX_DOF],
+    /// This tick's velocity and acceleration ranges `[−h, h]` in per-tick units, preferring 0,
+    /// as `1/h` (0: a Groove at 0, the limit being unknown).
+    inverse_velocity_widths: [f64; MAX_DOF],
+    inverse_acceleration_widths: [f64; MAX_DOF],
 }
 
 impl Smoothness {
@@ -60,8 +60,8 @@ impl Smoothness {
             velocity_limits: [f64::INFINITY; MAX_DOF],
             urdf_velocity_limits: [f64::INFINITY; MAX_DOF],
             acceleration_limits: [f64::INFINITY; MAX_DOF],
-            velocity_widths: [f64::INFINITY; MAX_DOF],
-            acceleration_widths: [f64::INFINITY; MAX_DOF],
+            inverse_velocity_widths: [0.0; MAX_DOF],
+            inverse_acceleration_widths: [0.0; MAX_DOF],
         };
         s.urdf_velocity_limits[..velocity_limits.len()].copy_from_slice(velocity_limits);
         s.acceleration_limits[..acceleration_limits.len()].copy_from_slice(acceleration_limits);
@@ -105,8 +105,8 @@ impl Smoothness {
                 self.velocity_limits[i] * dt,
                 self.acceleration_limits[i] * tau_a * tau_a,
             );
-            self.velocity_widths[i] = v;
-            self.acceleration_widths[i] = a;
+            self.inverse_velocity_widths[i] = 1.0 / v;
+            self.inverse_acceleration_widths[i] = 1.0 / a;
         }
     }
 
@@ -129,24 +129,28 @@ impl Smoothness {
             Centred::new(&loss[ka], w[ka]),
             Centred::new(&loss[kj], w[kj]),
         ];
+        let mut values = [0.0; 3];
         for i in 0..terms.dof() {
             let (v, a, j) = tick_differences(q[i], h1[i], h2[i], h3[i]);
             let (mut slope, mut curvature) = (0.0, 0.0);
-            let widths = [
-                self.velocity_widths[i],
-                self.acceleration_widths[i],
-                f64::INFINITY,
+            let inverse_widths = [
+                self.inverse_velocity_widths[i],
+                self.inverse_acceleration_widths[i],
+                0.0,
             ];
-            for (k, (x, kind)) in [(v, kv), (a, ka), (j, kj)].into_iter().enumerate() {
+            for (k, x) in [v, a, j].into_iter().enumerate() {
                 if on[k] {
-                    let (f, df, d2f) = losses[k].jet(x, widths[k]);
-                    terms.add_value(kind, f);
+                    let (f, df, d2f) = losses[k].jet(x, inverse_widths[k]);
+                    values[k] += f;
                     slope += df;
                     curvature += d2f.max(0.0);
                 }
             }
             terms.add_gradient_at(i, slope);
             terms.add_diagonal(i, curvature);
+        }
+        for (kind, value) in [kv, ka, kj].into_iter().zip(values) {
+            terms.add_value(kind, value);
         }
     }
 }
