@@ -40,6 +40,7 @@ impl KinematicState {
     }
 
     /// Forward kinematics of every link at configuration `q` (length `model.dof()`).
+    #[inline(never)]
     pub fn update(&mut self, model: &RobotModel, q: &[f64]) {
         debug_assert_eq!(q.len(), model.dof());
         for (i, link) in model.links.iter().enumerate().skip(1) {

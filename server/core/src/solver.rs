@@ -165,6 +165,7 @@ impl Answer {
 /// in-place Cholesky factorisation of the free block. `μ` starts at 1e-10 of the largest
 /// diagonal entry (so that a flat direction cannot make the system singular) and grows a
 /// hundredfold until the block factorises. `None` if it never does (non-finite input).
+#[inline(never)]
 fn newton_direction(
     hess: &Hessian,
     grad: &[f64],
@@ -870,6 +871,7 @@ impl MotionGenerator {
     /// This tick's target: the objective's optimum in the joint limits, from the target's last
     /// position while the robot is on its way to it, else (Newton) from the constant-velocity
     /// prediction. A numerical failure leaves the target where the robot is.
+    #[inline(never)]
     fn solve_target(&mut self, dt: f64, start: Instant) -> (Status, usize, [f64; MAX_DOF]) {
         let n = self.dof();
         let mut u = self.history[0];
@@ -912,6 +914,7 @@ impl MotionGenerator {
     /// joint, each joint heading for its target as a trapezoid profile would (re-solving the
     /// objective inside the box instead is greedy again, and overshot: joints pushed to their
     /// bounds to make up for others that were held).
+    #[inline(never)]
     fn approach(&mut self, target: &[f64; MAX_DOF], dt: f64) -> ([f64; MAX_DOF], [f64; MAX_DOF]) {
         let n = self.dof();
         let (velocity, acceleration) = self.motion_limits();
@@ -960,6 +963,9 @@ impl MotionGenerator {
     /// `step_tolerance`, the iteration cap or the deadline. Each iteration: the free set (joints
     /// not held at a bound by the gradient), the damped Newton system on it, then a projected
     /// backtracking line search with Armijo's condition. `Err` on a non-finite value.
+    // This, the target's solve, the approach, the report, the Newton direction and the FK are
+    // kept out of line: inlined into `step_until` the tick cost 2 % more instructions.
+    #[inline(never)]
     fn solve_newton(&mut self, u: &mut [f64]) -> Result<(Status, usize), SolveError> {
         let n = u.len();
         let NewtonScratch {
@@ -1224,6 +1230,7 @@ impl MotionGenerator {
 
     /// Pose errors in each goal frame at the final `q`, and which DoF goals hold. Reads the
     /// kinematic state of the last evaluation, which `step` makes the final `q`'s.
+    #[inline(never)]
     fn pose_report(&self) -> ([[f64; 6]; MAX_CHAINS], [u8; MAX_CHAINS]) {
         let kin = self.objective.kinematics();
         let model = self.objective.model();
