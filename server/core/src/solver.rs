@@ -191,6 +191,20 @@ fn newton_direction(
         .max(1e-12);
     let mut mu = 1e-10 * scale;
     for _ in 0..12 {
+        // The common sizes with every loop's length known, so that they unroll.
+        let fixed = match k {
+            6 => fixed_newton_step::<6>(hess, grad, idx, mu, &mut step),
+            7 => fixed_newton_step::<7>(hess, grad, idx, mu, &mut step),
+            _ => None,
+        };
+        match fixed {
+            Some(true) => return step[..n].iter().all(|v| v.is_finite()).then_some(step),
+            Some(false) => {
+                mu *= 100.0;
+                continue;
+            }
+            None => {}
+        }
         if cholesky(hess, idx, mu, l) {
             // L y = −g_F, then Lᵀ x = y.
             let mut y = [0.0; MAX_DOF];
@@ -213,6 +227,59 @@ fn newton_direction(
         mu *= 100.0;
     }
     None
+}
+
+/// [`newton_direction`]'s factorisation and solves for a free block of exactly `K` joints, into
+/// `step`: `Some(false)` if `H_FF + μI` is not positive definite. (Always `Some`: the `Option`
+/// is for the caller's dispatch on `K`.)
+#[inline(always)]
+fn fixed_newton_step<const K: usize>(
+    hess: &Hessian,
+    grad: &[f64],
+    idx: &[usize],
+    mu: f64,
+    step: &mut [f64; MAX_DOF],
+) -> Option<bool> {
+    let mut l = [[0.0; K]; K];
+    let mut inverse = [0.0; K];
+    for r in 0..K {
+        for c in 0..=r {
+            let mut v = hess[(idx[r], idx[c])];
+            for i in 0..c {
+                v -= l[r][i] * l[c][i];
+            }
+            if r == c {
+                v += mu;
+                if !(v > 0.0 && v.is_finite()) {
+                    return Some(false);
+                }
+                let d = v.sqrt();
+                l[r][r] = d;
+                inverse[r] = 1.0 / d;
+            } else {
+                l[r][c] = v * inverse[c];
+            }
+        }
+    }
+    let mut y = [0.0; K];
+    for r in 0..K {
+        let mut v = -grad[idx[r]];
+        for c in 0..r {
+            v -= l[r][c] * y[c];
+        }
+        y[r] = v * inverse[r];
+    }
+    for r in (0..K).rev() {
+        let mut v = y[r];
+        for c in r + 1..K {
+            v -= l[c][r] * y[c];
+        }
+        y[r] = v * inverse[r];
+    }
+    for r in 0..K {
+        step[idx[r]] = y[r];
+    }
+    Some(true)
 }
 
 /// `(x − u)ᵀ H (x − u)` over the first `u.len()` joints.
