@@ -157,14 +157,20 @@ impl<'a> Terms<'a> {
         if s <= 0.0 {
             return;
         }
-        let n = self.n;
-        for r in 0..n {
-            let vr = s * v[r];
-            if vr == 0.0 {
-                continue;
-            }
-            for c in 0..n {
-                h[(r, c)] += vr * v[c];
+        // The common sizes with the loops' lengths known, so that they unroll.
+        match self.n {
+            6 => add_outer::<6>(h, s, v),
+            7 => add_outer::<7>(h, s, v),
+            n => {
+                for r in 0..n {
+                    let vr = s * v[r];
+                    if vr == 0.0 {
+                        continue;
+                    }
+                    for c in 0..n {
+                        h[(r, c)] += vr * v[c];
+                    }
+                }
             }
         }
     }
@@ -174,6 +180,18 @@ impl<'a> Terms<'a> {
     pub fn add_diagonal(&mut self, j: usize, s: f64) {
         if let Some(h) = self.hess.as_deref_mut() {
             h[(j, j)] += s;
+        }
+    }
+}
+
+/// `H += s · v vᵀ` over the first `N` rows and columns.
+#[inline(always)]
+fn add_outer<const N: usize>(h: &mut Hessian, s: f64, v: &[f64]) {
+    let v: &[f64; N] = v[..N].try_into().expect("N entries");
+    for c in 0..N {
+        let vc = s * v[c];
+        for r in 0..N {
+            h[(r, c)] += vc * v[r];
         }
     }
 }
