@@ -19,6 +19,7 @@
 pub mod bounds;
 pub mod capsule_fit;
 pub mod clearance;
+pub mod files;
 pub mod goals;
 pub mod kinematics;
 pub mod least_distance;

@@ -233,6 +233,7 @@ fn newton_direction(
 /// `step`: `Some(false)` if `H_FF + μI` is not positive definite. (Always `Some`: the `Option`
 /// is for the caller's dispatch on `K`.)
 #[inline(always)]
+#[allow(clippy::needless_range_loop)] // index loops of known length, written to unroll
 fn fixed_newton_step<const K: usize>(
     hess: &Hessian,
     grad: &[f64],

@@ -28,7 +28,7 @@ use std::path::Path;
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use serde::Deserialize;
 
-use crate::robot::{read_text, ConfigError};
+use crate::files::{read_text, ConfigError};
 use crate::tasks::self_collision::{placed_distance, PlacedCapsule};
 
 /// The default smallest allowed robot–obstacle distance (m).

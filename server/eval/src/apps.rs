@@ -10,7 +10,7 @@ use std::f64::consts::{FRAC_PI_2, FRAC_PI_6};
 
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
-use crate::track::GoalRow;
+use crate::stream::GoalRow;
 use rangedik_core::goals::MAX_CHAINS;
 
 use super::scene::{Board, FillingCubes, Scene};

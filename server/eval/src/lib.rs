@@ -17,13 +17,14 @@ pub mod obstacles;
 pub mod plots;
 pub mod report;
 pub mod scene;
+pub mod stream;
 pub mod track;
 
 use std::time::Instant;
 
 use thiserror::Error;
 
-use crate::track::GoalRow;
+use crate::stream::GoalRow;
 use rangedik_core::goals::PoseGoal;
 use rangedik_core::model::MAX_DOF;
 

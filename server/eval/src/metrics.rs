@@ -3,7 +3,8 @@
 
 use serde::Serialize;
 
-use crate::track::GoalRow;
+pub use crate::stream::Bounds;
+use crate::stream::GoalRow;
 use rangedik_core::kinematics::{Jacobian, KinematicState};
 use rangedik_core::model::{RobotModel, MAX_DOF};
 use rangedik_core::stats::quantile;
@@ -52,28 +53,6 @@ pub struct RunMetrics {
     pub max_acceleration_ratio: f64,
     /// Ticks the motion generator reported a joint held at a velocity or acceleration bound.
     pub limited_ticks: usize,
-}
-
-/// The motion bounds a run is measured against, per joint: `v̄` and `ā` (∞ where unknown).
-#[derive(Clone, Copy, Debug)]
-pub struct Bounds<'a> {
-    /// `v̄`.
-    pub velocity: &'a [f64],
-    /// `ā`.
-    pub acceleration: &'a [f64],
-}
-
-impl Bounds<'_> {
-    /// Joint `j`'s `|v|/v̄` and `|a|/ā` (the latter 0 where `ā` is unknown).
-    pub fn ratios(&self, j: usize, v: f64, a: f64) -> (f64, f64) {
-        let acceleration = self.acceleration[j];
-        let a_ratio = if acceleration.is_finite() {
-            a.abs() / acceleration
-        } else {
-            0.0
-        };
-        (v.abs() / self.velocity[j], a_ratio)
-    }
 }
 
 /// Computes the metrics of trajectory `qs` (one configuration per goal row, started at rest at

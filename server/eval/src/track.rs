@@ -8,37 +8,15 @@ use std::fmt::Write as _;
 
 use thiserror::Error;
 
-use crate::metrics::Bounds;
-use rangedik_core::goals::{GoalError, Goals, PoseGoal, MAX_CHAINS};
+use crate::stream::Bounds;
+pub use crate::stream::GoalRow;
+use rangedik_core::goals::{GoalError, MAX_CHAINS};
 use rangedik_core::settings::TaskSettings;
 use rangedik_core::solver::{Answer, MotionGenerator, Status};
 use rangedik_core::stats::quantiles;
 
 /// Columns per chain in a goal row.
 pub const COLUMNS_PER_CHAIN: usize = 13;
-
-/// One parsed goal row: time, then pose and tolerances per chain.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GoalRow {
-    /// Time (s).
-    pub t: f64,
-    /// Per chain: position, quaternion xyzw, tolerances.
-    pub chains: [([f64; 3], [f64; 4], [f64; 6]); MAX_CHAINS],
-    /// How many chains the row holds.
-    pub count: usize,
-}
-
-impl GoalRow {
-    /// The row as solver goals (may be rejected: NaN, non-unit quaternion...).
-    pub fn goals(&self) -> Result<Goals, GoalError> {
-        let mut goals = Goals::default();
-        for c in 0..self.count {
-            let (p, q, tol) = self.chains[c];
-            goals.poses[c] = Some(PoseGoal::with_tolerances(c, p, q, tol)?);
-        }
-        Ok(goals)
-    }
-}
 
 /// A malformed goal file.
 #[derive(Debug, Error)]
