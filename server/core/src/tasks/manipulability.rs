@@ -74,7 +74,31 @@ pub fn manipulability_and_gradient(
     grad: &mut [f64],
 ) -> f64 {
     grad.iter_mut().for_each(|g| *g = 0.0);
-    let Some(chol) = chain_gram(jacobian, chain).cholesky() else {
+    // The common chain lengths with every loop's length known, so that they unroll.
+    match chain.vars.len() {
+        6 => gradient_of::<6>(kin, &chain.vars, jacobian, grad),
+        7 => gradient_of::<7>(kin, &chain.vars, jacobian, grad),
+        _ => gradient_of::<0>(kin, &chain.vars, jacobian, grad),
+    }
+}
+
+/// [`manipulability_and_gradient`] over the chain's variables `vars`, for a chain of exactly
+/// `K` of them (`K = 0`: any length).
+#[inline(always)]
+fn gradient_of<const K: usize>(
+    kin: &KinematicState,
+    vars: &[usize],
+    jacobian: &Jacobian,
+    grad: &mut [f64],
+) -> f64 {
+    let k = if K == 0 { vars.len() } else { K };
+    let vars = &vars[..k];
+    let mut a = Matrix6::<f64>::zeros();
+    for &j in vars {
+        let c = jacobian.fixed_view::<6, 1>(0, j);
+        a.ger(1.0, &c, &c, 1.0);
+    }
+    let Some(chol) = a.cholesky() else {
         return 0.0;
     };
     let m: f64 = {
@@ -86,13 +110,12 @@ pub fn manipulability_and_gradient(
     }
     // X = A⁻¹ J, so tr(A⁻¹ ∂J Jᵀ) = Σ ∂J ⊙ X; the chain's columns, in ancestry order (chain
     // variables are numbered base to tip).
-    let k = chain.vars.len();
     let mut jv = [Vector3::zeros(); MAX_DOF];
     let mut xl = [Vector3::zeros(); MAX_DOF];
     let mut xa = [Vector3::zeros(); MAX_DOF];
     let mut z = [Vector3::zeros(); MAX_DOF];
     let mut revolute = [false; MAX_DOF];
-    for (p, &j) in chain.vars.iter().enumerate() {
+    for (p, &j) in vars.iter().enumerate() {
         let column: Vector6<f64> = jacobian.fixed_view::<6, 1>(0, j).into_owned();
         let x = chol.solve(&column);
         jv[p] = column.fixed_rows::<3>(0).into_owned();
@@ -120,7 +143,7 @@ pub fn manipulability_and_gradient(
         } else {
             0.0
         };
-        grad[chain.vars[p]] = m * (rigid + jv[p].dot(&prefix));
+        grad[vars[p]] = m * (rigid + jv[p].dot(&prefix));
         if revolute[p] {
             prefix += xl[p].cross(&z[p]);
         }
