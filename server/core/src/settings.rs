@@ -178,12 +178,12 @@ macro_rules! task_table {
     };
 }
 
-// The authors' starting weights (README's tuning section has ours); Groove loss parameters
+// The authors' starting weights (docs/tuning.md has ours); Groove loss parameters
 // except where a task's scale differs. The pose Grooves are ten times narrower than the authors'
 // (c = 0.01 m and 0.01 rad): near the goal that makes them 100× stiffer against the smoothness
 // terms, so a moving goal is followed within micrometres. Beyond a few c the narrow Gaussian no
 // longer pulls, so the polynomial is made 3× steeper to keep a goal centimetres away drawing the
-// robot in as fast as before (README's tuning section has the trade-off measured).
+// robot in as fast as before (docs/tuning.md has the trade-off measured).
 task_table! {
     Position, "position", 50.0, POSE_GROOVE,
         "End-effector position, per DoF in the goal frame (m).";
@@ -207,7 +207,7 @@ task_table! {
         "Joint-space ranges, per joint (rad or m).";
     // Ours (the reference code has it commented out): as self-collision, but with the position
     // task's weight and a wall 2 cm wide, so that it holds against the pose Grooves pulling the
-    // robot into an obstacle (README's collision-world section has what it does against pose
+    // robot into an obstacle (docs/world.md has what it does against pose
     // ranges that run through one).
     WorldCollision, "world_collision", WORLD_COLLISION_WEIGHT,
         LossParams { one_sided_width: 0.02, ..LossParams::GROOVE },

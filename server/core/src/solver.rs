@@ -4,7 +4,7 @@
 //!
 //! Two solvers: projected Gauss–Newton ([`SolverMethod::Newton`], the default) on the losses'
 //! curvature model of the Hessian, and PANOC from optimization_engine
-//! ([`SolverMethod::Panoc`]), the paper prototype's solver. README's design notes say why the
+//! ([`SolverMethod::Panoc`]), the paper prototype's solver. docs/design.md says why the
 //! default changed (measured: PANOC stops far from the optimum on the Swamp's flat floor).
 //!
 //! It never returns NaN or a configuration outside the joint limits: a solve that fails
@@ -328,7 +328,7 @@ fn cholesky(hess: &Hessian, idx: &[usize], mu: f64, l: &mut [[f64; MAX_DOF]; MAX
     true
 }
 
-/// How an answer that would break a distance limit is corrected (see README's "Motion bounds").
+/// How an answer that would break a distance limit is corrected (see docs/motion-bounds.md).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DistanceLimits {
