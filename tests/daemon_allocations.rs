@@ -97,16 +97,14 @@ fn session_ticks_allocate_nothing_of_ours(wait: WaitStrategy, record: bool) {
     let dir = std::env::temp_dir().join(format!("{prefix}_recordings"));
     let recorder = record.then(|| recording::Recorder::start(&dir).unwrap());
     let session_recording = recorder.as_ref().map(|r| {
-        r.session(recording::Opening {
-            header: recording::header(1, &robot, &robot.q0, false),
-            start: recording::Configured {
-                tasks: robot.tasks,
-                solver: robot.solver,
-                budget_us: 100_000.0,
-            },
-            world: recording::RecordedWorld::of(&Default::default()),
-            robot: robot.clone(),
-        })
+        r.session(recording::Opening::new(
+            1,
+            &robot,
+            &robot.q0,
+            false,
+            100_000.0,
+            &Default::default(),
+        ))
     });
     let service = format!("{prefix}/session/1");
     let spec = SessionSpec {

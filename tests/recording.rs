@@ -296,16 +296,14 @@ fn a_full_queue_drops_ticks_and_counts_them_without_waiting() {
         world: Default::default(),
         robot: robot.clone(),
     };
-    let mut recording = recorder.session(recording::Opening {
-        header: recording::header(7, &robot, &robot.q0, false),
-        start: recording::Configured {
-            tasks: robot.tasks,
-            solver: robot.solver,
-            budget_us: 100_000.0,
-        },
-        world: recording::RecordedWorld::of(&Default::default()),
-        robot: robot.clone(),
-    });
+    let mut recording = recorder.session(recording::Opening::new(
+        7,
+        &robot,
+        &robot.q0,
+        false,
+        100_000.0,
+        &Default::default(),
+    ));
     let mut worker = rangedik_daemon::session::SessionWorker::new(&spec).unwrap();
     let ticks = 6000;
     let mut slowest = Duration::ZERO;

@@ -643,16 +643,14 @@ impl Daemon {
         let (finished, quiet) = (Arc::new(AtomicBool::new(false)), Arc::default());
         let worker = pool.least_loaded();
         let recording = self.recorder.as_ref().map(|recorder| {
-            recorder.session(recording::Opening {
-                header: recording::header(id, &r, &spec.q0, spec.echo),
-                start: recording::Configured {
-                    tasks: r.tasks,
-                    solver: r.solver,
-                    budget_us: spec.budget_us,
-                },
-                world: recording::RecordedWorld::of(&spec.world),
-                robot: r.clone(),
-            })
+            recorder.session(recording::Opening::new(
+                id,
+                &r,
+                &spec.q0,
+                spec.echo,
+                spec.budget_us,
+                &spec.world,
+            ))
         });
         let assignment = Assignment {
             parts,

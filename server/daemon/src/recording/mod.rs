@@ -44,6 +44,7 @@ use std::time::{Duration, Instant, SystemTime, UNIX_EPOCH};
 use crossbeam_queue::ArrayQueue;
 use rangedik_client::protocol::{self as wire, PROTOCOL_VERSION};
 use rangedik_core::robot::Robot;
+use rangedik_core::world::World;
 use tracing::{info, warn};
 
 /// The recording format's version (in the [`Header`]).
@@ -83,6 +84,30 @@ pub struct Opening {
     pub world: RecordedWorld,
     /// The robot (for the scene: its capsules, its kinematics).
     pub robot: Robot,
+}
+
+impl Opening {
+    /// What session `id`'s recording starts with: `robot` at `q0` (echo mode or not), its
+    /// task and solver settings with a budget of `budget_us`, and `world`.
+    pub fn new(
+        id: u64,
+        robot: &Robot,
+        q0: &[f64],
+        echo: bool,
+        budget_us: f64,
+        world: &World,
+    ) -> Self {
+        Self {
+            header: header(id, robot, q0, echo),
+            start: Configured {
+                tasks: robot.tasks,
+                solver: robot.solver,
+                budget_us,
+            },
+            world: RecordedWorld::of(world),
+            robot: robot.clone(),
+        }
+    }
 }
 
 /// One thing to record. A tick is by far the largest and the most frequent: it is held by value
