@@ -193,8 +193,8 @@ fn newton_direction(
     for _ in 0..12 {
         // The common sizes with every loop's length known, so that they unroll.
         let fixed = match k {
-            6 => fixed_newton_step::<6>(hess, grad, idx, mu, &mut step),
-            7 => fixed_newton_step::<7>(hess, grad, idx, mu, &mut step),
+            6 => Some(fixed_newton_step::<6>(hess, grad, idx, mu, &mut step)),
+            7 => Some(fixed_newton_step::<7>(hess, grad, idx, mu, &mut step)),
             _ => None,
         };
         match fixed {
@@ -230,8 +230,7 @@ fn newton_direction(
 }
 
 /// [`newton_direction`]'s factorisation and solves for a free block of exactly `K` joints, into
-/// `step`: `Some(false)` if `H_FF + μI` is not positive definite. (Always `Some`: the `Option`
-/// is for the caller's dispatch on `K`.)
+/// `step`: false if `H_FF + μI` is not positive definite.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // index loops of known length, written to unroll
 fn fixed_newton_step<const K: usize>(
@@ -240,7 +239,7 @@ fn fixed_newton_step<const K: usize>(
     idx: &[usize],
     mu: f64,
     step: &mut [f64; MAX_DOF],
-) -> Option<bool> {
+) -> bool {
     let mut l = [[0.0; K]; K];
     let mut inverse = [0.0; K];
     for r in 0..K {
@@ -252,7 +251,7 @@ fn fixed_newton_step<const K: usize>(
             if r == c {
                 v += mu;
                 if !(v > 0.0 && v.is_finite()) {
-                    return Some(false);
+                    return false;
                 }
                 let d = v.sqrt();
                 l[r][r] = d;
@@ -280,7 +279,7 @@ fn fixed_newton_step<const K: usize>(
     for r in 0..K {
         step[idx[r]] = y[r];
     }
-    Some(true)
+    true
 }
 
 /// `(x − u)ᵀ H (x − u)` over the first `u.len()` joints.

@@ -30,10 +30,11 @@ fn root_det(a: Matrix6<f64>, k: usize) -> f64 {
     }
 }
 
-/// `J Jᵀ` over the chain's columns only (the others are zero).
-fn chain_gram(jacobian: &Jacobian, chain: &Chain) -> Matrix6<f64> {
+/// `J Jᵀ` over the chain's columns `vars` only (the others are zero).
+#[inline(always)]
+fn chain_gram(jacobian: &Jacobian, vars: &[usize]) -> Matrix6<f64> {
     let mut a = Matrix6::<f64>::zeros();
-    for &j in &chain.vars {
+    for &j in vars {
         let c = jacobian.fixed_view::<6, 1>(0, j);
         a.ger(1.0, &c, &c, 1.0);
     }
@@ -52,7 +53,7 @@ pub fn manipulability(jacobian: &Jacobian) -> f64 {
 pub fn chain_manipulability(jacobian: &Jacobian, chain: &Chain) -> f64 {
     let k = chain.vars.len();
     if k >= 6 {
-        return root_det(chain_gram(jacobian, chain), 6);
+        return root_det(chain_gram(jacobian, &chain.vars), 6);
     }
     // Jᵀ J over the chain's columns, padded with the identity to 6 × 6 (same determinant).
     let mut a = Matrix6::<f64>::identity();
@@ -93,12 +94,7 @@ fn gradient_of<const K: usize>(
 ) -> f64 {
     let k = if K == 0 { vars.len() } else { K };
     let vars = &vars[..k];
-    let mut a = Matrix6::<f64>::zeros();
-    for &j in vars {
-        let c = jacobian.fixed_view::<6, 1>(0, j);
-        a.ger(1.0, &c, &c, 1.0);
-    }
-    let Some(chol) = a.cholesky() else {
+    let Some(chol) = chain_gram(jacobian, vars).cholesky() else {
         return 0.0;
     };
     let m: f64 = {
