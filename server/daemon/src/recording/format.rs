@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 /// What a recording says about its session first.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Header {
-    /// [`FORMAT_VERSION`].
+    /// [`super::FORMAT_VERSION`].
     pub format: u32,
     /// The daemon's version (its crate's).
     pub daemon_version: String,
