@@ -13,7 +13,7 @@ use rangedik_core::kinematics::KinematicState;
 use rangedik_core::robot::Robot;
 use rangedik_core::tasks::self_collision::placed_distance;
 
-use crate::geometry::{collision_points, moved, Packages};
+use crate::geometry::{collision_points, moved, read_urdf, LinkPoints, Packages};
 use crate::SetupError;
 
 /// What `robot check` found.
@@ -43,7 +43,38 @@ pub fn check(
 ) -> Result<CheckReport, SetupError> {
     let file = config.display().to_string();
     let robot = Robot::load(config).map_err(|e| SetupError::Chain(e.to_string()))?;
-    // The URDF path, for the geometry: the config's `urdf`, relative to it.
+    let geometry = load_geometry(config, packages, visual_fallback)?;
+    let mut kin = KinematicState::new(&robot.model);
+    kin.update(&robot.model, &robot.q0);
+
+    let mut out = String::new();
+    let mut problems = Vec::new();
+    describe_joints(&mut out, &robot, &file);
+    let fits = capsule_fits(&mut out, &mut problems, &robot, &kin, &geometry);
+    let q0_clearance = clearance(&mut out, &mut problems, &robot, &kin);
+    if problems.is_empty() {
+        let _ = writeln!(out, "ok");
+    } else {
+        for p in &problems {
+            let _ = writeln!(out, "PROBLEM: {p}");
+        }
+    }
+    Ok(CheckReport {
+        text: out,
+        problems,
+        fits,
+        q0_clearance,
+        svg: picture(&robot, &kin, &geometry),
+    })
+}
+
+/// The collision geometry of the URDF that `config` names (its `urdf` key, relative to it).
+fn load_geometry(
+    config: &Path,
+    packages: &Packages,
+    visual_fallback: bool,
+) -> Result<Vec<LinkPoints>, SetupError> {
+    let file = config.display().to_string();
     let text = std::fs::read_to_string(config).map_err(|e| SetupError::Urdf {
         file: file.clone(),
         why: e.to_string(),
@@ -54,24 +85,17 @@ pub fn check(
         .and_then(|l| l.strip_prefix('='))
         .map(|v| v.trim().trim_matches('"').to_owned())
         .ok_or_else(|| SetupError::Urdf {
-            file: file.clone(),
+            file,
             why: "no `urdf` key".into(),
         })?;
     let urdf = config.parent().unwrap_or(Path::new(".")).join(urdf_value);
-    let urdf_text = std::fs::read_to_string(&urdf).map_err(|e| SetupError::Urdf {
-        file: urdf.display().to_string(),
-        why: e.to_string(),
-    })?;
-    let parsed = urdf_rs::read_from_string(&urdf_text).map_err(|e| SetupError::Urdf {
-        file: urdf.display().to_string(),
-        why: e.to_string(),
-    })?;
-    let geometry = collision_points(&parsed, &urdf, packages, visual_fallback)?;
+    let parsed = read_urdf(&urdf)?;
+    collision_points(&parsed, &urdf, packages, visual_fallback)
+}
 
+/// The report's head: the robot, its chains, and its joints with their limits.
+fn describe_joints(out: &mut String, robot: &Robot, file: &str) {
     let model = &robot.model;
-    let own = &robot.self_collision;
-    let mut out = String::new();
-    let mut problems = Vec::new();
     let _ = writeln!(out, "robot {} ({file}): {} joints", robot.name, model.dof());
     for chain in &model.chains {
         let names: Vec<&str> = chain
@@ -93,10 +117,20 @@ pub fn check(
             v.name, v.lower, v.upper, v.velocity, a
         );
     }
+}
 
-    // Fit figures: each link with geometry against its rigid group's capsules.
-    let mut kin = KinematicState::new(model);
-    kin.update(model, &robot.q0);
+/// The capsules, and each link with geometry against its rigid group's capsules at q0: the
+/// worst geometry point outside them and their volume over the group's hull. A link whose
+/// geometry no capsule holds, or sticks out of them, is a problem.
+fn capsule_fits(
+    out: &mut String,
+    problems: &mut Vec<String>,
+    robot: &Robot,
+    kin: &KinematicState,
+    geometry: &[LinkPoints],
+) -> Vec<(String, f64, f64)> {
+    let model = &robot.model;
+    let own = &robot.self_collision;
     let _ = writeln!(out, "capsules ({}):", own.capsules.len());
     for c in &own.capsules {
         let length = (c.end - c.start).norm();
@@ -111,49 +145,17 @@ pub fn check(
     }
     let mut fits = Vec::new();
     let _ = writeln!(out, "geometry against the capsules (worst point outside; capsule volume / hull volume of the group):");
-    for g in &geometry {
+    for g in geometry {
         let Some(link) = model.link_index(&g.link) else {
             continue; // not on a chain: not the solver's
         };
-        let movers = model.links[link].movers;
-        let group: Vec<_> = own
-            .capsules
-            .iter()
-            .filter(|c| model.links[c.link].movers == movers)
-            .collect();
-        if group.is_empty() {
+        let Some((worst, ratio)) = group_fit(robot, kin, geometry, g, link) else {
             problems.push(format!(
                 "link {} has collision geometry but no capsule holds it",
                 g.link
             ));
             continue;
-        }
-        let base_points = moved(&g.points, kin.pose(link));
-        let worst = base_points
-            .iter()
-            .map(|p| {
-                group
-                    .iter()
-                    .map(|c| {
-                        let pose = kin.pose(c.link);
-                        distance_to_segment(p, &(pose * c.start), &(pose * c.end)) - c.radius
-                    })
-                    .fold(f64::INFINITY, f64::min)
-            })
-            .fold(f64::NEG_INFINITY, f64::max);
-        // The group's geometry hull (all its links' points) against its capsules' volume.
-        let group_points: Vec<Point3<f64>> = geometry
-            .iter()
-            .filter_map(|h| model.link_index(&h.link).map(|l| (h, l)))
-            .filter(|(_, l)| model.links[*l].movers == movers)
-            .flat_map(|(h, l)| moved(&h.points, kin.pose(l)))
-            .collect();
-        let hull = fit_capsule(&group_points).map_or(0.0, |f| f.hull_volume);
-        let volume: f64 = group
-            .iter()
-            .map(|c| capsule_volume(c.radius, (c.end - c.start).norm()))
-            .sum();
-        let ratio = if hull > 0.0 { volume / hull } else { f64::NAN };
+        };
         let _ = writeln!(
             out,
             "  {:<20} {:>9.3} mm {}  {:>5.2}×",
@@ -175,19 +177,76 @@ pub fn check(
         }
         fits.push((g.link.clone(), worst, ratio));
     }
+    fits
+}
 
-    // Pairs and the clearance at q0.
-    let placed: Vec<_> = own.capsules.iter().map(|c| c.place(&kin)).collect();
+/// How the capsules of `link`'s rigid group hold its geometry `g` at the pose `kin` holds: the
+/// worst point outside them (m; ≤ 0 inside) and their volume over the hull of all the group's
+/// geometry; `None` when the group has no capsule.
+fn group_fit(
+    robot: &Robot,
+    kin: &KinematicState,
+    geometry: &[LinkPoints],
+    g: &LinkPoints,
+    link: usize,
+) -> Option<(f64, f64)> {
+    let model = &robot.model;
+    let movers = model.links[link].movers;
+    let group: Vec<_> = robot
+        .self_collision
+        .capsules
+        .iter()
+        .filter(|c| model.links[c.link].movers == movers)
+        .collect();
+    if group.is_empty() {
+        return None;
+    }
+    let worst = moved(&g.points, kin.pose(link))
+        .iter()
+        .map(|p| {
+            group
+                .iter()
+                .map(|c| {
+                    let pose = kin.pose(c.link);
+                    distance_to_segment(p, &(pose * c.start), &(pose * c.end)) - c.radius
+                })
+                .fold(f64::INFINITY, f64::min)
+        })
+        .fold(f64::NEG_INFINITY, f64::max);
+    let group_points: Vec<Point3<f64>> = geometry
+        .iter()
+        .filter_map(|h| model.link_index(&h.link).map(|l| (h, l)))
+        .filter(|(_, l)| model.links[*l].movers == movers)
+        .flat_map(|(h, l)| moved(&h.points, kin.pose(l)))
+        .collect();
+    let hull = fit_capsule(&group_points).map_or(0.0, |f| f.hull_volume);
+    let volume: f64 = group
+        .iter()
+        .map(|c| capsule_volume(c.radius, (c.end - c.start).norm()))
+        .sum();
+    let ratio = if hull > 0.0 { volume / hull } else { f64::NAN };
+    Some((worst, ratio))
+}
+
+/// The checked and unchecked pairs and the smallest distance of a checked pair at q0 (∞ with
+/// none); closer than `min_distance` is a problem.
+fn clearance(
+    out: &mut String,
+    problems: &mut Vec<String>,
+    robot: &Robot,
+    kin: &KinematicState,
+) -> f64 {
+    let model = &robot.model;
+    let own = &robot.self_collision;
+    let name = |i: usize| model.links[own.capsules[i].link].name.as_str();
+    let placed: Vec<_> = own.capsules.iter().map(|c| c.place(kin)).collect();
     let mut q0_clearance = f64::INFINITY;
     let mut closest = String::new();
     for &(i, j) in &own.pairs {
         let d = placed_distance(&placed[i], &placed[j]).distance;
         if d < q0_clearance {
             q0_clearance = d;
-            closest = format!(
-                "{} / {}",
-                model.links[own.capsules[i].link].name, model.links[own.capsules[j].link].name
-            );
+            closest = format!("{} / {}", name(i), name(j));
         }
     }
     let all = own.capsules.len() * own.capsules.len().saturating_sub(1) / 2;
@@ -198,11 +257,7 @@ pub fn check(
         all - own.pairs.len()
     );
     for &(i, j) in &own.pairs {
-        let _ = writeln!(
-            out,
-            "  checked {} / {}",
-            model.links[own.capsules[i].link].name, model.links[own.capsules[j].link].name
-        );
+        let _ = writeln!(out, "  checked {} / {}", name(i), name(j));
     }
     let _ = writeln!(
         out,
@@ -215,13 +270,12 @@ pub fn check(
     if q0_clearance < own.min_distance {
         problems.push(format!("q0: {closest} is closer than min_distance"));
     }
-    if problems.is_empty() {
-        let _ = writeln!(out, "ok");
-    } else {
-        for p in &problems {
-            let _ = writeln!(out, "PROBLEM: {p}");
-        }
-    }
+    q0_clearance
+}
+
+/// The picture of the capsules over the links' geometry at the pose `kin` holds.
+fn picture(robot: &Robot, kin: &KinematicState, geometry: &[LinkPoints]) -> String {
+    let model = &robot.model;
     let outlines: Vec<Vec<Point3<f64>>> = geometry
         .iter()
         .filter_map(|g| {
@@ -230,7 +284,8 @@ pub fn check(
                 .map(|l| moved(&g.points, kin.pose(l)))
         })
         .collect();
-    let segments: Vec<(Point3<f64>, Point3<f64>, f64)> = own
+    let segments: Vec<(Point3<f64>, Point3<f64>, f64)> = robot
+        .self_collision
         .capsules
         .iter()
         .map(|c| {
@@ -238,13 +293,7 @@ pub fn check(
             (pose * c.start, pose * c.end, c.radius)
         })
         .collect();
-    Ok(CheckReport {
-        text: out,
-        problems,
-        fits,
-        q0_clearance,
-        svg: svg(&robot.name, &outlines, &segments),
-    })
+    svg(&robot.name, &outlines, &segments)
 }
 
 /// Three orthographic views side by side: each link's geometry as the outline of its

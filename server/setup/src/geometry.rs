@@ -333,6 +333,16 @@ pub fn resolve(filename: &str, urdf: &Path, packages: &Packages) -> Option<PathB
     path.is_file().then_some(path)
 }
 
+/// The URDF at `path`, read and parsed.
+pub fn read_urdf(path: &Path) -> Result<urdf_rs::Robot, SetupError> {
+    let unreadable = |why: String| SetupError::Urdf {
+        file: path.display().to_string(),
+        why,
+    };
+    let text = std::fs::read_to_string(path).map_err(|e| unreadable(e.to_string()))?;
+    urdf_rs::read_from_string(&text).map_err(|e| unreadable(e.to_string()))
+}
+
 /// The points of `link`'s geometry moved by `pose` (its frame in another's).
 pub fn moved(points: &[Point3<f64>], pose: &Isometry3<f64>) -> Vec<Point3<f64>> {
     points.iter().map(|p| pose * p).collect()

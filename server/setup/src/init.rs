@@ -33,7 +33,7 @@ use rangedik_core::kinematics::{Jacobian, KinematicState};
 use rangedik_core::model::RobotModel;
 use rangedik_core::tasks::self_collision::{placed_distance, Capsule};
 
-use crate::geometry::{collision_points, moved, LinkPoints, Packages};
+use crate::geometry::{collision_points, moved, read_urdf, LinkPoints, Packages};
 use crate::SetupError;
 
 /// What `robot init` is asked for.
@@ -132,15 +132,7 @@ pub struct InitReport {
 /// Builds the robot config (see the module doc); nothing is written.
 pub fn init(options: &InitOptions) -> Result<InitReport, SetupError> {
     let start = Instant::now();
-    let file = options.urdf.display().to_string();
-    let text = std::fs::read_to_string(&options.urdf).map_err(|e| SetupError::Urdf {
-        file: file.clone(),
-        why: e.to_string(),
-    })?;
-    let robot = urdf_rs::read_from_string(&text).map_err(|e| SetupError::Urdf {
-        file: file.clone(),
-        why: e.to_string(),
-    })?;
+    let robot = read_urdf(&options.urdf)?;
     let (base, tips, model) = chains(options, &robot)?;
     let disabled = match &options.srdf {
         Some(path) => crate::srdf::disabled_pairs(path)?,
@@ -158,18 +150,7 @@ pub fn init(options: &InitOptions) -> Result<InitReport, SetupError> {
         .iter()
         .map(|g| model.link_index(&g.link).expect("a model link"))
         .collect();
-    let mut solver_capsules = Vec::new();
-    let mut members = Vec::new();
-    for (g, &link) in groups.iter().zip(&group_links) {
-        let first = solver_capsules.len();
-        solver_capsules.extend(g.cover.capsules.iter().map(|fit| Capsule {
-            link,
-            start: fit.start,
-            end: fit.end,
-            radius: fit.radius,
-        }));
-        members.push(first..solver_capsules.len());
-    }
+    let (solver_capsules, members) = solver_capsules(&groups, &group_links);
     let (candidates, adjacent) = candidate_pairs(&model, &group_links);
     let (srdf, srdf_unused) = srdf_skips(&groups, &candidates, &disabled);
     let pairs = Pairs {
@@ -179,28 +160,7 @@ pub fn init(options: &InitOptions) -> Result<InitReport, SetupError> {
         candidates: &candidates,
     };
     let samples = pairs.sample(options.samples.max(1), options.min_distance);
-    let mut skip: Vec<Option<Skip>> = (0..candidates.len())
-        .map(|k| {
-            let share = samples.close[k] as f64 / samples.configurations.len() as f64;
-            if let Some(reasons) = &srdf[k] {
-                Some(Skip::Srdf(if share > 0.0 {
-                    // The SRDF judged the meshes; the capsules are larger.
-                    format!(
-                        "{reasons}; REVIEW: the capsules come closer than min_distance in {:.1} % of the samples",
-                        100.0 * share
-                    )
-                } else {
-                    reasons.clone()
-                }))
-            } else if share > 0.95 {
-                Some(Skip::Always)
-            } else if samples.closest[k] >= options.min_distance {
-                Some(Skip::Never)
-            } else {
-                None
-            }
-        })
-        .collect();
+    let mut skip = sampled_skips(&samples, &srdf, options.min_distance);
     let (q0, q0_rule) = pairs.choose_q0(&samples, &skip, options.min_distance);
     let mut kin = KinematicState::new(&model);
     kin.update(&model, &q0);
@@ -212,18 +172,7 @@ pub fn init(options: &InitOptions) -> Result<InitReport, SetupError> {
     }
     let q0_clearance = checked_minimum(&at_q0, &skip);
 
-    let name_of = |i: usize| groups[i].link.clone();
-    let checked: Vec<(String, String)> = candidates
-        .iter()
-        .zip(&skip)
-        .filter(|(_, s)| s.is_none())
-        .map(|(&(i, j), _)| (name_of(i), name_of(j)))
-        .collect();
-    let skipped: Vec<(String, String, Skip)> = candidates
-        .iter()
-        .zip(&skip)
-        .filter_map(|(&(i, j), s)| s.clone().map(|s| (name_of(i), name_of(j), s)))
-        .collect();
+    let (checked, skipped) = named_pairs(&groups, &candidates, &skip);
     for g in &mut groups {
         g.group.sort();
     }
@@ -252,6 +201,81 @@ pub fn init(options: &InitOptions) -> Result<InitReport, SetupError> {
         q0_clearance,
         seconds: start.elapsed().as_secs_f64(),
     })
+}
+
+/// The solver's capsules of the fitted groups (on the links `group_links`), and the range of
+/// them each group holds.
+fn solver_capsules(
+    groups: &[FittedGroup],
+    group_links: &[usize],
+) -> (Vec<Capsule>, Vec<Range<usize>>) {
+    let mut capsules = Vec::new();
+    let mut members = Vec::new();
+    for (g, &link) in groups.iter().zip(group_links) {
+        let first = capsules.len();
+        capsules.extend(g.cover.capsules.iter().map(|fit| Capsule {
+            link,
+            start: fit.start,
+            end: fit.end,
+            radius: fit.radius,
+        }));
+        members.push(first..capsules.len());
+    }
+    (capsules, members)
+}
+
+/// Per candidate pair, why it is skipped from what the samples found (`None`: checked, so
+/// far): the SRDF's reasons (with a warning when the capsules come close where the meshes did
+/// not), in collision in nearly every sample, or never within `min_distance`.
+fn sampled_skips(
+    samples: &Samples,
+    srdf: &[Option<String>],
+    min_distance: f64,
+) -> Vec<Option<Skip>> {
+    (0..srdf.len())
+        .map(|k| {
+            let share = samples.close[k] as f64 / samples.configurations.len() as f64;
+            if let Some(reasons) = &srdf[k] {
+                Some(Skip::Srdf(if share > 0.0 {
+                    // The SRDF judged the meshes; the capsules are larger.
+                    format!(
+                        "{reasons}; REVIEW: the capsules come closer than min_distance in {:.1} % of the samples",
+                        100.0 * share
+                    )
+                } else {
+                    reasons.clone()
+                }))
+            } else if share > 0.95 {
+                Some(Skip::Always)
+            } else if samples.closest[k] >= min_distance {
+                Some(Skip::Never)
+            } else {
+                None
+            }
+        })
+        .collect()
+}
+
+/// The checked pairs and the skipped ones with why, by their groups' link names.
+#[allow(clippy::type_complexity)]
+fn named_pairs(
+    groups: &[FittedGroup],
+    candidates: &[(usize, usize)],
+    skip: &[Option<Skip>],
+) -> (Vec<(String, String)>, Vec<(String, String, Skip)>) {
+    let name_of = |i: usize| groups[i].link.clone();
+    let checked = candidates
+        .iter()
+        .zip(skip)
+        .filter(|(_, s)| s.is_none())
+        .map(|(&(i, j), _)| (name_of(i), name_of(j)))
+        .collect();
+    let skipped = candidates
+        .iter()
+        .zip(skip)
+        .filter_map(|(&(i, j), s)| s.clone().map(|s| (name_of(i), name_of(j), s)))
+        .collect();
+    (checked, skipped)
 }
 
 /// The base, the tips and the model of their chains.
