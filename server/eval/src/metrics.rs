@@ -76,11 +76,8 @@ pub fn measure(
         ticks: qs.len(),
         ..Default::default()
     };
-    let mut start = [0.0; MAX_DOF];
-    start[..n].copy_from_slice(q_start);
-    let mut history = [start; 3];
-    let (mut pos_sum, mut pos_ticks, mut rot_sum, mut rot_ticks) = (0.0, 0, 0.0, 0);
-    let (mut v_sum, mut a_sum, mut j_sum, mut manip_sum) = (0.0, 0.0, 0.0, 0.0);
+    let mut history = [padded(q_start); 3];
+    let mut sums = Sums::default();
     let mut jerk_trace = Vec::with_capacity(qs.len());
     for (q, row) in qs.iter().zip(rows) {
         let q = &q[..n];
@@ -89,87 +86,141 @@ pub fn measure(
             jerk_trace.push(f64::NAN);
             continue;
         }
-        if q.iter()
-            .zip(lower.iter().zip(&upper))
-            .any(|(v, (l, u))| v < l || v > u)
-        {
+        if outside_limits(q, &lower, &upper) {
             m.limit_violations += 1;
         }
-        let mut jerk_sq = 0.0;
-        for j in 0..n {
-            let (v, a, jk) = derivatives(q[j], history[0][j], history[1][j], history[2][j], dt);
-            let (v_ratio, a_ratio) = bounds.ratios(j, v, a);
-            m.max_velocity_ratio = m.max_velocity_ratio.max(v_ratio);
-            m.max_acceleration_ratio = m.max_acceleration_ratio.max(a_ratio);
-            v_sum += v.abs();
-            a_sum += a.abs();
-            j_sum += jk.abs();
-            jerk_sq += jk * jk;
-            m.movement += (q[j] - history[0][j]).abs();
-        }
-        jerk_trace.push(jerk_sq.sqrt());
-        let mut current = [0.0; MAX_DOF];
-        current[..n].copy_from_slice(q);
-        history = [current, history[0], history[1]];
+        jerk_trace.push(add_motion(&mut m, &mut sums, q, &history, dt, bounds));
+        history = [padded(q), history[0], history[1]];
 
         kin.update(model, q);
         kin.jacobian(model, chain.ee_link, &mut jacobian);
-        manip_sum += manipulability(&jacobian);
-        let (p, quat, tol) = row.chains[0];
-        let goal_p = nalgebra::Vector3::from(p);
-        let goal_r = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
-            quat[3], quat[0], quat[1], quat[2],
-        ));
-        let pose = kin.pose(chain.ee_link);
-        let ep = position_error(pose, &goal_p, &goal_r);
-        let er = rotation_error(&pose.rotation, &goal_r);
-        let e = [ep.x, ep.y, ep.z, er.x, er.y, er.z];
-        let strict = |range: std::ops::Range<usize>| {
-            let mut any = false;
-            let sq: f64 = range
-                .filter(|&i| tol[i] == 0.0)
-                .map(|i| {
-                    any = true;
-                    e[i] * e[i]
-                })
-                .sum();
-            any.then(|| sq.sqrt())
-        };
-        if let Some(ep) = strict(0..3) {
-            pos_sum += ep;
-            pos_ticks += 1;
-            m.position_error_max = m.position_error_max.max(ep);
-        }
-        if let Some(er) = strict(3..6) {
-            rot_sum += er;
-            rot_ticks += 1;
-        }
-        if (0..6).any(|i| tol[i] > 0.0 && tol[i].is_finite() && e[i].abs() > tol[i] + EXCEED_SLACK)
-        {
-            m.exceeded += 1;
-        }
+        sums.manipulability += manipulability(&jacobian);
+        let e = pose_error(&kin, chain.ee_link, row);
+        add_pose_error(&mut m, &mut sums, &e, &row.chains[0].2);
     }
-    let finite_ticks = (qs.len() - m.non_finite).max(1) as f64;
+    finish(&mut m, &sums, n, solve_us);
+    (m, jerk_trace)
+}
+
+/// Running sums over a run's finite ticks, from which the means are taken.
+#[derive(Default)]
+struct Sums {
+    position: f64,
+    position_ticks: usize,
+    rotation: f64,
+    rotation_ticks: usize,
+    velocity: f64,
+    acceleration: f64,
+    jerk: f64,
+    manipulability: f64,
+}
+
+/// Configuration `q` in a full-length array, zero beyond its DoFs.
+fn padded(q: &[f64]) -> [f64; MAX_DOF] {
+    let mut out = [0.0; MAX_DOF];
+    out[..q.len()].copy_from_slice(q);
+    out
+}
+
+/// Whether some joint of `q` is outside its limits.
+fn outside_limits(q: &[f64], lower: &[f64], upper: &[f64]) -> bool {
+    q.iter()
+        .zip(lower.iter().zip(upper))
+        .any(|(v, (l, u))| v < l || v > u)
+}
+
+/// Adds tick `q`'s joint velocities, accelerations, jerks and movement (after the last three
+/// ticks `history`, newest first) to the sums and maxima; returns its joint-jerk norm.
+fn add_motion(
+    m: &mut RunMetrics,
+    sums: &mut Sums,
+    q: &[f64],
+    history: &[[f64; MAX_DOF]; 3],
+    dt: f64,
+    bounds: Bounds,
+) -> f64 {
+    let mut jerk_sq = 0.0;
+    for j in 0..q.len() {
+        let (v, a, jk) = derivatives(q[j], history[0][j], history[1][j], history[2][j], dt);
+        let (v_ratio, a_ratio) = bounds.ratios(j, v, a);
+        m.max_velocity_ratio = m.max_velocity_ratio.max(v_ratio);
+        m.max_acceleration_ratio = m.max_acceleration_ratio.max(a_ratio);
+        sums.velocity += v.abs();
+        sums.acceleration += a.abs();
+        sums.jerk += jk.abs();
+        jerk_sq += jk * jk;
+        m.movement += (q[j] - history[0][j]).abs();
+    }
+    jerk_sq.sqrt()
+}
+
+/// The end effector's position and rotation error against `row`'s first goal, in its frame.
+fn pose_error(kin: &KinematicState, ee_link: usize, row: &GoalRow) -> [f64; 6] {
+    let (p, quat, _) = row.chains[0];
+    let goal_p = nalgebra::Vector3::from(p);
+    let goal_r = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(
+        quat[3], quat[0], quat[1], quat[2],
+    ));
+    let pose = kin.pose(ee_link);
+    let ep = position_error(pose, &goal_p, &goal_r);
+    let er = rotation_error(&pose.rotation, &goal_r);
+    [ep.x, ep.y, ep.z, er.x, er.y, er.z]
+}
+
+/// The norm of error `e` over the DoFs of `range` without tolerance, if there are any.
+fn strict_norm(e: &[f64; 6], tol: &[f64; 6], range: std::ops::Range<usize>) -> Option<f64> {
+    let mut any = false;
+    let sq: f64 = range
+        .filter(|&i| tol[i] == 0.0)
+        .map(|i| {
+            any = true;
+            e[i] * e[i]
+        })
+        .sum();
+    any.then(|| sq.sqrt())
+}
+
+/// Adds one tick's pose error `e` under tolerances `tol` to the strict-DoF sums, the largest
+/// position error and the exceedance count.
+fn add_pose_error(m: &mut RunMetrics, sums: &mut Sums, e: &[f64; 6], tol: &[f64; 6]) {
+    if let Some(ep) = strict_norm(e, tol, 0..3) {
+        sums.position += ep;
+        sums.position_ticks += 1;
+        m.position_error_max = m.position_error_max.max(ep);
+    }
+    if let Some(er) = strict_norm(e, tol, 3..6) {
+        sums.rotation += er;
+        sums.rotation_ticks += 1;
+    }
+    if (0..6).any(|i| tol[i] > 0.0 && tol[i].is_finite() && e[i].abs() > tol[i] + EXCEED_SLACK) {
+        m.exceeded += 1;
+    }
+}
+
+/// `sum` over `count`, or NaN if the count is 0.
+fn mean_or_nan(sum: f64, count: usize) -> f64 {
+    if count > 0 {
+        sum / count as f64
+    } else {
+        f64::NAN
+    }
+}
+
+/// Sets the means from the sums (over the finite ticks of an `n`-DoF robot) and the solve-time
+/// quantiles from `solve_us`.
+fn finish(m: &mut RunMetrics, sums: &Sums, n: usize, solve_us: &[f64]) {
+    let finite_ticks = (m.ticks - m.non_finite).max(1) as f64;
     let per_joint = finite_ticks * n as f64;
-    m.position_error = if pos_ticks > 0 {
-        pos_sum / pos_ticks as f64
-    } else {
-        f64::NAN
-    };
-    m.rotation_error = if rot_ticks > 0 {
-        rot_sum / rot_ticks as f64
-    } else {
-        f64::NAN
-    };
-    m.velocity = v_sum / per_joint;
-    m.acceleration = a_sum / per_joint;
-    m.jerk = j_sum / per_joint;
-    m.manipulability = manip_sum / finite_ticks;
+    m.position_error = mean_or_nan(sums.position, sums.position_ticks);
+    m.rotation_error = mean_or_nan(sums.rotation, sums.rotation_ticks);
+    m.velocity = sums.velocity / per_joint;
+    m.acceleration = sums.acceleration / per_joint;
+    m.jerk = sums.jerk / per_joint;
+    m.manipulability = sums.manipulability / finite_ticks;
     let mut times = solve_us.to_vec();
     times.sort_by(f64::total_cmp);
     m.solve_us_p50 = quantile(&times, 0.5);
     m.solve_us_p99 = quantile(&times, 0.99);
-    (m, jerk_trace)
 }
 
 #[cfg(test)]
