@@ -3,6 +3,8 @@
 
 use std::path::Path;
 
+use plotters::coord::ranged1d::ValueFormatter;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use super::apps::{App, RATE_HZ};
@@ -54,45 +56,15 @@ fn log_axis(c: &Column) -> bool {
 /// Bars of one metric: a group per robot and application, a bar per method (mean over seeds)
 /// with its standard deviation.
 pub fn metric_bars(runs: &[Run], column: &Column, path: &Path) -> Result<(), EvalError> {
-    let mut groups: Vec<(String, App)> = Vec::new();
-    for r in runs {
-        if !groups.iter().any(|(n, a)| *n == r.robot && *a == r.app) {
-            groups.push((r.robot.clone(), r.app));
-        }
-    }
+    let groups = groups(runs);
     let methods: Vec<Method> = Method::ALL
         .into_iter()
         .filter(|m| runs.iter().any(|r| r.method == *m))
         .collect();
-    // (group, method) -> (mean, std)
-    let mut bars = Vec::new();
-    for (g, (robot, app)) in groups.iter().enumerate() {
-        for (k, &m) in methods.iter().enumerate() {
-            let (mean, std) = mean_std(
-                runs.iter()
-                    .filter(|r| r.robot == *robot && r.app == *app && r.method == m)
-                    .map(|r| (column.value)(r)),
-            );
-            if mean.is_finite() {
-                bars.push((g, k, m, mean, std));
-            }
-        }
-    }
-    let log = log_axis(column);
-    let top = bars
-        .iter()
-        .map(|b| b.3 + b.4)
-        .fold(0.0_f64, f64::max)
-        .max(1e-12);
-    let bottom = bars
-        .iter()
-        .map(|b| b.3)
-        .filter(|v| *v > 0.0)
-        .fold(top, f64::min);
+    let bars = bars(runs, &groups, &methods, column);
+    let (bottom, top) = value_range(&bars);
     let root = SVGBackend::new(path, (1100, 480)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| plot_error(path, e))?;
-    let width = 0.8 / methods.len().max(1) as f64;
-    let x_of = |g: usize, k: usize| g as f64 - 0.4 + width * k as f64;
     let labels: Vec<String> = groups
         .iter()
         .map(|(r, a)| format!("{r} {}", a.name()))
@@ -105,6 +77,92 @@ pub fn metric_bars(runs: &[Run], column: &Column, path: &Path) -> Result<(), Eva
         .margin(12)
         .x_label_area_size(36)
         .y_label_area_size(80);
+    if log_axis(column) {
+        let floor = bottom / 3.0;
+        let mut chart = builder
+            .build_cartesian_2d(x_range, (floor..top * 3.0).log_scale())
+            .map_err(|e| plot_error(path, e))?;
+        draw_mesh(&mut chart, &labels, column.title, path)?;
+        draw_bars(&mut chart, &bars, &methods, floor, path)?;
+    } else {
+        let mut chart = builder
+            .build_cartesian_2d(x_range, 0.0..(top * 1.15).max(1.0e-9))
+            .map_err(|e| plot_error(path, e))?;
+        draw_mesh(&mut chart, &labels, column.title, path)?;
+        draw_bars(&mut chart, &bars, &methods, 0.0, path)?;
+    }
+    root.present().map_err(|e| plot_error(path, e))
+}
+
+/// One bar of a metric: a method's mean and standard deviation over seeds in one group.
+struct Bar {
+    /// The group's index.
+    group: usize,
+    method: Method,
+    mean: f64,
+    std: f64,
+}
+
+/// The (robot, application) groups of `runs`, in the order they first appear.
+fn groups(runs: &[Run]) -> Vec<(String, App)> {
+    let mut groups: Vec<(String, App)> = Vec::new();
+    for r in runs {
+        if !groups.iter().any(|(n, a)| *n == r.robot && *a == r.app) {
+            groups.push((r.robot.clone(), r.app));
+        }
+    }
+    groups
+}
+
+/// The bars of `column`, per group and method, where the mean is finite.
+fn bars(runs: &[Run], groups: &[(String, App)], methods: &[Method], column: &Column) -> Vec<Bar> {
+    let mut bars = Vec::new();
+    for (g, (robot, app)) in groups.iter().enumerate() {
+        for &m in methods {
+            let (mean, std) = mean_std(
+                runs.iter()
+                    .filter(|r| r.robot == *robot && r.app == *app && r.method == m)
+                    .map(|r| (column.value)(r)),
+            );
+            if mean.is_finite() {
+                bars.push(Bar {
+                    group: g,
+                    method: m,
+                    mean,
+                    std,
+                });
+            }
+        }
+    }
+    bars
+}
+
+/// The smallest positive mean and the highest mean plus deviation of `bars` (the axis' extent).
+fn value_range(bars: &[Bar]) -> (f64, f64) {
+    let top = bars
+        .iter()
+        .map(|b| b.mean + b.std)
+        .fold(0.0_f64, f64::max)
+        .max(1e-12);
+    let bottom = bars
+        .iter()
+        .map(|b| b.mean)
+        .filter(|v| *v > 0.0)
+        .fold(top, f64::min);
+    (bottom, top)
+}
+
+/// The mesh of a bar chart: the groups' `labels` under the x axis, `title` along the y axis.
+fn draw_mesh<'a, DB, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, Y>>,
+    labels: &[String],
+    title: &str,
+    path: &Path,
+) -> Result<(), EvalError>
+where
+    DB: DrawingBackend + 'a,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
     let label_fmt = |x: &f64| {
         let g = x.round();
         if (x - g).abs() < 1e-6 && g >= 0.0 && (g as usize) < labels.len() {
@@ -113,57 +171,65 @@ pub fn metric_bars(runs: &[Run], column: &Column, path: &Path) -> Result<(), Eva
             String::new()
         }
     };
-    macro_rules! draw {
-        ($chart:expr, $floor:expr) => {{
-            let mut chart = $chart;
-            chart
-                .configure_mesh()
-                .disable_x_mesh()
-                .x_labels(groups.len())
-                .x_label_formatter(&label_fmt)
-                .y_desc(column.title)
-                .draw()
-                .map_err(|e| plot_error(path, e))?;
-            for &m in &methods {
-                let k = methods.iter().position(|&x| x == m).unwrap_or(0);
-                let style = colour(m).filled();
-                chart
-                    .draw_series(bars.iter().filter(|b| b.2 == m).map(|b| {
-                        Rectangle::new([(x_of(b.0, k), $floor), (x_of(b.0, k) + width, b.3)], style)
-                    }))
-                    .map_err(|e| plot_error(path, e))?
-                    .label(m.name())
-                    .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], style));
-                chart
-                    .draw_series(bars.iter().filter(|b| b.2 == m && b.4 > 0.0).map(|b| {
-                        let x = x_of(b.0, k) + 0.5 * width;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(labels.len())
+        .x_label_formatter(&label_fmt)
+        .y_desc(title)
+        .draw()
+        .map_err(|e| plot_error(path, e))
+}
+
+/// The bars from `floor` up, a series per method with its error bars, and the legend.
+fn draw_bars<'a, DB, Y>(
+    chart: &mut ChartContext<'a, DB, Cartesian2d<RangedCoordf64, Y>>,
+    bars: &[Bar],
+    methods: &[Method],
+    floor: f64,
+    path: &Path,
+) -> Result<(), EvalError>
+where
+    DB: DrawingBackend + 'a,
+    Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
+{
+    let width = 0.8 / methods.len().max(1) as f64;
+    let x_of = |g: usize, k: usize| g as f64 - 0.4 + width * k as f64;
+    for &m in methods {
+        let k = methods.iter().position(|&x| x == m).unwrap_or(0);
+        let style = colour(m).filled();
+        chart
+            .draw_series(bars.iter().filter(|b| b.method == m).map(|b| {
+                Rectangle::new(
+                    [
+                        (x_of(b.group, k), floor),
+                        (x_of(b.group, k) + width, b.mean),
+                    ],
+                    style,
+                )
+            }))
+            .map_err(|e| plot_error(path, e))?
+            .label(m.name())
+            .legend(move |(x, y)| Rectangle::new([(x, y - 5), (x + 14, y + 5)], style));
+        chart
+            .draw_series(
+                bars.iter()
+                    .filter(|b| b.method == m && b.std > 0.0)
+                    .map(|b| {
+                        let x = x_of(b.group, k) + 0.5 * width;
                         ErrorBar::new_vertical(
                             x,
-                            (b.3 - b.4).max($floor),
-                            b.3,
-                            b.3 + b.4,
+                            (b.mean - b.std).max(floor),
+                            b.mean,
+                            b.mean + b.std,
                             BLACK.stroke_width(1),
                             6,
                         )
-                    }))
-                    .map_err(|e| plot_error(path, e))?;
-            }
-            legend(&mut chart, path)?;
-        }};
-    }
-    if log {
-        let floor = bottom / 3.0;
-        let chart = builder
-            .build_cartesian_2d(x_range, (floor..top * 3.0).log_scale())
+                    }),
+            )
             .map_err(|e| plot_error(path, e))?;
-        draw!(chart, floor);
-    } else {
-        let chart = builder
-            .build_cartesian_2d(x_range, 0.0..(top * 1.15).max(1.0e-9))
-            .map_err(|e| plot_error(path, e))?;
-        draw!(chart, 0.0);
     }
-    root.present().map_err(|e| plot_error(path, e))
+    legend(chart, path)
 }
 
 /// The joint-jerk norm over time of one run per method (those with a trace).
