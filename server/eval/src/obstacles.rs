@@ -17,6 +17,7 @@ use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use plotters::prelude::*;
 
 use super::apps::{generate, App, AppPath, BoardFrame, RATE_HZ};
+use super::plots::{legend, plot_error};
 use super::scene::Scene;
 use super::{start_configuration, EvalError, Method};
 use rangedik_core::kinematics::KinematicState;
@@ -293,79 +294,74 @@ pub fn plot(runs: &[ObstacleRun], dir: &Path) -> Result<Vec<String>, EvalError> 
             .iter()
             .filter(|r| r.robot == robot && !r.distances.is_empty())
             .collect();
-        let Some(first) = these.first() else {
+        if these.is_empty() {
             continue;
-        };
-        let name = format!("obstacles_{robot}.svg");
-        let path = dir.join(&name);
-        let fail = |e: &dyn std::fmt::Display| EvalError::Plot {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        };
-        let root = SVGBackend::new(&path, (1100, 420)).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| fail(&e))?;
-        let duration = first.distances.len() as f64 / RATE_HZ;
-        let low = these
-            .iter()
-            .flat_map(|r| r.distances.iter().copied())
-            .fold(0.0_f64, f64::min);
-        let high = these
-            .iter()
-            .flat_map(|r| r.distances.iter().copied())
-            .fold(0.1_f64, f64::max)
-            .min(0.5);
-        let mut chart = ChartBuilder::on(&root)
-            .caption(
-                format!(
-                    "Smallest robot–obstacle distance, {robot} writing, seed {}",
-                    first.seed
-                ),
-                ("sans-serif", 20),
-            )
-            .margin(12)
-            .x_label_area_size(36)
-            .y_label_area_size(70)
-            .build_cartesian_2d(0.0..duration, (low - 0.01)..high)
-            .map_err(|e| fail(&e))?;
-        chart
-            .configure_mesh()
-            .x_desc("time (s)")
-            .y_desc("distance (m)")
-            .draw()
-            .map_err(|e| fail(&e))?;
-        chart
-            .draw_series(LineSeries::new(
-                [(0.0, MIN_DISTANCE), (duration, MIN_DISTANCE)],
-                BLACK.stroke_width(1),
-            ))
-            .map_err(|e| fail(&e))?
-            .label("min_distance")
-            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.stroke_width(1)));
-        for (i, r) in these.iter().enumerate() {
-            let c = Palette99::pick(i).to_rgba();
-            chart
-                .draw_series(LineSeries::new(
-                    r.distances
-                        .iter()
-                        .enumerate()
-                        .map(|(k, d)| (k as f64 / RATE_HZ, d.min(high))),
-                    c.stroke_width(1),
-                ))
-                .map_err(|e| fail(&e))?
-                .label(r.method.name())
-                .legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2))
-                });
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperRight)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .draw()
-            .map_err(|e| fail(&e))?;
-        root.present().map_err(|e| fail(&e))?;
+        let name = format!("obstacles_{robot}.svg");
+        plot_robot(robot, &these, &dir.join(&name))?;
         files.push(name);
     }
     Ok(files)
+}
+
+/// One robot's plot at `path`: the smallest distance over time of each of its runs `these` (at
+/// least one, all with distances), against [`MIN_DISTANCE`].
+fn plot_robot(robot: &str, these: &[&ObstacleRun], path: &Path) -> Result<(), EvalError> {
+    let first = these[0];
+    let root = SVGBackend::new(path, (1100, 420)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| plot_error(path, e))?;
+    let duration = first.distances.len() as f64 / RATE_HZ;
+    let (low, high) = distance_range(these);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(
+            format!(
+                "Smallest robot–obstacle distance, {robot} writing, seed {}",
+                first.seed
+            ),
+            ("sans-serif", 20),
+        )
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..duration, (low - 0.01)..high)
+        .map_err(|e| plot_error(path, e))?;
+    chart
+        .configure_mesh()
+        .x_desc("time (s)")
+        .y_desc("distance (m)")
+        .draw()
+        .map_err(|e| plot_error(path, e))?;
+    chart
+        .draw_series(LineSeries::new(
+            [(0.0, MIN_DISTANCE), (duration, MIN_DISTANCE)],
+            BLACK.stroke_width(1),
+        ))
+        .map_err(|e| plot_error(path, e))?
+        .label("min_distance")
+        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BLACK.stroke_width(1)));
+    for (i, r) in these.iter().enumerate() {
+        let c = Palette99::pick(i).to_rgba();
+        chart
+            .draw_series(LineSeries::new(
+                r.distances
+                    .iter()
+                    .enumerate()
+                    .map(|(k, d)| (k as f64 / RATE_HZ, d.min(high))),
+                c.stroke_width(1),
+            ))
+            .map_err(|e| plot_error(path, e))?
+            .label(r.method.name())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+    }
+    legend(&mut chart, path)?;
+    root.present().map_err(|e| plot_error(path, e))
+}
+
+/// The distance axis' extent over the runs `these`: from their smallest distance (at most 0)
+/// to their largest (at least 0.1 m, at most 0.5 m).
+fn distance_range(these: &[&ObstacleRun]) -> (f64, f64) {
+    let distances = || these.iter().flat_map(|r| r.distances.iter().copied());
+    let low = distances().fold(0.0_f64, f64::min);
+    let high = distances().fold(0.1_f64, f64::max).min(0.5);
+    (low, high)
 }

@@ -23,7 +23,8 @@ fn colour(m: Method) -> RGBColor {
     COLOURS[Method::ALL.iter().position(|&x| x == m).unwrap_or(0)]
 }
 
-fn plot_error(path: &Path, e: impl std::fmt::Display) -> EvalError {
+/// An [`EvalError::Plot`] of `path` with the message of `e`.
+pub(crate) fn plot_error(path: &Path, e: impl std::fmt::Display) -> EvalError {
     EvalError::Plot {
         path: path.display().to_string(),
         message: e.to_string(),
@@ -31,7 +32,10 @@ fn plot_error(path: &Path, e: impl std::fmt::Display) -> EvalError {
 }
 
 /// The series legend, upper right.
-fn legend<'a, DB, CT>(chart: &mut ChartContext<'a, DB, CT>, path: &Path) -> Result<(), EvalError>
+pub(crate) fn legend<'a, DB, CT>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    path: &Path,
+) -> Result<(), EvalError>
 where
     DB: DrawingBackend + 'a,
     CT: CoordTranslate,
