@@ -200,8 +200,6 @@ impl RobotModel {
         if !link_exists(base) {
             return Err(ModelError::UnknownLink(base.to_owned()));
         }
-        let parent_joint = |child: &str| robot.joints.iter().find(|j| j.child.link == child);
-
         let mut links = vec![Link {
             name: base.to_owned(),
             parent: None,
@@ -218,79 +216,11 @@ impl RobotModel {
             if !link_exists(ee) {
                 return Err(ModelError::UnknownLink(ee.to_owned()));
             }
-            // Walk up from the end effector to the base, collecting joints.
-            let mut path = Vec::new();
-            let mut current = ee.to_owned();
-            while current != base {
-                let Some(joint) = parent_joint(&current) else {
-                    return Err(ModelError::NotBelowBase {
-                        base: base.to_owned(),
-                        ee: ee.to_owned(),
-                    });
-                };
-                if path.len() > robot.joints.len() {
-                    return Err(ModelError::Urdf(format!(
-                        "kinematic loop through `{current}`"
-                    )));
-                }
-                path.push(joint);
-                current = joint.parent.link.clone();
-            }
-            path.reverse();
-
-            let mut parent = 0usize;
-            for joint in path {
-                if let Some(existing) = links.iter().position(|l| l.name == joint.child.link) {
-                    parent = existing;
-                    continue;
-                }
-                let motion = Self::motion_of(joint)?;
-                let var = if motion == Motion::Fixed {
-                    None
-                } else {
-                    let (lower, upper) = match joint.joint_type {
-                        urdf_rs::JointType::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
-                        _ => (joint.limit.lower, joint.limit.upper),
-                    };
-                    if lower.is_nan() || upper.is_nan() || lower > upper {
-                        return Err(ModelError::BadJoint {
-                            joint: joint.name.clone(),
-                            what: format!("lower limit {lower} is above upper limit {upper}"),
-                        });
-                    }
-                    let velocity = if joint.limit.velocity > 0.0 {
-                        joint.limit.velocity
-                    } else {
-                        f64::INFINITY
-                    };
-                    vars.push(JointVar {
-                        name: joint.name.clone(),
-                        link: links.len(),
-                        lower,
-                        upper,
-                        velocity,
-                        prismatic: matches!(motion, Motion::Prismatic(_)),
-                    });
-                    if vars.len() > MAX_DOF {
-                        return Err(ModelError::TooManyDof(vars.len()));
-                    }
-                    Some(vars.len() - 1)
-                };
-                let movers = links[parent].movers | var.map_or(0, |v| 1 << v);
-                links.push(Link {
-                    name: joint.child.link.clone(),
-                    parent: Some(parent),
-                    joint_name: joint.name.clone(),
-                    origin: isometry_from_pose(&joint.origin),
-                    motion,
-                    var,
-                    movers,
-                });
-                parent = links.len() - 1;
-            }
-            let mask = links[parent].movers;
+            let path = Self::path_to(robot, base, ee)?;
+            let ee_link = Self::add_path(&mut links, &mut vars, path)?;
+            let mask = links[ee_link].movers;
             chains.push(Chain {
-                ee_link: parent,
+                ee_link,
                 vars: (0..vars.len()).filter(|v| mask & (1 << v) != 0).collect(),
                 mask,
             });
@@ -299,6 +229,103 @@ impl RobotModel {
             links,
             vars,
             chains,
+        })
+    }
+
+    /// The joints from link `base` down to link `ee`, base first.
+    fn path_to<'a>(
+        robot: &'a urdf_rs::Robot,
+        base: &str,
+        ee: &str,
+    ) -> Result<Vec<&'a urdf_rs::Joint>, ModelError> {
+        let parent_joint = |child: &str| robot.joints.iter().find(|j| j.child.link == child);
+        let mut path = Vec::new();
+        let mut current = ee.to_owned();
+        while current != base {
+            let Some(joint) = parent_joint(&current) else {
+                return Err(ModelError::NotBelowBase {
+                    base: base.to_owned(),
+                    ee: ee.to_owned(),
+                });
+            };
+            if path.len() > robot.joints.len() {
+                return Err(ModelError::Urdf(format!(
+                    "kinematic loop through `{current}`"
+                )));
+            }
+            path.push(joint);
+            current = joint.parent.link.clone();
+        }
+        path.reverse();
+        Ok(path)
+    }
+
+    /// Appends the links of `path` not yet in `links`, and their joint variables to `vars`;
+    /// returns the index of the path's last link.
+    fn add_path(
+        links: &mut Vec<Link>,
+        vars: &mut Vec<JointVar>,
+        path: Vec<&urdf_rs::Joint>,
+    ) -> Result<usize, ModelError> {
+        let mut parent = 0usize;
+        for joint in path {
+            if let Some(existing) = links.iter().position(|l| l.name == joint.child.link) {
+                parent = existing;
+                continue;
+            }
+            let motion = Self::motion_of(joint)?;
+            let var = if motion == Motion::Fixed {
+                None
+            } else {
+                vars.push(Self::joint_var(joint, motion, links.len())?);
+                if vars.len() > MAX_DOF {
+                    return Err(ModelError::TooManyDof(vars.len()));
+                }
+                Some(vars.len() - 1)
+            };
+            let movers = links[parent].movers | var.map_or(0, |v| 1 << v);
+            links.push(Link {
+                name: joint.child.link.clone(),
+                parent: Some(parent),
+                joint_name: joint.name.clone(),
+                origin: isometry_from_pose(&joint.origin),
+                motion,
+                var,
+                movers,
+            });
+            parent = links.len() - 1;
+        }
+        Ok(parent)
+    }
+
+    /// The variable of a moving `joint` with motion `motion`, which moves link number `link`.
+    fn joint_var(
+        joint: &urdf_rs::Joint,
+        motion: Motion,
+        link: usize,
+    ) -> Result<JointVar, ModelError> {
+        let (lower, upper) = match joint.joint_type {
+            urdf_rs::JointType::Continuous => (f64::NEG_INFINITY, f64::INFINITY),
+            _ => (joint.limit.lower, joint.limit.upper),
+        };
+        if lower.is_nan() || upper.is_nan() || lower > upper {
+            return Err(ModelError::BadJoint {
+                joint: joint.name.clone(),
+                what: format!("lower limit {lower} is above upper limit {upper}"),
+            });
+        }
+        let velocity = if joint.limit.velocity > 0.0 {
+            joint.limit.velocity
+        } else {
+            f64::INFINITY
+        };
+        Ok(JointVar {
+            name: joint.name.clone(),
+            link,
+            lower,
+            upper,
+            velocity,
+            prismatic: matches!(motion, Motion::Prismatic(_)),
         })
     }
 
