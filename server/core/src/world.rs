@@ -28,7 +28,7 @@ use std::path::Path;
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use serde::Deserialize;
 
-use crate::files::{read_text, ConfigError};
+use crate::files::{invalid_value, parse_toml, read_text, ConfigError};
 use crate::tasks::self_collision::{placed_distance, PlacedCapsule};
 
 /// The default smallest allowed robot–obstacle distance (m).
@@ -264,20 +264,12 @@ impl World {
 
     /// Parses a world file's text; errors name `file`, the obstacle and the key.
     pub fn from_toml(text: &str, file: &str) -> Result<Self, ConfigError> {
-        let raw: WorldFile = toml::from_str(text).map_err(|e| ConfigError::Toml {
-            file: file.to_owned(),
-            message: e.to_string(),
-        })?;
-        let invalid = |key: String, value: String, why: &str| ConfigError::Invalid {
-            file: file.to_owned(),
-            key,
-            value,
-            why: why.to_owned(),
-        };
+        let raw: WorldFile = parse_toml(text, file)?;
         let min_distance = raw.min_distance.unwrap_or(DEFAULT_MIN_DISTANCE);
         if !(min_distance.is_finite() && min_distance >= 0.0) {
-            return Err(invalid(
-                "min_distance".into(),
+            return Err(invalid_value(
+                file,
+                "min_distance",
                 min_distance.to_string(),
                 "must be finite and ≥ 0",
             ));
@@ -287,82 +279,11 @@ impl World {
             obstacles: Vec::with_capacity(raw.obstacle.len()),
         };
         for (i, o) in raw.obstacle.into_iter().enumerate() {
-            let at = |key: &str| format!("obstacle[{i}] ({:?}).{key}", o.id);
-            let need = |key: &str, v: Option<f64>| {
-                v.ok_or_else(|| {
-                    invalid(
-                        at(key),
-                        "missing".into(),
-                        &format!("a {} needs `{key}`", o.shape),
-                    )
-                })
-            };
-            let forbid = |key: &str, present: bool| {
-                if present {
-                    Err(invalid(
-                        at(key),
-                        "given".into(),
-                        &format!("a {} has no `{key}`", o.shape),
-                    ))
-                } else {
-                    Ok(())
+            world.add(o.obstacle(file, i)?).map_err(|e| match e {
+                WorldError::DuplicateId(id) => {
+                    o.invalid(file, i, "id", format!("{id:?}"), "duplicate id")
                 }
-            };
-            let shape = match o.shape.as_str() {
-                "sphere" => {
-                    forbid("half_length", o.half_length.is_some())?;
-                    forbid("half_extents", o.half_extents.is_some())?;
-                    Shape::Sphere {
-                        radius: need("radius", o.radius)?,
-                    }
-                }
-                "capsule" => {
-                    forbid("half_extents", o.half_extents.is_some())?;
-                    Shape::Capsule {
-                        radius: need("radius", o.radius)?,
-                        half_length: need("half_length", o.half_length)?,
-                    }
-                }
-                "box" => {
-                    forbid("radius", o.radius.is_some())?;
-                    forbid("half_length", o.half_length.is_some())?;
-                    Shape::Box {
-                        half_extents: o.half_extents.ok_or_else(|| {
-                            invalid(
-                                at("half_extents"),
-                                "missing".into(),
-                                "a box needs `half_extents`",
-                            )
-                        })?,
-                    }
-                }
-                "halfspace" => {
-                    forbid("radius", o.radius.is_some())?;
-                    forbid("half_length", o.half_length.is_some())?;
-                    forbid("half_extents", o.half_extents.is_some())?;
-                    Shape::HalfSpace
-                }
-                other => {
-                    return Err(invalid(
-                        at("shape"),
-                        format!("{other:?}"),
-                        "must be \"sphere\", \"capsule\", \"box\" or \"halfspace\"",
-                    ))
-                }
-            };
-            shape
-                .validate()
-                .map_err(|(key, why)| invalid(at(key), why, "invalid size"))?;
-            let pose = pose_of(o.position, o.quaternion.unwrap_or([0.0, 0.0, 0.0, 1.0]))
-                .map_err(|(key, why)| invalid(at(key), why, "invalid pose"))?;
-            let obstacle = Obstacle {
-                id: o.id.clone(),
-                shape,
-                pose,
-            };
-            world.add(obstacle).map_err(|e| match e {
-                WorldError::DuplicateId(id) => invalid(at("id"), format!("{id:?}"), "duplicate id"),
-                other => invalid(at("id"), format!("{:?}", o.id), &other.to_string()),
+                other => o.invalid(file, i, "id", format!("{:?}", o.id), &other.to_string()),
             })?;
         }
         Ok(world)
@@ -399,6 +320,101 @@ struct ObstacleFile {
     radius: Option<f64>,
     half_length: Option<f64>,
     half_extents: Option<[f64; 3]>,
+}
+
+impl ObstacleFile {
+    /// An invalid value of key `key` of this obstacle, the `i`-th of `file`.
+    fn invalid(&self, file: &str, i: usize, key: &str, value: String, why: &str) -> ConfigError {
+        let key = format!("obstacle[{i}] ({:?}).{key}", self.id);
+        invalid_value(file, &key, value, why)
+    }
+
+    /// The obstacle this entry describes, the `i`-th of `file`, its size and pose checked.
+    fn obstacle(&self, file: &str, i: usize) -> Result<Obstacle, ConfigError> {
+        let invalid = |key: &str, value: String, why: &str| self.invalid(file, i, key, value, why);
+        let shape = self.shape(file, i)?;
+        shape
+            .validate()
+            .map_err(|(key, why)| invalid(key, why, "invalid size"))?;
+        let pose = pose_of(
+            self.position,
+            self.quaternion.unwrap_or([0.0, 0.0, 0.0, 1.0]),
+        )
+        .map_err(|(key, why)| invalid(key, why, "invalid pose"))?;
+        Ok(Obstacle {
+            id: self.id.clone(),
+            shape,
+            pose,
+        })
+    }
+
+    /// The shape this entry names, from the keys its kind needs; a key it has no use for is
+    /// an error.
+    fn shape(&self, file: &str, i: usize) -> Result<Shape, ConfigError> {
+        let invalid = |key: &str, value: String, why: &str| self.invalid(file, i, key, value, why);
+        let need = |key: &str, v: Option<f64>| {
+            v.ok_or_else(|| {
+                invalid(
+                    key,
+                    "missing".into(),
+                    &format!("a {} needs `{key}`", self.shape),
+                )
+            })
+        };
+        let forbid = |key: &str, present: bool| {
+            if present {
+                Err(invalid(
+                    key,
+                    "given".into(),
+                    &format!("a {} has no `{key}`", self.shape),
+                ))
+            } else {
+                Ok(())
+            }
+        };
+        Ok(match self.shape.as_str() {
+            "sphere" => {
+                forbid("half_length", self.half_length.is_some())?;
+                forbid("half_extents", self.half_extents.is_some())?;
+                Shape::Sphere {
+                    radius: need("radius", self.radius)?,
+                }
+            }
+            "capsule" => {
+                forbid("half_extents", self.half_extents.is_some())?;
+                Shape::Capsule {
+                    radius: need("radius", self.radius)?,
+                    half_length: need("half_length", self.half_length)?,
+                }
+            }
+            "box" => {
+                forbid("radius", self.radius.is_some())?;
+                forbid("half_length", self.half_length.is_some())?;
+                Shape::Box {
+                    half_extents: self.half_extents.ok_or_else(|| {
+                        invalid(
+                            "half_extents",
+                            "missing".into(),
+                            "a box needs `half_extents`",
+                        )
+                    })?,
+                }
+            }
+            "halfspace" => {
+                forbid("radius", self.radius.is_some())?;
+                forbid("half_length", self.half_length.is_some())?;
+                forbid("half_extents", self.half_extents.is_some())?;
+                Shape::HalfSpace
+            }
+            other => {
+                return Err(invalid(
+                    "shape",
+                    format!("{other:?}"),
+                    "must be \"sphere\", \"capsule\", \"box\" or \"halfspace\"",
+                ))
+            }
+        })
+    }
 }
 
 /// An obstacle in a robot's base frame, ready for distance queries.
