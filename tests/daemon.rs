@@ -4,17 +4,16 @@
 //! watchdog in each wait loop bounds every test. Latency is never asserted here (debug builds
 //! miss the 1 ms budget); the benchmark measures it.
 
-#[path = "../client-sdk/examples/common/mod.rs"]
-mod circle;
 mod common;
 #[path = "common/daemon.rs"]
 mod daemon_process;
 
-use circle::{DOWN, UR5_START};
 use common::output_within;
+use daemon_process::circle::{DOWN, UR5_START};
 use daemon_process::{
-    child, connect_when_serving, open_when_room, printed_mark, unique_prefix, ConfigFile, Daemon,
-    KillOnDrop,
+    capacity_refusal, child, child_client, circle_goal, circle_tick, circle_ticks,
+    connect_when_serving, daemon_and_client, on_own_session, open_ur5, open_when_room, poll_answer,
+    printed_mark, unique_prefix, ur5_config, ConfigFile, Daemon, KillOnDrop, TIMEOUT,
 };
 
 use std::process::{Command, Stdio};
@@ -27,12 +26,6 @@ use rangedik_client::protocol::{
     PROTOCOL_VERSION,
 };
 use rangedik_client::{Client, Error, Session};
-
-const TIMEOUT: Duration = Duration::from_secs(2);
-
-fn circle_goal(session: &Session, k: usize) -> GoalUpdate {
-    circle::ur5_circle_goal(session, 0.02 * k as f64)
-}
 
 fn assert_valid(session: &Session, answer: &Answer) {
     let robot = &session.info().robot;
@@ -60,13 +53,10 @@ fn shared() -> std::sync::RwLockReadGuard<'static, ()> {
 #[test]
 fn several_clients_stream_on_their_own_sessions() {
     let _shared = shared();
-    let daemon = Daemon::start(&unique_prefix(), &[]);
+    let daemon = Daemon::fresh(&[]);
     let threads: Vec<_> = (0..3)
         .map(|c| {
-            let prefix = daemon.prefix.clone();
-            std::thread::spawn(move || {
-                let client = Client::connect(&prefix).unwrap();
-                let mut session = client.open_session("ur5", None).unwrap();
+            on_own_session(&daemon.prefix, move |mut session| {
                 // Each client its own fixed goal, 2 cm apart.
                 let mut goal = session.goal();
                 let offset = 0.02 * (c as f64 - 1.0);
@@ -106,19 +96,16 @@ fn several_clients_stream_on_their_own_sessions() {
 #[test]
 fn bad_inputs_get_clear_errors_and_others_keep_being_served() {
     let _shared = shared();
-    let daemon = Daemon::start(&unique_prefix(), &[]);
+    let daemon = Daemon::fresh(&[]);
     // A well-behaved client streaming in the background the whole time.
-    let prefix = daemon.prefix.clone();
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let stop2 = stop.clone();
     let served = std::sync::Arc::new(AtomicU32::new(0));
     let served2 = served.clone();
-    let good = std::thread::spawn(move || {
-        let client = Client::connect(&prefix).unwrap();
-        let mut session = client.open_session("ur5", None).unwrap();
+    let good = on_own_session(&daemon.prefix, move |mut session| {
         let mut k = 0;
         while !stop2.load(Ordering::Relaxed) {
-            let answer = session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
+            let answer = circle_tick(&mut session, k);
             assert_ne!(answer.status(), Some(Status::Rejected));
             assert_valid(&session, &answer);
             k += 1;
@@ -135,9 +122,9 @@ fn bad_inputs_get_clear_errors_and_others_keep_being_served() {
         std::thread::sleep(Duration::from_millis(5));
     }
 
-    let client = Client::connect(&daemon.prefix).unwrap();
-    let mut session = client.open_session("ur5", None).unwrap();
-    let good_answer = session.solve(&circle_goal(&session, 0), TIMEOUT).unwrap();
+    let client = daemon.client();
+    let mut session = open_ur5(&client);
+    let good_answer = circle_tick(&mut session, 0);
     let q_before = good_answer.q;
 
     let mut cases: Vec<(&str, GoalUpdate, ErrorCode)> = Vec::new();
@@ -194,7 +181,7 @@ fn bad_inputs_get_clear_errors_and_others_keep_being_served() {
     let mut g = circle_goal(&session, 2);
     g.sequence = 1000;
     g.timestamp_ns = 1;
-    let previous = session.solve(&circle_goal(&session, 2), TIMEOUT).unwrap();
+    let previous = circle_tick(&mut session, 2);
     session.send_raw(&g).unwrap();
     let answer = session.wait(TIMEOUT).unwrap();
     assert_eq!(answer.error(), Some(ErrorCode::BadTimeStep));
@@ -273,7 +260,7 @@ fn bad_inputs_get_clear_errors_and_others_keep_being_served() {
     );
 
     // The session still works after all that.
-    let answer = session.solve(&circle_goal(&session, 3), TIMEOUT).unwrap();
+    let answer = circle_tick(&mut session, 3);
     assert_ne!(answer.status(), Some(Status::Rejected));
     // The good client is still being served after all of the above.
     let before = served.load(Ordering::Relaxed);
@@ -301,12 +288,9 @@ fn joint_distance(a: &Answer, b: &Answer) -> f64 {
 #[test]
 fn reconfiguration_mid_stream_applies_between_ticks() {
     let _alone = alone();
-    let daemon = Daemon::start(&unique_prefix(), &[]);
-    let client = Client::connect(&daemon.prefix).unwrap();
-    let mut session = client.open_session("ur5", None).unwrap();
-    for k in 0..20 {
-        session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
-    }
+    let (_daemon, client) = daemon_and_client(&[]);
+    let mut session = open_ur5(&client);
+    circle_ticks(&mut session, 0..20);
     session
         .configure(vec![
             Change::Weight(Task::Position, 0.0),
@@ -319,11 +303,8 @@ fn reconfiguration_mid_stream_applies_between_ticks() {
         ])
         .unwrap();
     // With only the smoothness tasks left the robot stops following and comes to rest.
-    let first = session.solve(&circle_goal(&session, 60), TIMEOUT).unwrap();
-    let mut last = first;
-    for k in 61..80 {
-        last = session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
-    }
+    let first = circle_tick(&mut session, 60);
+    let mut last = circle_ticks(&mut session, 61..80);
     let moved = joint_distance(&first, &last);
     assert!(
         moved < 0.05,
@@ -344,9 +325,7 @@ fn reconfiguration_mid_stream_applies_between_ticks() {
         .unwrap_err();
     assert!(matches!(err, Error::Refused { .. }), "{err}");
     let before = last;
-    for k in 80..100 {
-        last = session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
-    }
+    last = circle_ticks(&mut session, 80..100);
     let moved = joint_distance(&before, &last);
     assert!(
         moved < 0.05,
@@ -391,47 +370,29 @@ fn reconfiguration_mid_stream_applies_between_ticks() {
 fn a_client_killed_mid_stream_does_not_disturb_the_others() {
     let _shared = shared();
     // Room for two sessions: the victim's and ours.
-    let config = ConfigFile::new(
-        "kill",
-        "max_sessions = 2\n[[robot]]\nconfig = \"builtin:ur5\"\n",
-    );
-    let daemon = Daemon::start(&unique_prefix(), &["--config", config.arg()]);
+    let daemon = Daemon::with_ur5_config("kill", "max_sessions = 2");
     // The victim: this test binary re-run as a streaming client, SIGKILLed mid-stream.
     let mut victim = child("streaming_child", &daemon.prefix);
-    let client = Client::connect(&daemon.prefix).unwrap();
-    let mut session = client.open_session("ur5", None).unwrap();
+    let client = daemon.client();
+    let mut session = open_ur5(&client);
     assert!(
         printed_mark(&mut victim, Duration::from_secs(20)),
         "victim never streamed"
     );
-    victim.0.kill().unwrap();
-    victim.0.wait().unwrap();
+    victim.kill();
     for k in 0..100 {
-        let answer = session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
+        let answer = circle_tick(&mut session, k);
         assert_ne!(answer.status(), Some(Status::Rejected));
     }
     // The victim's session still holds the second slot...
-    let other = Client::connect(&daemon.prefix).unwrap();
-    match other.open_session("ur5", None) {
-        Err(Error::Refused {
-            kind: ControlErrorKind::Capacity,
-            ..
-        }) => {}
-        Err(e) => panic!("expected a capacity refusal, got {e}"),
-        Ok(_) => panic!("expected a capacity refusal, got a session"),
-    }
+    let other = daemon.client();
+    capacity_refusal(&other);
     // ...until the daemon's dead-node cleanup and the orphan timeout reclaim it.
     let mut s2 = open_when_room(&other, "ur5");
-    assert_ne!(
-        s2.solve(&circle_goal(&s2, 0), TIMEOUT).unwrap().status(),
-        Some(Status::Rejected)
-    );
+    assert_ne!(circle_tick(&mut s2, 0).status(), Some(Status::Rejected));
     // Our own session was never disturbed.
     assert_ne!(
-        session
-            .solve(&circle_goal(&session, 100), TIMEOUT)
-            .unwrap()
-            .status(),
+        circle_tick(&mut session, 100).status(),
         Some(Status::Rejected)
     );
 }
@@ -440,12 +401,11 @@ fn a_client_killed_mid_stream_does_not_disturb_the_others() {
 #[test]
 #[ignore]
 fn streaming_child() {
-    let Ok(prefix) = std::env::var("RANGEDIK_CHILD_PREFIX") else {
+    let Some(client) = child_client() else {
         return;
     };
     use std::io::Write;
-    let client = Client::connect(&prefix).unwrap();
-    let mut session = client.open_session("ur5", None).unwrap();
+    let mut session = open_ur5(&client);
     // `!` once it streams, `+` every 50 answers; a failed solve (a timeout after a SIGSTOP) is
     // a missed tick, as in a control loop: `E`, and on with the next one.
     let mut answers = 0u64;
@@ -467,7 +427,7 @@ fn streaming_child() {
 #[test]
 fn a_client_stopped_mid_request_does_not_disturb_the_others_and_carries_on() {
     let _shared = shared();
-    let daemon = Daemon::start(&unique_prefix(), &[]);
+    let daemon = Daemon::fresh(&[]);
     let mut victim = child("streaming_child", &daemon.prefix);
     // The victim's output, byte by byte, on a thread (a silent victim cannot block the test).
     let mut out = victim.0.stdout.take().unwrap();
@@ -493,28 +453,19 @@ fn a_client_stopped_mid_request_does_not_disturb_the_others_and_carries_on() {
         }
     };
     wait_for(b'!', "streamed");
-    let client = Client::connect(&daemon.prefix).unwrap();
-    let mut session = client.open_session("ur5", None).unwrap();
+    let client = daemon.client();
+    let mut session = open_ur5(&client);
     // Stopped while it streams: almost always with a request in flight.
-    let pid = victim.0.id().to_string();
-    assert!(Command::new("kill")
-        .args(["-STOP", &pid])
-        .status()
-        .unwrap()
-        .success());
+    victim.signal("-STOP");
     let start = Instant::now();
     let mut k = 0;
     while start.elapsed() < Duration::from_secs(2) {
-        let answer = session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
+        let answer = circle_tick(&mut session, k);
         assert_valid(&session, &answer);
         assert_ne!(answer.status(), Some(Status::Rejected));
         k += 1;
     }
-    assert!(Command::new("kill")
-        .args(["-CONT", &pid])
-        .status()
-        .unwrap()
-        .success());
+    victim.signal("-CONT");
     eprintln!("{k} answers while the other client was stopped for 2 s");
     assert!(k >= 20, "only {k} answers in 2 s");
     // Drain what it printed before the stop, then see it answer 100 more after it (two `+`: a
@@ -522,8 +473,16 @@ fn a_client_stopped_mid_request_does_not_disturb_the_others_and_carries_on() {
     while bytes.try_recv().is_ok() {}
     wait_for(b'+', "carried on after SIGCONT");
     wait_for(b'+', "carried on after SIGCONT");
-    let answer = session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
+    let answer = circle_tick(&mut session, k);
     assert_ne!(answer.status(), Some(Status::Rejected));
+}
+
+/// Opens a UR5 session on `daemon`, has it answered once, and leaves it open.
+fn leave_a_session_open(daemon: &Daemon) {
+    let client = daemon.client();
+    let mut session = open_ur5(&client);
+    circle_tick(&mut session, 0);
+    std::mem::forget(session);
 }
 
 #[test]
@@ -531,14 +490,8 @@ fn sigterm_stops_cleanly_and_a_killed_daemon_restarts_on_the_same_names() {
     let _shared = shared();
     let prefix = unique_prefix();
     let mut daemon = Daemon::start(&prefix, &[]);
-    {
-        let client = Client::connect(&prefix).unwrap();
-        let mut session = client.open_session("ur5", None).unwrap();
-        session.solve(&circle_goal(&session, 0), TIMEOUT).unwrap();
-        std::mem::forget(session); // leave it open: shutdown must cope
-    }
-    daemon.signal("-TERM");
-    let status = daemon.wait_exit(Duration::from_secs(10));
+    leave_a_session_open(&daemon); // shutdown must cope
+    let status = daemon.stop("-TERM");
     assert!(status.success(), "daemon exited with {status}");
     assert!(
         Client::connect(&prefix)
@@ -549,27 +502,20 @@ fn sigterm_stops_cleanly_and_a_killed_daemon_restarts_on_the_same_names() {
 
     // kill -9 leaves stale resources; a new daemon on the same prefix must come up and serve.
     let mut daemon = Daemon::start(&prefix, &[]);
-    {
-        let client = Client::connect(&prefix).unwrap();
-        let mut session = client.open_session("ur5", None).unwrap();
-        session.solve(&circle_goal(&session, 0), TIMEOUT).unwrap();
-        std::mem::forget(session);
-    }
-    daemon.signal("-KILL");
-    daemon.wait_exit(Duration::from_secs(10));
+    leave_a_session_open(&daemon);
+    daemon.stop("-KILL");
     let daemon = Daemon::start(&prefix, &[]);
-    let client = Client::connect(&daemon.prefix).unwrap();
-    let mut session = client.open_session("ur5", None).unwrap();
-    let answer = session.solve(&circle_goal(&session, 0), TIMEOUT).unwrap();
+    let client = daemon.client();
+    let mut session = open_ur5(&client);
+    let answer = circle_tick(&mut session, 0);
     assert_ne!(answer.status(), Some(Status::Rejected));
 }
 
 #[test]
 fn telemetry_reports_answers_and_statuses() {
     let _shared = shared();
-    let daemon = Daemon::start(&unique_prefix(), &[]);
-    let client = Client::connect(&daemon.prefix).unwrap();
-    let mut session = client.open_session("ur5", None).unwrap();
+    let (_daemon, client) = daemon_and_client(&[]);
+    let mut session = open_ur5(&client);
     // One iteration and the smallest budget, so solves end early (status `iteration_cap`, or
     // `budget` where 35 µs is too short, as in a debug build) and some answers may leave late
     // (flagged); every seventh update is rejected (NaN).
@@ -649,20 +595,23 @@ fn allowed_cpus(status: &str) -> Vec<usize> {
     rangedik_daemon::cpu::parse_cpu_list(list).expect("a CPU list")
 }
 
+/// The CPUs this test process may run on, the last of them, and a daemon (its config file
+/// named after `name`) whose session workers are pinned to that one (`cpus = [last]`).
+fn daemon_on_our_last_cpu(name: &str) -> (Daemon, Vec<usize>, usize) {
+    let ours = allowed_cpus(&std::fs::read_to_string("/proc/self/status").unwrap());
+    let cpu = *ours.last().unwrap();
+    let daemon = Daemon::with_ur5_config(name, &format!("cpus = [{cpu}]"));
+    (daemon, ours, cpu)
+}
+
 #[test]
 fn session_workers_are_pinned_to_the_configured_cpus() {
     let _shared = shared();
     // Pin to the last CPU this test may use; the worker thread's own affinity must be exactly it.
-    let ours = allowed_cpus(&std::fs::read_to_string("/proc/self/status").unwrap());
-    let cpu = *ours.last().unwrap();
-    let config = ConfigFile::new(
-        "pin",
-        &format!("cpus = [{cpu}]\n[[robot]]\nconfig = \"builtin:ur5\"\n"),
-    );
-    let daemon = Daemon::start(&unique_prefix(), &["--config", config.arg()]);
-    let client = Client::connect(&daemon.prefix).unwrap();
-    let mut session = client.open_session("ur5", None).unwrap();
-    let answer = session.solve(&circle_goal(&session, 1), TIMEOUT).unwrap();
+    let (daemon, ours, cpu) = daemon_on_our_last_cpu("pin");
+    let client = daemon.client();
+    let mut session = open_ur5(&client);
+    let answer = circle_tick(&mut session, 1);
     assert_valid(&session, &answer);
 
     let tasks = format!("/proc/{}/task", daemon.child.id());
@@ -694,12 +643,9 @@ fn a_spinning_worker_never_blocks_while_it_streams() {
     // No lock waited on, no sleep, no blocking syscall on the hot path: a thread that blocks
     // makes a voluntary context switch, so a worker taking a lock or waiting once per update
     // would show about one per update.
-    let daemon = Daemon::start(&unique_prefix(), &["--wait", "spin"]);
-    let client = Client::connect(&daemon.prefix).unwrap();
-    let mut session = client.open_session("ur5", None).unwrap();
-    for k in 0..50 {
-        session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
-    }
+    let (daemon, client) = daemon_and_client(&["--wait", "spin"]);
+    let mut session = open_ur5(&client);
+    circle_ticks(&mut session, 0..50);
     let tasks = format!("/proc/{}/task", daemon.child.id());
     let worker = std::fs::read_dir(&tasks)
         .unwrap()
@@ -713,7 +659,7 @@ fn a_spinning_worker_never_blocks_while_it_streams() {
     let before = voluntary_switches(&status);
     let updates = 2000;
     for k in 50..50 + updates {
-        let answer = session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
+        let answer = circle_tick(&mut session, k);
         assert_ne!(answer.status(), Some(Status::Rejected));
     }
     let switches = voluntary_switches(&status) - before;
@@ -728,9 +674,8 @@ fn a_spinning_worker_never_blocks_while_it_streams() {
 #[test]
 fn timestamps_that_jump_forward_restart_the_motion_at_rest() {
     let _shared = shared();
-    let daemon = Daemon::start(&unique_prefix(), &[]);
-    let client = Client::connect(&daemon.prefix).unwrap();
-    let mut session = client.open_session("ur5", None).unwrap();
+    let (_daemon, client) = daemon_and_client(&[]);
+    let mut session = open_ur5(&client);
     session.configure(vec![Change::NominalDt(0.001)]).unwrap();
     // Every joint of the shipped UR5 has `<limit velocity>` π rad/s.
     let v_max = std::f64::consts::PI;
@@ -745,16 +690,10 @@ fn timestamps_that_jump_forward_restart_the_motion_at_rest() {
         update.sequence = sequence;
         update.timestamp_ns = timestamp_ns;
         session.send_raw(&update).unwrap();
-        let start = Instant::now();
-        loop {
-            if let Some(a) = session.poll().unwrap() {
-                assert_eq!(a.sequence, sequence);
-                assert_valid(session, &a);
-                return a;
-            }
-            assert!(start.elapsed() < TIMEOUT, "no answer to {sequence}");
-            std::thread::yield_now();
-        }
+        let a = poll_answer(session, &sequence.to_string());
+        assert_eq!(a.sequence, sequence);
+        assert_valid(session, &a);
+        a
     };
     let mut t = 1_000_000u64;
     let mut last = send(&mut session, t, 1);
@@ -808,8 +747,7 @@ fn the_control_thread_sleeps_between_requests() {
     // Polling at 500 Hz used to wake it ~500 times a second, each wake-up landing on a core a
     // session worker or a client spins on. Blocked on the control event, it wakes only for a
     // request and for its periodic checks (every 100 ms).
-    let daemon = Daemon::start(&unique_prefix(), &[]);
-    let client = Client::connect(&daemon.prefix).unwrap();
+    let (daemon, client) = daemon_and_client(&[]);
     let status = format!("/proc/{0}/task/{0}/status", daemon.child.id());
     // A rate over the time actually measured (a loaded machine may oversleep): at most 40 a
     // second, where the 100 ms wake period gives about 10 and the old polling about 500.
@@ -834,13 +772,12 @@ fn a_clean_start_and_stop_logs_no_warnings() {
     let file = std::fs::File::create(&log).unwrap();
     let mut daemon = Daemon::start_with_stderr(&unique_prefix(), &[], file.into());
     {
-        let client = Client::connect(&daemon.prefix).unwrap();
-        let mut session = client.open_session("ur5", None).unwrap();
-        session.solve(&circle_goal(&session, 0), TIMEOUT).unwrap();
+        let client = daemon.client();
+        let mut session = open_ur5(&client);
+        circle_tick(&mut session, 0);
         session.close().unwrap();
     }
-    daemon.signal("-INT");
-    let status = daemon.wait_exit(Duration::from_secs(10));
+    let status = daemon.stop("-INT");
     assert!(status.success(), "daemon exited with {status}");
     let text = std::fs::read_to_string(&log).unwrap();
     let _ = std::fs::remove_file(&log);
@@ -857,7 +794,7 @@ fn a_clean_start_and_stop_logs_no_warnings() {
 #[test]
 fn a_second_daemon_on_the_same_prefix_refuses_to_start() {
     let _shared = shared();
-    let first = Daemon::start(&unique_prefix(), &[]);
+    let first = Daemon::fresh(&[]);
     let second = Command::new(env!("CARGO_BIN_EXE_rangedik"))
         .args(["serve", "--prefix", &first.prefix])
         .env("RUST_LOG", "warn")
@@ -870,18 +807,17 @@ fn a_second_daemon_on_the_same_prefix_refuses_to_start() {
     assert!(!out.status.success(), "the second daemon ran: {stderr}");
     assert!(stderr.contains("already serving"), "{stderr}");
     // The first one is undisturbed.
-    let client = Client::connect(&first.prefix).unwrap();
-    let mut session = client.open_session("ur5", None).unwrap();
-    let answer = session.solve(&circle_goal(&session, 1), TIMEOUT).unwrap();
+    let client = first.client();
+    let mut session = open_ur5(&client);
+    let answer = circle_tick(&mut session, 1);
     assert_valid(&session, &answer);
 }
 
 #[test]
 fn streaming_with_send_and_poll() {
     let _shared = shared();
-    let daemon = Daemon::start(&unique_prefix(), &[]);
-    let client = Client::connect(&daemon.prefix).unwrap();
-    let mut session = client.open_session("ur5", None).unwrap();
+    let (_daemon, client) = daemon_and_client(&[]);
+    let mut session = open_ur5(&client);
     assert!(session.poll().unwrap().is_none(), "nothing in flight");
     for k in 0..50 {
         let sequence = session.send(&circle_goal(&session, k)).unwrap();
@@ -890,14 +826,7 @@ fn streaming_with_send_and_poll() {
             session.send(&circle_goal(&session, k)),
             Err(Error::Busy)
         ));
-        let start = Instant::now();
-        let answer = loop {
-            if let Some(a) = session.poll().unwrap() {
-                break a;
-            }
-            assert!(start.elapsed() < TIMEOUT, "no answer to update {sequence}");
-            std::thread::yield_now();
-        };
+        let answer = poll_answer(&mut session, &format!("update {sequence}"));
         assert_eq!(answer.sequence, sequence);
         assert_valid(&session, &answer);
         assert_ne!(answer.status(), Some(Status::Rejected));
@@ -916,12 +845,9 @@ fn streaming_with_send_and_poll() {
 #[test]
 fn shutdown_answers_or_drops_what_is_in_flight() {
     let _shared = shared();
-    let prefix = unique_prefix();
-    let mut daemon = Daemon::start(&prefix, &[]);
+    let mut daemon = Daemon::fresh(&[]);
     let (started_tx, started_rx) = std::sync::mpsc::channel();
-    let streamer = std::thread::spawn(move || {
-        let client = Client::connect(&prefix).unwrap();
-        let mut session = client.open_session("ur5", None).unwrap();
+    let streamer = on_own_session(&daemon.prefix, move |mut session| {
         let mut answered = 0usize;
         for k in 0.. {
             let result = session.solve(&circle_goal(&session, k), TIMEOUT);
@@ -943,8 +869,7 @@ fn shutdown_answers_or_drops_what_is_in_flight() {
         answered
     });
     started_rx.recv_timeout(Duration::from_secs(20)).unwrap();
-    daemon.signal("-TERM");
-    let status = daemon.wait_exit(Duration::from_secs(10));
+    let status = daemon.stop("-TERM");
     assert!(status.success(), "daemon exited with {status}");
     let answered = streamer.join().unwrap();
     assert!(answered >= 20);
@@ -957,10 +882,9 @@ fn a_flooding_session_does_not_starve_the_others_on_its_worker() {
     // through six raw iceoryx2 ports on its session's service with four each (the SDK allows
     // one); the other client streams as usual and must get every answer, while the worker
     // takes at most two of the flooder's requests per pass.
-    let daemon = Daemon::start(&unique_prefix(), &["--wait", "spin"]);
-    let client = Client::connect(&daemon.prefix).unwrap();
-    let flooded = client.open_session("ur5", None).unwrap();
-    let mut steady = client.open_session("ur5", None).unwrap();
+    let (_daemon, client) = daemon_and_client(&["--wait", "spin"]);
+    let flooded = open_ur5(&client);
+    let mut steady = open_ur5(&client);
     let node = iceoryx2::prelude::NodeBuilder::new()
         .config(rangedik_client::load_ipc_config())
         .signal_handling_mode(iceoryx2::prelude::SignalHandlingMode::Disabled)
@@ -976,7 +900,8 @@ fn a_flooding_session_does_not_starve_the_others_on_its_worker() {
         .map(|_| service.client_builder().create().unwrap())
         .collect();
     let mut sequence = 0u64;
-    let mut flood = |pending: &mut Vec<_>| {
+    // Tops the flooder's ports up to four requests each, then counts and drops its answers.
+    let mut flood = |pending: &mut Vec<_>, answers: &mut usize| {
         while pending.len() < 4 * ports.len() {
             sequence += 1;
             let mut goal = circle_goal(&flooded, sequence as usize);
@@ -989,20 +914,20 @@ fn a_flooding_session_does_not_starve_the_others_on_its_worker() {
                 Err(_) => break,
             }
         }
+        pending.retain(|p| match p.receive().unwrap() {
+            Some(_) => {
+                *answers += 1;
+                false
+            }
+            None => true,
+        });
     };
     let mut pending = Vec::new();
     let mut flooded_answers = 0;
     let mut worst = Duration::ZERO;
     let start = Instant::now();
     for k in 0..300 {
-        flood(&mut pending);
-        pending.retain(|p| match p.receive().unwrap() {
-            Some(_) => {
-                flooded_answers += 1;
-                false
-            }
-            None => true,
-        });
+        flood(&mut pending, &mut flooded_answers);
         steady.send(&circle_goal(&steady, k)).unwrap();
         let sent = Instant::now();
         loop {
@@ -1011,14 +936,7 @@ fn a_flooding_session_does_not_starve_the_others_on_its_worker() {
                 worst = worst.max(sent.elapsed());
                 break;
             }
-            flood(&mut pending);
-            pending.retain(|p| match p.receive().unwrap() {
-                Some(_) => {
-                    flooded_answers += 1;
-                    false
-                }
-                None => true,
-            });
+            flood(&mut pending, &mut flooded_answers);
             assert!(sent.elapsed() < TIMEOUT, "update {k} starved");
         }
     }
@@ -1064,13 +982,10 @@ fn an_idle_daemon_with_open_sessions_sleeps() {
     // Eight sessions, each answered once, then no traffic: the pool's worker blocks after the
     // hybrid window and wakes every 50 ms to look at its sessions, the control thread every
     // 100 ms. The target is < 1 % of a core; this debug daemon is held to 5 %.
-    let daemon = Daemon::start(&unique_prefix(), &[]);
-    let client = Client::connect(&daemon.prefix).unwrap();
-    let mut sessions: Vec<_> = (0..8)
-        .map(|_| client.open_session("ur5", None).unwrap())
-        .collect();
+    let (daemon, client) = daemon_and_client(&[]);
+    let mut sessions: Vec<_> = (0..8).map(|_| open_ur5(&client)).collect();
     for s in &mut sessions {
-        let answer = s.solve(&circle_goal(s, 1), TIMEOUT).unwrap();
+        let answer = circle_tick(s, 1);
         assert_valid(s, &answer);
     }
     // Past the transient after the last request: 1 s later each session counts as quiet, and
@@ -1099,13 +1014,13 @@ fn a_client_waiting_in_block_or_hybrid_mode_does_not_take_a_core() {
     // The daemon blocks too (one OS wake-up per update on each side), and a debug daemon takes
     // a few hundred µs per solve: a client that sleeps on its answer event spends a fraction of
     // that waiting on the CPU, one that spins most of it.
-    let daemon = Daemon::start(&unique_prefix(), &["--wait", "block"]);
-    let mut client = Client::connect(&daemon.prefix).unwrap();
+    let daemon = Daemon::fresh(&["--wait", "block"]);
+    let mut client = daemon.client();
     client.set_wait(
         rangedik_client::protocol::WaitStrategy::Hybrid,
         rangedik_client::DEFAULT_SPIN,
     );
-    let mut session = client.open_session("ur5", None).unwrap();
+    let mut session = open_ur5(&client);
     use rangedik_client::protocol::WaitStrategy;
     assert_eq!(session.wait_strategy(), WaitStrategy::Hybrid);
     // Against the spinning wait of the same round (on an idle machine ~80 % of the wait; less
@@ -1160,21 +1075,15 @@ fn a_hybrid_client_on_its_workers_cpu_sleeps_at_once_instead_of_polling() {
     // The worker and this thread share one CPU. A client that polled there for its spin time
     // would hold the worker off the CPU it needs to answer until the scheduler preempted it;
     // one that sees (from the last answer) that it runs on the worker's CPU sleeps at once.
-    let ours = allowed_cpus(&std::fs::read_to_string("/proc/self/status").unwrap());
-    let cpu = *ours.last().unwrap();
-    let config = ConfigFile::new(
-        "shared_cpu",
-        &format!("cpus = [{cpu}]\n[[robot]]\nconfig = \"builtin:ur5\"\n"),
-    );
-    let daemon = Daemon::start(&unique_prefix(), &["--config", config.arg()]);
+    let (daemon, ours, cpu) = daemon_on_our_last_cpu("shared_cpu");
     rangedik_daemon::cpu::pin_current_thread(&[cpu]).unwrap();
-    let mut client = Client::connect(&daemon.prefix).unwrap();
+    let mut client = daemon.client();
     client.set_wait(
         rangedik_client::protocol::WaitStrategy::Hybrid,
         Duration::from_millis(20),
     );
-    let mut session = client.open_session("ur5", None).unwrap();
-    let first = session.solve(&circle_goal(&session, 0), TIMEOUT).unwrap();
+    let mut session = open_ur5(&client);
+    let first = circle_tick(&mut session, 0);
     assert_eq!(
         usize::from(first.worker_cpu),
         cpu + 1,
@@ -1224,10 +1133,7 @@ fn the_daemon_serves_without_network_or_new_privileges_and_with_locked_memory() 
     }
     // SAFETY: geteuid has no preconditions.
     let root = unsafe { libc::geteuid() } == 0;
-    let config = ConfigFile::new(
-        "sandbox",
-        &format!("lock_memory = {root}\n[[robot]]\nconfig = \"builtin:ur5\"\n"),
-    );
+    let config = ConfigFile::new("sandbox", &ur5_config(&format!("lock_memory = {root}")));
     let prefix = unique_prefix();
     let _daemon = KillOnDrop(
         Command::new("unshare")
@@ -1240,9 +1146,9 @@ fn the_daemon_serves_without_network_or_new_privileges_and_with_locked_memory() 
             .expect("unshare and setpriv (util-linux) run the daemon"),
     );
     let client = connect_when_serving(&prefix);
-    let mut session = client.open_session("ur5", None).unwrap();
+    let mut session = open_ur5(&client);
     for k in 0..20 {
-        let answer = session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
+        let answer = circle_tick(&mut session, k);
         assert_valid(&session, &answer);
         assert_ne!(answer.status(), Some(Status::Rejected));
     }
@@ -1258,21 +1164,18 @@ fn opening_and_closing_sessions_does_not_stall_a_streaming_one() {
     // open is a small share of the open (what is left is the two cores shared by four busy
     // threads). When the worker made the ports in one go, it answered nothing for the whole
     // setup: the longest wait was most of the open.
-    let daemon = Daemon::start(&unique_prefix(), &["--wait", "spin"]);
-    let prefix = daemon.prefix.clone();
+    let daemon = Daemon::fresh(&["--wait", "spin"]);
     let stop = std::sync::Arc::new(std::sync::atomic::AtomicBool::new(false));
     let streaming = std::sync::Arc::new(std::sync::Barrier::new(2));
     let steady = {
         let (stop, streaming) = (stop.clone(), streaming.clone());
-        std::thread::spawn(move || {
-            let client = Client::connect(&prefix).unwrap();
-            let mut session = client.open_session("ur5", None).unwrap();
+        on_own_session(&daemon.prefix, move |mut session| {
             let mut answered = Vec::with_capacity(1 << 16);
-            session.solve(&circle_goal(&session, 0), TIMEOUT).unwrap();
+            circle_tick(&mut session, 0);
             streaming.wait();
             let mut k = 1;
             while !stop.load(Ordering::Relaxed) {
-                session.solve(&circle_goal(&session, k), TIMEOUT).unwrap();
+                circle_tick(&mut session, k);
                 answered.push(Instant::now());
                 k += 1;
             }
@@ -1280,11 +1183,11 @@ fn opening_and_closing_sessions_does_not_stall_a_streaming_one() {
         })
     };
     streaming.wait();
-    let client = Client::connect(&daemon.prefix).unwrap();
+    let client = daemon.client();
     let mut opens = Vec::new();
     for _ in 0..10 {
         let start = Instant::now();
-        let session = client.open_session("ur5", None).unwrap();
+        let session = open_ur5(&client);
         opens.push((start, Instant::now()));
         session.close().unwrap();
         std::thread::sleep(Duration::from_millis(30));

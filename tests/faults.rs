@@ -9,29 +9,24 @@
 //! 100 ms and a first answer within 1 s of its restart, in 19 of 20 rounds), with the steady
 //! session's budget scaled to the debug build it runs against.
 
-#[path = "../client-sdk/examples/common/mod.rs"]
-mod circle;
 #[path = "common/daemon.rs"]
 mod daemon_process;
 
-use std::io::Write;
 use std::process::Command;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use daemon_process::{child, open_when_room, printed_mark, unique_prefix, ConfigFile, Daemon};
-use rangedik_client::protocol::{Change, ControlErrorKind, Status};
-use rangedik_client::{Client, Error, Session};
-
-const TIMEOUT: Duration = Duration::from_secs(2);
+use daemon_process::{
+    capacity_refusal, child, child_client, circle_goal, circle_tick, marked_child, on_own_session,
+    open_ur5, open_when_room, print_mark, print_mark_and_wait_to_be_killed, printed_mark,
+    unique_prefix, Daemon, TIMEOUT,
+};
+use rangedik_client::protocol::{Change, Status};
+use rangedik_client::Error;
 
 /// The steady session's budget (µs).
 const DEBUG_BUDGET_US: f64 = 20_000.0;
-
-fn goal(session: &Session, k: usize) -> rangedik_client::protocol::GoalUpdate {
-    circle::ur5_circle_goal(session, 0.02 * k as f64)
-}
 
 /// A small deterministic generator for the random moments.
 struct XorShift(u64);
@@ -101,9 +96,7 @@ fn steady(
     late: Arc<AtomicU64>,
     slowest_ns: Arc<AtomicU64>,
 ) -> std::thread::JoinHandle<()> {
-    std::thread::spawn(move || {
-        let client = Client::connect(&prefix).unwrap();
-        let mut session = client.open_session("ur5", None).unwrap();
+    on_own_session(&prefix, move |mut session| {
         // A debug build's solve takes ~20× a release one's: 20 ms here stands for the default
         // 1 ms of a release daemon.
         session
@@ -112,7 +105,7 @@ fn steady(
         let mut k = 0;
         while !stop.load(Ordering::Relaxed) {
             let sent = Instant::now();
-            let answer = session.solve(&goal(&session, k), TIMEOUT).unwrap();
+            let answer = circle_tick(&mut session, k);
             let round_trip = sent.elapsed().as_nanos() as u64;
             assert_ne!(answer.status(), Some(Status::Rejected));
             answers.fetch_add(1, Ordering::Relaxed);
@@ -135,7 +128,7 @@ fn faults_in_turn() {
 }
 
 fn killed_clients_leave_nothing_behind() {
-    let daemon = Daemon::start(&unique_prefix(), &[]);
+    let daemon = Daemon::fresh(&[]);
     let pid = daemon.child.id();
     let stop = Arc::new(AtomicBool::new(false));
     let [answers, late, slowest_ns] = [(); 3].map(|()| Arc::new(AtomicU64::new(0)));
@@ -148,12 +141,11 @@ fn killed_clients_leave_nothing_behind() {
     );
     // The baseline: the daemon serving the steady session, after a first victim came and went
     // (its first connection makes iceoryx2 create the files every client process shares).
-    let mut first = child("streaming_child", &daemon.prefix);
-    assert!(
-        printed_mark(&mut first, Duration::from_secs(20)),
-        "a victim never streamed"
-    );
-    drop(first);
+    drop(marked_child(
+        "streaming_child",
+        &daemon.prefix,
+        "a victim never streamed",
+    ));
     // Settled: unchanged for 6 s, longer than the first victim's session takes to close (1 s
     // without a request, then 2 s without a live client, 4 s if none ever came; looked at
     // every 250 ms).
@@ -186,8 +178,7 @@ fn killed_clients_leave_nothing_behind() {
             } else {
                 std::thread::sleep(Duration::from_millis(random.below(100)));
             }
-            victim.0.kill().unwrap();
-            victim.0.wait().unwrap();
+            victim.kill();
             killed += 1;
         }
     }
@@ -244,8 +235,8 @@ fn a_killed_daemon_is_noticed_and_a_restarted_one_serves_again() {
     let (mut notices, mut restarts) = (Vec::new(), Vec::new());
     let mut daemon = Daemon::start(&prefix, &[]);
     for round in 0..20 {
-        let client = Client::connect(&prefix).unwrap();
-        let mut session = client.open_session("ur5", None).unwrap();
+        let client = daemon.client();
+        let mut session = open_ur5(&client);
         session
             .set_wait(rangedik_client::protocol::WaitStrategy::Hybrid)
             .unwrap();
@@ -260,7 +251,7 @@ fn a_killed_daemon_is_noticed_and_a_restarted_one_serves_again() {
         });
         let mut k = 0;
         let failed = loop {
-            match session.solve(&goal(&session, k), Duration::from_secs(5)) {
+            match session.solve(&circle_goal(&session, k), Duration::from_secs(5)) {
                 Ok(_) => k += 1,
                 Err(e) => break (Instant::now(), e),
             }
@@ -280,10 +271,12 @@ fn a_killed_daemon_is_noticed_and_a_restarted_one_serves_again() {
         // session: the time from the restart to its first answer.
         let restart = Instant::now();
         daemon = Daemon::start(&prefix, &[]);
-        let client = Client::connect(&prefix).unwrap();
-        let mut session = client.open_session("ur5", None).unwrap();
-        let answer = session.solve(&goal(&session, 0), TIMEOUT).unwrap();
-        assert_ne!(answer.status(), Some(Status::Rejected));
+        let client = daemon.client();
+        let mut session = open_ur5(&client);
+        assert_ne!(
+            circle_tick(&mut session, 0).status(),
+            Some(Status::Rejected)
+        );
         restarts.push(restart.elapsed());
     }
     notices.sort();
@@ -304,35 +297,26 @@ fn a_killed_daemon_is_noticed_and_a_restarted_one_serves_again() {
 }
 
 fn a_client_hoarding_every_session_is_refused_and_reclaimed_when_it_dies() {
-    let config = ConfigFile::new(
-        "hoard",
-        "max_sessions = 4\n[[robot]]\nconfig = \"builtin:ur5\"\n",
+    let daemon = Daemon::with_ur5_config("hoard", "max_sessions = 4");
+    let mut hoarder = marked_child(
+        "hoarding_child",
+        &daemon.prefix,
+        "the hoarder never filled up",
     );
-    let daemon = Daemon::start(&unique_prefix(), &["--config", config.arg()]);
-    let mut hoarder = child("hoarding_child", &daemon.prefix);
-    assert!(
-        printed_mark(&mut hoarder, Duration::from_secs(20)),
-        "the hoarder never filled up"
-    );
-    let client = Client::connect(&daemon.prefix).unwrap();
-    match client.open_session("ur5", None) {
-        Err(Error::Refused {
-            kind: ControlErrorKind::Capacity,
-            message,
-        }) => assert!(message.contains("4 sessions open"), "{message}"),
-        Err(e) => panic!("expected a capacity refusal, got {e}"),
-        Ok(_) => panic!("expected a capacity refusal, got a session"),
-    }
-    hoarder.0.kill().unwrap();
-    hoarder.0.wait().unwrap();
+    let client = daemon.client();
+    let message = capacity_refusal(&client);
+    assert!(message.contains("4 sessions open"), "{message}");
+    hoarder.kill();
     let killed = Instant::now();
     let mut session = open_when_room(&client, "ur5");
     eprintln!(
         "a dead hoarder's 4 sessions: a new one opens {:.2} s after the kill",
         killed.elapsed().as_secs_f64()
     );
-    let answer = session.solve(&goal(&session, 0), TIMEOUT).unwrap();
-    assert_ne!(answer.status(), Some(Status::Rejected));
+    assert_ne!(
+        circle_tick(&mut session, 0).status(),
+        Some(Status::Rejected)
+    );
     session.close().unwrap();
 }
 
@@ -350,17 +334,13 @@ fn a_session_whose_dead_client_cannot_be_cleaned_up_is_reclaimed() {
             .map(|e| e.unwrap().file_name())
             .collect()
     };
-    let config = ConfigFile::new(
-        "uncleanable",
-        "max_sessions = 1\n[[robot]]\nconfig = \"builtin:ur5\"\n",
-    );
-    let daemon = Daemon::start(&unique_prefix(), &["--config", config.arg()]);
-    let client = Client::connect(&daemon.prefix).unwrap();
+    let daemon = Daemon::with_ur5_config("uncleanable", "max_sessions = 1");
+    let client = daemon.client();
     let before = nodes();
-    let mut victim = child("streaming_child", &daemon.prefix);
-    assert!(
-        printed_mark(&mut victim, Duration::from_secs(20)),
-        "the victim never streamed"
+    let mut victim = marked_child(
+        "streaming_child",
+        &daemon.prefix,
+        "the victim never streamed",
     );
     // Its node: a directory named by its id, and the monitor files beside it.
     let came: Vec<_> = nodes().difference(&before).cloned().collect();
@@ -378,8 +358,7 @@ fn a_session_whose_dead_client_cannot_be_cleaned_up_is_reclaimed() {
         .iter()
         .map(|name| MovedAway::new(&std::path::Path::new(&nodes_dir).join(name)))
         .collect();
-    victim.0.kill().unwrap();
-    victim.0.wait().unwrap();
+    victim.kill();
     let killed = Instant::now();
     let session = open_when_room(&client, "ur5");
     eprintln!(
@@ -395,19 +374,10 @@ fn a_session_whose_dead_client_cannot_be_cleaned_up_is_reclaimed() {
 /// keep for twice `ORPHAN_AFTER`. The daemon, with room for one session, reclaims it sooner by
 /// the opener's node: a new session opens before the worker's own limit could have freed it.
 fn a_session_whose_opener_dies_before_it_connects_is_reclaimed() {
-    let config = ConfigFile::new(
-        "opener",
-        "max_sessions = 1\n[[robot]]\nconfig = \"builtin:ur5\"\n",
-    );
-    let daemon = Daemon::start(&unique_prefix(), &["--config", config.arg()]);
-    let client = Client::connect(&daemon.prefix).unwrap();
-    let mut opener = child("opening_child", &daemon.prefix);
-    assert!(
-        printed_mark(&mut opener, Duration::from_secs(20)),
-        "the opener never opened"
-    );
-    opener.0.kill().unwrap();
-    opener.0.wait().unwrap();
+    let daemon = Daemon::with_ur5_config("opener", "max_sessions = 1");
+    let client = daemon.client();
+    let mut opener = marked_child("opening_child", &daemon.prefix, "the opener never opened");
+    opener.kill();
     let killed = Instant::now();
     let mut session = open_when_room(&client, "ur5");
     let reclaimed = killed.elapsed();
@@ -421,8 +391,10 @@ fn a_session_whose_opener_dies_before_it_connects_is_reclaimed() {
         "reclaimed {reclaimed:?} after the kill: no sooner than the worker's {limit:?} for a \
          session that never had a client"
     );
-    let answer = session.solve(&goal(&session, 0), TIMEOUT).unwrap();
-    assert_ne!(answer.status(), Some(Status::Rejected));
+    assert_ne!(
+        circle_tick(&mut session, 0).status(),
+        Some(Status::Rejected)
+    );
     session.close().unwrap();
 }
 
@@ -462,15 +434,13 @@ impl Drop for MovedAway {
 #[test]
 #[ignore]
 fn streaming_child() {
-    let Ok(prefix) = std::env::var("RANGEDIK_CHILD_PREFIX") else {
+    let Some(client) = child_client() else {
         return;
     };
-    let client = Client::connect(&prefix).unwrap();
-    let mut session = client.open_session("ur5", None).unwrap();
+    let mut session = open_ur5(&client);
     for k in 0.. {
-        if session.solve(&goal(&session, k), TIMEOUT).is_ok() && k == 5 {
-            print!("!");
-            std::io::stdout().flush().unwrap();
+        if session.solve(&circle_goal(&session, k), TIMEOUT).is_ok() && k == 5 {
+            print_mark();
         }
     }
 }
@@ -480,10 +450,9 @@ fn streaming_child() {
 #[test]
 #[ignore]
 fn opening_child() {
-    let Ok(prefix) = std::env::var("RANGEDIK_CHILD_PREFIX") else {
+    let Some(client) = child_client() else {
         return;
     };
-    let client = Client::connect(&prefix).unwrap();
     let request = rangedik_client::protocol::ControlRequest::OpenSession {
         protocol_version: rangedik_client::protocol::PROTOCOL_VERSION,
         robot: "ur5".into(),
@@ -496,28 +465,19 @@ fn opening_child() {
         rangedik_client::protocol::ControlResponse::SessionOpened(_) => {}
         other => panic!("the open was refused: {other:?}"),
     }
-    print!("!");
-    std::io::stdout().flush().unwrap();
-    loop {
-        std::thread::sleep(Duration::from_secs(1));
-    }
+    print_mark_and_wait_to_be_killed();
 }
 
 /// Not a test on its own: opens sessions until the daemon refuses, then holds them.
 #[test]
 #[ignore]
 fn hoarding_child() {
-    let Ok(prefix) = std::env::var("RANGEDIK_CHILD_PREFIX") else {
+    let Some(client) = child_client() else {
         return;
     };
-    let client = Client::connect(&prefix).unwrap();
     let mut sessions = Vec::new();
     while let Ok(s) = client.open_session("ur5", None) {
         sessions.push(s);
     }
-    print!("!");
-    std::io::stdout().flush().unwrap();
-    loop {
-        std::thread::sleep(Duration::from_secs(1));
-    }
+    print_mark_and_wait_to_be_killed();
 }

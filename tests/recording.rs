@@ -2,54 +2,58 @@
 //! clients, read back and replayed with `rangedik replay`; a daemon killed while recording; a
 //! recorder too slow for its queue; bad record directories and bad files.
 
-#[path = "../client-sdk/examples/common/mod.rs"]
-mod circle;
+mod common;
 #[path = "common/daemon.rs"]
 mod daemon_process;
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::{Command, Output, Stdio};
 use std::sync::atomic::AtomicU64;
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
-use daemon_process::{connect_when_serving, open_when_room, unique_prefix, Daemon};
+use common::{assert_succeeded, TempDir};
+use daemon_process::{
+    circle, circle_goal, connect_when_serving, open_when_room, unique_prefix, Daemon,
+};
 use rangedik_client::protocol::{Change, ObstacleShape, Status};
 use rangedik_daemon::recording::{self, Recorder};
 use rangedik_daemon::replay::{replay, Recorded, Recording};
 
 const TIMEOUT: Duration = Duration::from_secs(5);
 
-/// A fresh directory, removed on drop.
-struct TempDir(PathBuf);
-
-impl TempDir {
-    fn new(name: &str) -> Self {
-        let dir = std::env::temp_dir().join(format!("rdk-rec-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        Self(dir)
-    }
-
-    fn files(&self) -> Vec<PathBuf> {
-        let mut files: Vec<PathBuf> = std::fs::read_dir(&self.0)
-            .unwrap()
-            .map(|e| e.unwrap().path())
-            .filter(|p| p.extension().is_some_and(|e| e == "mcap"))
-            .collect();
-        files.sort();
-        files
-    }
+/// The recordings (`.mcap` files) in `dir`, sorted.
+fn recordings(dir: &TempDir) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "mcap"))
+        .collect();
+    files.sort();
+    files
 }
 
-impl Drop for TempDir {
-    fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
-    }
+/// The `rangedik` binary, as a command to give arguments.
+fn rangedik() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_rangedik"))
+}
+
+/// The output of `command`, which must succeed.
+fn succeeded(command: &mut Command) -> Output {
+    let out = command.output().unwrap();
+    assert_succeeded(&out);
+    out
+}
+
+/// A daemon recording into `dir`, and a client of it.
+fn recording_daemon(dir: &TempDir) -> (Daemon, rangedik_client::Client) {
+    let daemon = Daemon::fresh(&["--record", dir.path().to_str().unwrap()]);
+    let client = connect_when_serving(&daemon.prefix);
+    (daemon, client)
 }
 
 fn replay_json(file: &Path) -> (std::process::ExitStatus, serde_json::Value, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_rangedik"))
+    let out = rangedik()
         .arg("replay")
         .arg(file)
         .arg("--json")
@@ -65,7 +69,7 @@ fn stream(session: &mut rangedik_client::Session, from: usize, ticks: usize) -> 
     (from..from + ticks)
         .map(|k| {
             std::thread::sleep(Duration::from_millis(1));
-            let goal = circle::ur5_circle_goal(session, 0.02 * k as f64);
+            let goal = circle_goal(session, k);
             session.solve(&goal, TIMEOUT).unwrap().status
         })
         .collect()
@@ -73,10 +77,8 @@ fn stream(session: &mut rangedik_client::Session, from: usize, ticks: usize) -> 
 
 #[test]
 fn a_recorded_session_replays_bit_for_bit() {
-    let dir = TempDir::new("replay");
-    let prefix = unique_prefix();
-    let mut daemon = Daemon::start(&prefix, &["--record", dir.0.to_str().unwrap()]);
-    let client = connect_when_serving(&prefix);
+    let dir = TempDir::new("rec-replay");
+    let (mut daemon, client) = recording_daemon(&dir);
     let mut session = open_when_room(&client, "ur5");
     let q0 = session.info().robot.q0.clone();
     let mut statuses = stream(&mut session, 0, 60);
@@ -103,7 +105,7 @@ fn a_recorded_session_replays_bit_for_bit() {
     daemon.signal("-INT");
     assert!(daemon.wait_exit(Duration::from_secs(20)).success());
 
-    let files = dir.files();
+    let files = recordings(&dir);
     assert_eq!(files.len(), 1, "one file per session: {files:?}");
     let recorded = Recording::read(&files[0]).unwrap();
     assert_eq!(recorded.header.robot, "ur5");
@@ -139,20 +141,15 @@ fn a_recorded_session_replays_bit_for_bit() {
     eprintln!("{json}");
 
     // Exported as `track`'s goal and output CSVs, which `track` runs on.
-    let (goals, out) = (dir.0.join("goals.csv"), dir.0.join("answers.csv"));
-    let export = Command::new(env!("CARGO_BIN_EXE_rangedik"))
-        .arg("replay")
-        .arg(&files[0])
-        .arg("--goals")
-        .arg(&goals)
-        .arg("--out")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(
-        export.status.success(),
-        "{}",
-        String::from_utf8_lossy(&export.stderr)
+    let (goals, out) = (dir.join("goals.csv"), dir.join("answers.csv"));
+    succeeded(
+        rangedik()
+            .arg("replay")
+            .arg(&files[0])
+            .arg("--goals")
+            .arg(&goals)
+            .arg("--out")
+            .arg(&out),
     );
     let answers = std::fs::read_to_string(&out).unwrap();
     assert_eq!(answers.lines().count(), 141, "a header and 140 rows");
@@ -168,37 +165,27 @@ fn a_recorded_session_replays_bit_for_bit() {
         assert!((a - b).abs() < 1e-11, "{a} vs {b}");
     }
     let config = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../config/robots/ur5.toml");
-    let track = Command::new(env!("CARGO_BIN_EXE_rangedik"))
-        .args(["track", "--robot"])
-        .arg(&config)
-        .arg("--goals")
-        .arg(&goals)
-        .arg("--out")
-        .arg(dir.0.join("tracked.csv"))
-        .arg("--json")
-        .output()
-        .unwrap();
-    assert!(
-        track.status.success(),
-        "{}",
-        String::from_utf8_lossy(&track.stderr)
+    let track = succeeded(
+        rangedik()
+            .args(["track", "--robot"])
+            .arg(&config)
+            .arg("--goals")
+            .arg(&goals)
+            .arg("--out")
+            .arg(dir.join("tracked.csv"))
+            .arg("--json"),
     );
     let summary: serde_json::Value = serde_json::from_slice(&track.stdout).unwrap();
     assert_eq!(summary["rows"], 140, "{summary}");
 
     // The report: its table from the recording, and the four plots.
-    let report_dir = dir.0.join("report");
-    let report = Command::new(env!("CARGO_BIN_EXE_rangedik"))
-        .arg("report")
-        .arg(&files[0])
-        .arg("--out")
-        .arg(&report_dir)
-        .output()
-        .unwrap();
-    assert!(
-        report.status.success(),
-        "{}",
-        String::from_utf8_lossy(&report.stderr)
+    let report_dir = dir.join("report");
+    succeeded(
+        rangedik()
+            .arg("report")
+            .arg(&files[0])
+            .arg("--out")
+            .arg(&report_dir),
     );
     let md = std::fs::read_to_string(report_dir.join("report.md")).unwrap();
     assert!(md.contains("| ticks | 140 |"), "{md}");
@@ -224,10 +211,8 @@ fn a_recorded_session_replays_bit_for_bit() {
 
 #[test]
 fn a_killed_daemon_leaves_a_readable_recording() {
-    let dir = TempDir::new("killed");
-    let prefix = unique_prefix();
-    let mut daemon = Daemon::start(&prefix, &["--record", dir.0.to_str().unwrap()]);
-    let client = connect_when_serving(&prefix);
+    let dir = TempDir::new("rec-killed");
+    let (mut daemon, client) = recording_daemon(&dir);
     let mut session = open_when_room(&client, "ur5");
     // Over a second of ticks, so that chunks were closed and written before the kill.
     let start = Instant::now();
@@ -236,7 +221,7 @@ fn a_killed_daemon_leaves_a_readable_recording() {
         sent += stream(&mut session, sent, 10).len();
     }
     // Readable while the session runs: the chunks closed so far hold the header and ticks.
-    let files = dir.files();
+    let files = recordings(&dir);
     assert_eq!(files.len(), 1);
     let live = Recording::read(&files[0]).unwrap();
     assert!(live.closed.is_none());
@@ -246,7 +231,7 @@ fn a_killed_daemon_leaves_a_readable_recording() {
     let _ = daemon.wait_exit(Duration::from_secs(10));
     std::mem::forget(session); // its daemon is gone
 
-    let files = dir.files();
+    let files = recordings(&dir);
     assert_eq!(files.len(), 1);
     let bytes = std::fs::read(&files[0]).unwrap();
     let recorded = Recording::read(&files[0]).unwrap();
@@ -265,12 +250,7 @@ fn a_killed_daemon_leaves_a_readable_recording() {
     assert_eq!(report.ticks, read);
     assert_eq!(report.matched, read, "{report:?}");
     // The CLI says so, and it is not an error.
-    let out = Command::new(env!("CARGO_BIN_EXE_rangedik"))
-        .arg("replay")
-        .arg(&files[0])
-        .output()
-        .unwrap();
-    assert!(out.status.success());
+    let out = succeeded(rangedik().arg("replay").arg(&files[0]));
     let text = String::from_utf8_lossy(&out.stdout);
     assert!(
         text.contains("the daemon stopped while recording") || text.contains("has no close"),
@@ -280,11 +260,11 @@ fn a_killed_daemon_leaves_a_readable_recording() {
 
 #[test]
 fn a_full_queue_drops_ticks_and_counts_them_without_waiting() {
-    let dir = TempDir::new("full");
+    let dir = TempDir::new("rec-full");
     let robot = rangedik_core::robot::Robot::builtin_ur5();
     // A recorder that takes 2 ms per event: the queue (4096 events) fills.
     let delay = Arc::new(AtomicU64::new(2_000_000));
-    let recorder = Recorder::start_with_delay(&dir.0, Arc::clone(&delay)).unwrap();
+    let recorder = Recorder::start_with_delay(dir.path(), Arc::clone(&delay)).unwrap();
     let spec = rangedik_daemon::session::SessionSpec {
         id: 7,
         service: String::new(),
@@ -337,7 +317,7 @@ fn a_full_queue_drops_ticks_and_counts_them_without_waiting() {
     recorder.stop();
     eprintln!("{ticks} ticks, {dropped} dropped; the slowest hand-over took {slowest:?}");
 
-    let files = dir.files();
+    let files = recordings(&dir);
     let recorded = Recording::read(&files[0]).unwrap();
     let closed = recorded.closed.clone().expect("the close is never dropped");
     assert_eq!((closed.ticks, closed.dropped), (ticks, dropped));
@@ -354,7 +334,7 @@ fn a_record_directory_that_cannot_be_written_stops_the_daemon_with_the_reason() 
     let file = std::env::temp_dir().join(format!("rdk-rec-notadir-{}", std::process::id()));
     std::fs::write(&file, b"a file, not a directory").unwrap();
     let below = file.join("recordings");
-    let out = Command::new(env!("CARGO_BIN_EXE_rangedik"))
+    let out = rangedik()
         .args(["serve", "--prefix", &unique_prefix(), "--record"])
         .arg(&below)
         .stdin(Stdio::null())
@@ -371,8 +351,8 @@ fn a_record_directory_that_cannot_be_written_stops_the_daemon_with_the_reason() 
 
 #[test]
 fn replay_refuses_foreign_and_damaged_files_with_a_reason() {
-    let dir = TempDir::new("bad");
-    let foreign = dir.0.join("foreign.mcap");
+    let dir = TempDir::new("rec-bad");
+    let foreign = dir.join("foreign.mcap");
     std::fs::write(&foreign, b"not an MCAP file at all").unwrap();
     let (status, _, err) = replay_json(&foreign);
     assert_eq!(status.code(), Some(1), "{err}");
@@ -380,12 +360,12 @@ fn replay_refuses_foreign_and_damaged_files_with_a_reason() {
     // An MCAP file cut inside its header message.
     let mut bytes = mcap::MAGIC.to_vec();
     bytes.extend_from_slice(&[0x01, 0xff, 0, 0, 0, 0, 0, 0, 0]);
-    let cut = dir.0.join("cut.mcap");
+    let cut = dir.join("cut.mcap");
     std::fs::write(&cut, bytes).unwrap();
     let (status, _, err) = replay_json(&cut);
     assert_eq!(status.code(), Some(1), "{err}");
     assert!(err.contains("not a rangedik session recording"), "{err}");
-    let missing = dir.0.join("missing.mcap");
+    let missing = dir.join("missing.mcap");
     let (status, _, err) = replay_json(&missing);
     assert_eq!(status.code(), Some(1), "{err}");
     assert!(err.contains("missing.mcap"), "{err}");
@@ -415,7 +395,7 @@ fn write_mcap(path: &Path, messages: &[(&str, &str, Vec<u8>)]) {
 
 #[test]
 fn a_recording_with_settings_the_daemon_would_refuse_is_an_error_not_a_panic() {
-    let dir = TempDir::new("settings");
+    let dir = TempDir::new("rec-settings");
     let robot = rangedik_core::robot::Robot::builtin_ur5();
     let header = serde_json::to_vec(&recording::header(1, &robot, &robot.q0, false)).unwrap();
     let world = bincode(&recording::RecordedWorld::of(&Default::default()));
@@ -440,7 +420,7 @@ fn a_recording_with_settings_the_daemon_would_refuse_is_an_error_not_a_panic() {
             },
         ),
     ] {
-        let path = dir.0.join("bad.mcap");
+        let path = dir.join("bad.mcap");
         write_mcap(
             &path,
             &[
@@ -465,11 +445,11 @@ fn bincode<T: serde::Serialize>(value: &T) -> Vec<u8> {
 
 #[test]
 fn a_recording_of_another_protocol_version_is_refused_with_both_versions() {
-    let dir = TempDir::new("version");
+    let dir = TempDir::new("rec-version");
     let robot = rangedik_core::robot::Robot::builtin_ur5();
     let mut header = recording::header(1, &robot, &robot.q0, false);
     header.protocol_version = 999;
-    let path = dir.0.join("old.mcap");
+    let path = dir.join("old.mcap");
     write_mcap(
         &path,
         &[(

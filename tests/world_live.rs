@@ -2,15 +2,13 @@
 //! updates (add, move, remove, clear, min_distance) over the control service, in effect at the
 //! next tick of every session, refused as a whole when any change is bad.
 
-#[path = "../client-sdk/examples/common/mod.rs"]
-mod circle;
 #[path = "common/daemon.rs"]
 mod daemon_process;
 
 use std::time::Duration;
 
-use circle::{ur5_circle_goal, UR5_START};
-use daemon_process::{connect_when_serving, unique_prefix, ConfigFile, Daemon};
+use daemon_process::circle::{ur5_circle_goal, UR5_START};
+use daemon_process::{connect_when_serving, open_ur5, unique_prefix, ConfigFile, Daemon};
 use rangedik_client::protocol::{Change, ObstacleShape, WorldChange, ANSWER_TOO_CLOSE};
 use rangedik_client::{Error, Session};
 
@@ -29,8 +27,8 @@ fn live_world_updates_reach_every_session_at_its_next_tick() {
     let prefix = unique_prefix();
     let _daemon = Daemon::start(&prefix, &[]);
     let client = connect_when_serving(&prefix);
-    let mut a = client.open_session("ur5", None).unwrap();
-    let mut b = client.open_session("ur5", None).unwrap();
+    let mut a = open_ur5(&client);
+    let mut b = open_ur5(&client);
     // A debug daemon needs more than the default 1 ms to converge; a budget-cut answer could
     // stop short of clearing the obstacle.
     for s in [&a, &b] {
@@ -161,7 +159,7 @@ fn live_world_updates_reach_every_session_at_its_next_tick() {
             IDENTITY,
         )
         .unwrap();
-    let mut c = client.open_session("ur5", None).unwrap();
+    let mut c = open_ur5(&client);
     let d = tick(&mut c, 0).world_distance;
     assert!(
         d.is_finite(),
@@ -179,7 +177,7 @@ fn the_daemons_world_file_is_in_effect_from_the_first_tick() {
     let prefix = unique_prefix();
     let _daemon = Daemon::start(&prefix, &["--config", config.arg()]);
     let client = connect_when_serving(&prefix);
-    let mut s = client.open_session("ur5", None).unwrap();
+    let mut s = open_ur5(&client);
     let d = tick(&mut s, 0).world_distance;
     // The wall is 0.6 m to the side of the base; the arm at its start is well clear.
     assert!(d.is_finite() && d > 0.04 && d < 0.6, "distance {d}");
