@@ -74,6 +74,44 @@ fn new_error() -> rdk_error {
     }
 }
 
+/// A daemon of its own and a C client of it, for a test that holds [`serial`] until both are gone
+/// (the client is the test's to free).
+struct Served {
+    daemon: Daemon,
+    client: *mut rdk_client,
+    _serial: std::sync::MutexGuard<'static, ()>,
+}
+
+impl Served {
+    fn start() -> Self {
+        let serial = serial();
+        let daemon = Daemon::fresh(&[]);
+        let client = connect(&daemon.prefix);
+        Self {
+            daemon,
+            client,
+            _serial: serial,
+        }
+    }
+
+    /// A UR5 session of the client (the test's to close).
+    fn ur5(&self) -> *mut rdk_session {
+        open(self.client, "ur5")
+    }
+}
+
+/// Closes `session`, then frees `client`.
+///
+/// # Safety
+/// Both are live handles, neither used again.
+unsafe fn close_and_free(session: *mut rdk_session, client: *mut rdk_client) {
+    // SAFETY: the caller's contract.
+    unsafe {
+        rdk_session_close(session);
+        rdk_client_free(client);
+    }
+}
+
 fn connect(prefix: &str) -> *mut rdk_client {
     let prefix = CString::new(prefix).unwrap();
     let mut err = new_error();
@@ -96,6 +134,62 @@ fn open(client: *mut rdk_client, robot: &str) -> *mut rdk_session {
 fn blank_info() -> rdk_answer_info {
     // SAFETY: plain data; all-zero is a valid value.
     unsafe { std::mem::zeroed() }
+}
+
+/// `rdk_session_solve_pose` on `chain` with no tolerances and no timeout, into 6 joints: the
+/// pointers as given, NULL or not.
+///
+/// # Safety
+/// Each pointer is NULL or valid (the joints for 6).
+unsafe fn solve_pose_raw(
+    session: *mut rdk_session,
+    chain: u32,
+    position: *const f64,
+    quaternion: *const f64,
+    joints: *mut f64,
+    info: *mut rdk_answer_info,
+) -> i32 {
+    // SAFETY: the caller's contract.
+    unsafe {
+        rdk_session_solve_pose(
+            session,
+            chain,
+            position,
+            quaternion,
+            null(),
+            0,
+            joints,
+            6,
+            info,
+        )
+    }
+}
+
+/// `rdk_world_add` of the obstacle `id` at `position`, unrotated.
+///
+/// # Safety
+/// `client` is NULL or live, `size` NULL or valid for the shape.
+unsafe fn world_add(
+    client: *mut rdk_client,
+    id: &CStr,
+    shape: u32,
+    position: [f64; 3],
+    size: *const f64,
+    err: &mut rdk_error,
+) -> i32 {
+    let identity = [0.0, 0.0, 0.0, 1.0];
+    // SAFETY: the caller's contract; the rest are valid.
+    unsafe {
+        rdk_world_add(
+            client,
+            id.as_ptr(),
+            shape,
+            position.as_ptr(),
+            identity.as_ptr(),
+            size,
+            err,
+        )
+    }
 }
 
 /// Solves the start pose once; returns the code, the joints and the info.
@@ -121,10 +215,8 @@ fn solve_start(session: *mut rdk_session, position: [f64; 3]) -> (i32, [f64; 16]
 
 #[test]
 fn a_c_client_solves_configures_streams_and_reads_telemetry() {
-    let _serial = serial();
-    let prefix = unique_prefix();
-    let _daemon = Daemon::start(&prefix, &[]);
-    let client = connect(&prefix);
+    let served = Served::start();
+    let client = served.client;
 
     // Robots: a short buffer says how long it must be.
     let mut names = [0 as c_char; 256];
@@ -150,7 +242,7 @@ fn a_c_client_solves_configures_streams_and_reads_telemetry() {
     let message = text(unsafe { rdk_error_message(&err) });
     assert!(message.contains("no_such_robot"), "{message}");
 
-    let session = open(client, "ur5");
+    let session = served.ur5();
     // SAFETY: a live session.
     unsafe {
         assert_eq!(rdk_session_dof(session), 6);
@@ -358,11 +450,8 @@ fn a_c_client_solves_configures_streams_and_reads_telemetry() {
 
 #[test]
 fn bad_arguments_are_error_codes_with_messages() {
-    let _serial = serial();
-    let prefix = unique_prefix();
-    let _daemon = Daemon::start(&prefix, &[]);
-    let client = connect(&prefix);
-    let session = open(client, "ur5");
+    let served = Served::start();
+    let (client, session) = (served.client, served.ur5());
     let mut joints = [0.0; 16];
     let mut info = blank_info();
     let solve = |position: [f64; 3],
@@ -440,80 +529,13 @@ fn bad_arguments_are_error_codes_with_messages() {
     unsafe {
         let q = DOWN.as_ptr();
         let p = START.as_ptr();
-        assert_eq!(
-            rdk_session_solve_pose(
-                null_mut(),
-                0,
-                p,
-                q,
-                null(),
-                0,
-                joints.as_mut_ptr(),
-                6,
-                &mut info
-            ),
-            RDK_E_NULL
-        );
-        assert_eq!(
-            rdk_session_solve_pose(
-                session,
-                0,
-                null(),
-                q,
-                null(),
-                0,
-                joints.as_mut_ptr(),
-                6,
-                &mut info
-            ),
-            RDK_E_NULL
-        );
-        assert_eq!(
-            rdk_session_solve_pose(
-                session,
-                0,
-                p,
-                null(),
-                null(),
-                0,
-                joints.as_mut_ptr(),
-                6,
-                &mut info
-            ),
-            RDK_E_NULL
-        );
-        assert_eq!(
-            rdk_session_solve_pose(session, 0, p, q, null(), 0, null_mut(), 6, &mut info),
-            RDK_E_NULL
-        );
-        assert_eq!(
-            rdk_session_solve_pose(
-                session,
-                0,
-                p,
-                q,
-                null(),
-                0,
-                joints.as_mut_ptr(),
-                6,
-                null_mut()
-            ),
-            RDK_OK
-        );
-        assert_eq!(
-            rdk_session_solve_pose(
-                session,
-                9,
-                p,
-                q,
-                null(),
-                0,
-                joints.as_mut_ptr(),
-                6,
-                &mut info
-            ),
-            RDK_E_ARGUMENT
-        );
+        let (j, i): (*mut f64, *mut rdk_answer_info) = (joints.as_mut_ptr(), &mut info);
+        assert_eq!(solve_pose_raw(null_mut(), 0, p, q, j, i), RDK_E_NULL);
+        assert_eq!(solve_pose_raw(session, 0, null(), q, j, i), RDK_E_NULL);
+        assert_eq!(solve_pose_raw(session, 0, p, null(), j, i), RDK_E_NULL);
+        assert_eq!(solve_pose_raw(session, 0, p, q, null_mut(), i), RDK_E_NULL);
+        assert_eq!(solve_pose_raw(session, 0, p, q, j, null_mut()), RDK_OK);
+        assert_eq!(solve_pose_raw(session, 9, p, q, j, i), RDK_E_ARGUMENT);
         assert_eq!(
             rdk_session_solve(session, null(), 0, joints.as_mut_ptr(), 6, &mut info),
             RDK_E_NULL
@@ -549,7 +571,7 @@ fn bad_arguments_are_error_codes_with_messages() {
     assert!(text(err.message.as_ptr()).contains("control"));
 
     // A session closed in the daemon (by another client, here) answers not-serving.
-    let other = connect_when_serving(&prefix);
+    let other = connect_when_serving(&served.daemon.prefix);
     // SAFETY: live session.
     let id = unsafe { rdk_session_id(session) };
     other
@@ -568,21 +590,15 @@ fn bad_arguments_are_error_codes_with_messages() {
     };
     assert_eq!(code, RDK_E_NOT_SERVING);
     // SAFETY: live handles, freed once.
-    unsafe {
-        rdk_session_close(session);
-        rdk_client_free(client);
-    }
+    unsafe { close_and_free(session, client) };
 }
 
 #[test]
 fn a_killed_daemon_is_not_serving_quickly() {
-    let _serial = serial();
-    let prefix = unique_prefix();
-    let daemon = Daemon::start(&prefix, &[]);
-    let client = connect(&prefix);
-    let session = open(client, "ur5");
+    let served = Served::start();
+    let (client, session) = (served.client, served.ur5());
     assert_eq!(solve_start(session, START).0, RDK_OK);
-    daemon.signal("-KILL");
+    served.daemon.signal("-KILL");
     let start = Instant::now();
     let code = loop {
         let (code, _, _) = solve_start(session, START);
@@ -598,19 +614,13 @@ fn a_killed_daemon_is_not_serving_quickly() {
         start.elapsed()
     );
     // SAFETY: live handles, freed once.
-    unsafe {
-        rdk_session_close(session);
-        rdk_client_free(client);
-    }
+    unsafe { close_and_free(session, client) };
 }
 
 #[test]
 fn the_tick_path_allocates_nothing_of_ours() {
-    let _serial = serial();
-    let prefix = unique_prefix();
-    let _daemon = Daemon::start(&prefix, &[]);
-    let client = connect(&prefix);
-    let session = open(client, "ur5");
+    let served = Served::start();
+    let (client, session) = (served.client, served.ur5());
     for wait in [RDK_WAIT_SPIN, RDK_WAIT_HYBRID, RDK_WAIT_BLOCK] {
         // SAFETY: live session.
         assert_eq!(unsafe { rdk_session_set_wait(session, wait) }, RDK_OK);
@@ -656,19 +666,13 @@ fn the_tick_path_allocates_nothing_of_ours() {
         );
     }
     // SAFETY: live handles, freed once.
-    unsafe {
-        rdk_session_close(session);
-        rdk_client_free(client);
-    }
+    unsafe { close_and_free(session, client) };
 }
 
 #[test]
 fn a_c_client_changes_the_collision_world() {
-    let _serial = serial();
-    let prefix = unique_prefix();
-    let _daemon = Daemon::start(&prefix, &[]);
-    let client = connect(&prefix);
-    let session = open(client, "ur5");
+    let served = Served::start();
+    let (client, session) = (served.client, served.ur5());
     let identity = [0.0, 0.0, 0.0, 1.0];
     let above = [START[0], START[1], START[2] + 0.3];
     let mut err = new_error();
@@ -677,15 +681,10 @@ fn a_c_client_changes_the_collision_world() {
         let (_, _, info) = solve_start(session, START);
         assert!(info.world_distance.is_nan());
         let size = [0.05, 0.0, 0.0];
-        let code = rdk_world_add(
-            client,
-            c"ball".as_ptr(),
-            RDK_SHAPE_SPHERE,
-            above.as_ptr(),
-            identity.as_ptr(),
-            size.as_ptr(),
-            &mut err,
-        );
+        let add_ball = |err: &mut rdk_error| {
+            world_add(client, c"ball", RDK_SHAPE_SPHERE, above, size.as_ptr(), err)
+        };
+        let code = add_ball(&mut err);
         assert_eq!(code, RDK_OK, "{}", text(err.message.as_ptr()));
         let (_, _, info) = solve_start(session, START);
         assert!(
@@ -695,36 +694,12 @@ fn a_c_client_changes_the_collision_world() {
         );
         assert_eq!(info.too_close, 0);
         // Refused: a duplicate id, a missing size, an unknown shape, NULLs, an unknown id.
-        let code = rdk_world_add(
-            client,
-            c"ball".as_ptr(),
-            RDK_SHAPE_SPHERE,
-            above.as_ptr(),
-            identity.as_ptr(),
-            size.as_ptr(),
-            &mut err,
-        );
+        let code = add_ball(&mut err);
         assert_eq!(code, RDK_E_REFUSED);
         assert!(text(rdk_error_message(&err)).contains("ball"));
-        let code = rdk_world_add(
-            client,
-            c"box".as_ptr(),
-            RDK_SHAPE_BOX,
-            above.as_ptr(),
-            identity.as_ptr(),
-            null(),
-            &mut err,
-        );
+        let code = world_add(client, c"box", RDK_SHAPE_BOX, above, null(), &mut err);
         assert_eq!(code, RDK_E_NULL);
-        let code = rdk_world_add(
-            client,
-            c"cone".as_ptr(),
-            9,
-            above.as_ptr(),
-            identity.as_ptr(),
-            size.as_ptr(),
-            &mut err,
-        );
+        let code = world_add(client, c"cone", 9, above, size.as_ptr(), &mut err);
         assert_eq!(code, RDK_E_ARGUMENT);
         assert_eq!(
             rdk_world_move(client, null(), above.as_ptr(), identity.as_ptr(), &mut err),
@@ -740,12 +715,12 @@ fn a_c_client_changes_the_collision_world() {
             RDK_E_REFUSED
         );
         // A floor, moved up, and a larger min_distance: flagged as too close.
-        let code = rdk_world_add(
+        let floor = [0.0, 0.0, -0.5];
+        let code = world_add(
             client,
-            c"floor".as_ptr(),
+            c"floor",
             RDK_SHAPE_HALFSPACE,
-            [0.0, 0.0, -0.5].as_ptr(),
-            identity.as_ptr(),
+            floor,
             null(),
             &mut err,
         );
@@ -767,7 +742,6 @@ fn a_c_client_changes_the_collision_world() {
         assert_eq!(rdk_world_clear(client, &mut err), RDK_OK);
         let (_, _, info) = solve_start(session, START);
         assert!(info.world_distance.is_nan() && info.too_close == 0);
-        rdk_session_close(session);
-        rdk_client_free(client);
+        close_and_free(session, client);
     }
 }
