@@ -2,16 +2,53 @@
 
 mod common;
 
-use std::process::Command;
+use std::path::Path;
+use std::process::{Command, Output};
 use std::time::Duration;
 
-use common::{assert_nearly_equal, root, run_within};
+use common::{assert_nearly_equal, assert_succeeded, root, run_within, TempDir};
 
-fn rangedik(args: &[&str]) -> std::process::Output {
+/// `rangedik ARGS…` in the workspace root, run to its end (at most 120 s).
+fn rangedik(args: &[&str]) -> Output {
     let mut command = Command::new(env!("CARGO_BIN_EXE_rangedik"));
     command.args(args).current_dir(root());
     run_within(&mut command, Duration::from_secs(120))
 }
+
+/// `rangedik fk` of the third-party URDF's chain from `base_link` to `ee` at `q` (JSON).
+fn fk_third_party(ee: &str, q: &str) -> Output {
+    let urdf = "tests/data/third_party_arm.urdf";
+    rangedik(&[
+        "fk",
+        "--urdf",
+        urdf,
+        "--base",
+        "base_link",
+        "--ee",
+        ee,
+        "--q",
+        q,
+    ])
+}
+
+/// `rangedik track` of the shipped UR5 config from the goal CSV `goals` into `out`, with `extra`
+/// arguments.
+fn track(goals: &Path, out: &Path, extra: &[&str]) -> Output {
+    let (goals, out) = (goals.to_str().unwrap(), out.to_str().unwrap());
+    let robot = ["--robot", "config/robots/ur5.toml"];
+    rangedik(
+        &[
+            &["track"],
+            &robot[..],
+            &["--goals", goals, "--out", out],
+            extra,
+        ]
+        .concat(),
+    )
+}
+
+/// The header of the goal CSVs `track` reads.
+const GOALS_HEADER: &str = "t,x,y,z,qx,qy,qz,qw,tol_x,tol_y,tol_z,tol_rx,tol_ry,tol_rz\n";
 
 #[test]
 fn fk_on_a_third_party_urdf_matches_pinocchio() {
@@ -22,22 +59,8 @@ fn fk_on_a_third_party_urdf_matches_pinocchio() {
     .unwrap();
     for sample in fixture["samples"].as_array().unwrap().iter().take(5) {
         let q = sample["q"].to_string();
-        let out = rangedik(&[
-            "fk",
-            "--urdf",
-            "tests/data/third_party_arm.urdf",
-            "--base",
-            "base_link",
-            "--ee",
-            "right_tool",
-            "--q",
-            &q,
-        ]);
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
+        let out = fk_third_party("right_tool", &q);
+        assert_succeeded(&out);
         let got: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
         for i in 0..3 {
             assert_nearly_equal(
@@ -85,11 +108,7 @@ fn fk_with_a_robot_config_and_clear_errors() {
         "--q",
         "[0, -1.5707963267948966, 1.5707963267948966, -1.5707963267948966, -1.5707963267948966, 0]",
     ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    assert_succeeded(&out);
     let got: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_nearly_equal(0.4869, got["position"][0].as_f64().unwrap(), 0.0, 1e-9, "x");
     assert_nearly_equal(
@@ -103,47 +122,23 @@ fn fk_with_a_robot_config_and_clear_errors() {
     let out = rangedik(&["fk", "--robot", "config/robots/ur5.toml", "--q", "[0, 1]"]);
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("--q has 2 values; the model has 6"));
-    let out = rangedik(&[
-        "fk",
-        "--urdf",
-        "tests/data/third_party_arm.urdf",
-        "--base",
-        "base_link",
-        "--ee",
-        "nope",
-        "--q",
-        "[]",
-    ]);
+    let out = fk_third_party("nope", "[]");
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("`nope`"));
 }
 
-/// `rangedik track --json` of the UR5 over `goals` into `out`: its summary.
-fn track_ur5(goals: &str, out: &str) -> serde_json::Value {
-    let run = rangedik(&[
-        "track",
-        "--robot",
-        "config/robots/ur5.toml",
-        "--goals",
-        goals,
-        "--out",
-        out,
-        "--json",
-    ]);
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+/// `rangedik track --json` of the UR5 over `goals` into `out`, which succeeds: its summary.
+fn track_ur5(goals: &Path, out: &Path) -> serde_json::Value {
+    let run = track(goals, out, &["--json"]);
+    assert_succeeded(&run);
     serde_json::from_slice(&run.stdout).unwrap()
 }
 
 #[test]
 fn track_holds_the_motion_bounds_through_a_30_cm_goal_step_at_1_khz() {
     // The issue's stream: the UR5's start pose, stepping 30 cm sideways at t = 1 s, at 1 kHz.
-    let dir = std::env::temp_dir().join(format!("rangedik-step-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let mut goals = String::from("t,x,y,z,qx,qy,qz,qw,tol_x,tol_y,tol_z,tol_rx,tol_ry,tol_rz\n");
+    let dir = TempDir::new("cli-step");
+    let mut goals = String::from(GOALS_HEADER);
     for k in 0..2000 {
         let t = k as f64 * 0.001;
         let y = 0.10915 + if t >= 1.0 { 0.3 } else { 0.0 };
@@ -153,7 +148,7 @@ fn track_holds_the_motion_bounds_through_a_30_cm_goal_step_at_1_khz() {
     }
     let (goals_csv, out_csv) = (dir.join("step.csv"), dir.join("out.csv"));
     std::fs::write(&goals_csv, goals).unwrap();
-    let summary = track_ur5(goals_csv.to_str().unwrap(), out_csv.to_str().unwrap());
+    let summary = track_ur5(&goals_csv, &out_csv);
     let ratio = |key: &str| summary[key].as_f64().unwrap();
     assert!(ratio("max_velocity_ratio") <= 1.0 + 1e-9, "{summary}");
     assert!(ratio("max_acceleration_ratio") <= 1.0 + 1e-9, "{summary}");
@@ -194,15 +189,13 @@ fn track_holds_the_motion_bounds_through_a_30_cm_goal_step_at_1_khz() {
             );
         }
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn track_writes_the_documented_csv() {
-    let dir = std::env::temp_dir().join(format!("rangedik-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = TempDir::new("cli-csv");
     let out_csv = dir.join("out.csv");
-    let summary = track_ur5("config/examples/ur5_circle.csv", out_csv.to_str().unwrap());
+    let summary = track_ur5(Path::new("config/examples/ur5_circle.csv"), &out_csv);
     assert_eq!(summary["rows"], 300);
     assert_eq!(summary["exceedances"], 0);
     let csv = std::fs::read_to_string(&out_csv).unwrap();
@@ -217,15 +210,7 @@ fn track_writes_the_documented_csv() {
     // A malformed goal file names its line; a NaN goal row is rejected, not fatal.
     let bad = dir.join("bad.csv");
     std::fs::write(&bad, "t,x\n0,1,2\n").unwrap();
-    let out = rangedik(&[
-        "track",
-        "--robot",
-        "config/robots/ur5.toml",
-        "--goals",
-        bad.to_str().unwrap(),
-        "--out",
-        out_csv.to_str().unwrap(),
-    ]);
+    let out = track(&bad, &out_csv, &[]);
     assert!(!out.status.success());
     assert!(
         String::from_utf8_lossy(&out.stderr).contains("line 2"),
@@ -235,26 +220,14 @@ fn track_writes_the_documented_csv() {
     let nan = dir.join("nan.csv");
     std::fs::write(
         &nan,
-        "t,x,y,z,qx,qy,qz,qw,tol_x,tol_y,tol_z,tol_rx,tol_ry,tol_rz\n\
-         0,0.4869,0.10915,0.431859,-0.7071067811865476,0.7071067811865475,0,0,0,0,0,0,0,inf\n\
+        GOALS_HEADER.to_owned()
+            + "0,0.4869,0.10915,0.431859,-0.7071067811865476,0.7071067811865475,0,0,0,0,0,0,0,inf\n\
          0.033333,NaN,0.10915,0.431859,-0.7071067811865476,0.7071067811865475,0,0,0,0,0,0,0,inf\n\
          0.066667,0.4869,0.10915,0.431859,-0.7071067811865476,0.7071067811865475,0,0,0,0,0,0,0,inf\n",
     )
     .unwrap();
-    let out = rangedik(&[
-        "track",
-        "--robot",
-        "config/robots/ur5.toml",
-        "--goals",
-        nan.to_str().unwrap(),
-        "--out",
-        out_csv.to_str().unwrap(),
-    ]);
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = track(&nan, &out_csv, &[]);
+    assert_succeeded(&out);
     let csv = std::fs::read_to_string(&out_csv).unwrap();
     let statuses: Vec<&str> = csv
         .lines()
@@ -263,13 +236,12 @@ fn track_writes_the_documented_csv() {
         .collect();
     assert_eq!(statuses[1], "rejected");
     assert!(String::from_utf8_lossy(&out.stderr).contains("non-finite"));
-    std::fs::remove_dir_all(&dir).unwrap();
+    std::fs::remove_dir_all(dir.path()).unwrap();
 }
 
 #[test]
 fn serve_refuses_bad_arguments_and_configs_with_clear_errors() {
-    let dir = std::env::temp_dir().join(format!("rdk-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = TempDir::new("cli-serve");
     let bad = dir.join("server.toml");
     std::fs::write(&bad, "budget_us = 10\n").unwrap();
     for (args, needle) in [
@@ -295,17 +267,15 @@ fn serve_refuses_bad_arguments_and_configs_with_clear_errors() {
             "{args:?}: `{stderr}` lacks `{needle}`"
         );
     }
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
 fn track_keeps_the_distance_limits_into_the_body_and_at_a_world_file() {
     // The tool asked (position exact, rotation free) from its start into the UR5's own
     // shoulder, at 1 kHz, past a sphere of a world file: every output row keeps both limits.
-    let dir = std::env::temp_dir().join(format!("rangedik-limits-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let dir = TempDir::new("cli-limits");
     let (start, inside) = ([0.4869, 0.10915, 0.431859], [-0.1, 0.1, 0.1]);
-    let mut goals = String::from("t,x,y,z,qx,qy,qz,qw,tol_x,tol_y,tol_z,tol_rx,tol_ry,tol_rz\n");
+    let mut goals = String::from(GOALS_HEADER);
     for k in 0..1500 {
         let s = (k as f64 / 1000.0).min(1.0);
         let p: Vec<f64> = (0..3)
@@ -331,26 +301,15 @@ fn track_keeps_the_distance_limits_into_the_body_and_at_a_world_file() {
          position = [0.25, 0.2, 0.3]\nradius = 0.05\n",
     )
     .unwrap();
-    let track = || {
-        rangedik(&[
-            "track",
-            "--robot",
-            "config/robots/ur5.toml",
-            "--goals",
-            goals_csv.to_str().unwrap(),
-            "--out",
-            out_csv.to_str().unwrap(),
-            "--world",
-            world.to_str().unwrap(),
-            "--json",
-        ])
+    let run_track = || {
+        track(
+            &goals_csv,
+            &out_csv,
+            &["--world", world.to_str().unwrap(), "--json"],
+        )
     };
-    let run = track();
-    assert!(
-        run.status.success(),
-        "{}",
-        String::from_utf8_lossy(&run.stderr)
-    );
+    let run = run_track();
+    assert_succeeded(&run);
     let summary: serde_json::Value = serde_json::from_slice(&run.stdout).unwrap();
     let csv = std::fs::read_to_string(&out_csv).unwrap();
     let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
@@ -389,12 +348,11 @@ fn track_keeps_the_distance_limits_into_the_body_and_at_a_world_file() {
          radius = 0.08\n",
     )
     .unwrap();
-    let run = track();
+    let run = run_track();
     let stderr = String::from_utf8_lossy(&run.stderr);
     assert!(!run.status.success());
     assert!(
         stderr.contains("pillar") && stderr.contains("base_link"),
         "{stderr}"
     );
-    let _ = std::fs::remove_dir_all(&dir);
 }
