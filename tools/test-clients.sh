@@ -7,7 +7,9 @@
 #   3. a fresh venv, `pip install ./client-python`, mypy's stubtest of the type stubs, the pytest
 #      suite and examples/circle.py;
 #   4. a recording daemon (--record) for the camera and moving-obstacle examples, its files'
-#      Foxglove scene decoded by PyPI's mcap and mcap-protobuf-support (tools/check_scene.py).
+#      Foxglove scene decoded by PyPI's mcap and mcap-protobuf-support (tools/check_scene.py);
+#   5. every command and code block of README.md and the guides (tools/doc_blocks.py), the C, C++
+#      and Python ones from the builds above.
 # Needs cmake, g++ and python3 (with venv); as root with apt, missing cmake and g++ are installed.
 #
 #   bash tools/test-clients.sh [debug|release]
@@ -104,3 +106,7 @@ daemon=
 "$work/venv/bin/pip" install -q mcap mcap-protobuf-support
 "$work/venv/bin/python" tools/check_scene.py "$work"/recordings/*.mcap --look-at --obstacles
 echo "scenes: ok"
+
+echo "== the commands and code of README.md and the guides (tools/doc_blocks.py)"
+RDK_DOCS_CMAKE_BUILD="$work/build" RDK_DOCS_PYTHON="$work/venv/bin/python" \
+  python3 tools/doc_blocks.py --profile "$profile"
