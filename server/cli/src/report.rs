@@ -184,86 +184,27 @@ struct Figures {
 
 impl Figures {
     fn of(s: &Series, robot: &Robot) -> Self {
-        let n = robot.model.dof();
         let chains = robot.model.chains.len();
         let solved: Vec<&Tick> = s
             .ticks
             .iter()
             .filter(|t| t.answer.status != Status::Rejected as u32)
             .collect();
-        let (mut pos, mut rot, mut exceeded) = (Vec::new(), Vec::new(), 0);
-        for t in &solved {
-            let mut out = false;
-            for (c, goal) in t.update.chains[..chains.min(wire::MAX_CHAINS)]
-                .iter()
-                .enumerate()
-            {
-                if goal.active == 0 {
-                    continue;
-                }
-                let e = t.answer.pose_errors[c];
-                let exact = |i: usize| goal.lower[i] == goal.upper[i];
-                let norm = |r: std::ops::Range<usize>| {
-                    let sq: f64 = r.clone().filter(|&i| exact(i)).map(|i| e[i] * e[i]).sum();
-                    r.clone().any(exact).then(|| sq.sqrt())
-                };
-                pos.extend(norm(0..3));
-                rot.extend(norm(3..6));
-                let held = t.answer.goals_held[c];
-                out |= (0..6).any(|i| {
-                    let ranged = !exact(i) && (goal.upper[i] - goal.lower[i]).is_finite();
-                    ranged && held & (1 << i) == 0
-                });
-            }
-            exceeded += usize::from(out);
-        }
-        let mean_max = |v: &[f64]| {
-            if v.is_empty() {
-                (f64::NAN, f64::NAN)
-            } else {
-                (
-                    v.iter().sum::<f64>() / v.len() as f64,
-                    v.iter().copied().fold(0.0, f64::max),
-                )
-            }
-        };
-        let (mut v_ratio, mut a_ratio, mut jerk, mut movement) = (0.0_f64, 0.0_f64, 0.0, 0.0);
-        for k in 0..s.t.len() {
-            for j in 0..n {
-                let vbar = robot.model.vars[j].velocity * s.velocity_scale[k];
-                v_ratio = v_ratio.max(s.v[k][j].abs() / vbar);
-                let abar = robot.acceleration_limits[j];
-                if abar.is_finite() {
-                    a_ratio = a_ratio.max(s.a[k][j].abs() / abar);
-                }
-                jerk += s.jerk[k][j].abs();
-                if k > 0 {
-                    movement += (s.q[k][j] - s.q[k - 1][j]).abs();
-                }
-            }
-        }
-        let mut solve: Vec<f64> = s
-            .ticks
-            .iter()
-            .map(|t| t.answer.solve_time_ns as f64 * 1e-3)
-            .collect();
-        solve.sort_by(f64::total_cmp);
+        let (pos, rot) = exact_errors(&solved, chains);
+        let (velocity_ratio, acceleration_ratio) = bound_ratios(s, robot);
+        let n = robot.model.dof();
         let count = |f: fn(&wire::Answer) -> bool| s.ticks.iter().filter(|t| f(&t.answer)).count();
         Self {
             ticks: s.ticks.len(),
             rejected: s.ticks.len() - solved.len(),
             position_error: mean_max(&pos),
             rotation_error: mean_max(&rot),
-            exceeded,
-            velocity_ratio: v_ratio,
-            acceleration_ratio: a_ratio,
-            jerk: jerk / (s.t.len().max(1) * n) as f64,
-            movement,
-            solve_us: (
-                quantile(&solve, 0.5),
-                quantile(&solve, 0.99),
-                solve.last().copied().unwrap_or(f64::NAN),
-            ),
+            exceeded: ticks_outside(&solved, chains),
+            velocity_ratio,
+            acceleration_ratio,
+            jerk: total_jerk(s, n) / (s.t.len().max(1) * n) as f64,
+            movement: movement(s, n),
+            solve_us: solve_times(&s.ticks),
             deadline_misses: count(|a| a.deadline_missed != 0),
             budget_cut: count(|a| a.status == Status::Budget as u32),
             limited: count(|a| a.limited != 0),
@@ -321,6 +262,122 @@ impl Figures {
         }
         s
     }
+}
+
+/// Tick `t`'s active chain goals among the robot's `chains`, with their chain's index.
+fn active_goals(t: &Tick, chains: usize) -> impl Iterator<Item = (usize, &wire::ChainGoal)> {
+    t.update.chains[..chains.min(wire::MAX_CHAINS)]
+        .iter()
+        .enumerate()
+        .filter(|(_, goal)| goal.active != 0)
+}
+
+/// Whether DoF `i` of `goal` is exact (its range a single value).
+fn exact(goal: &wire::ChainGoal, i: usize) -> bool {
+    goal.lower[i] == goal.upper[i]
+}
+
+/// The norm of pose error `e` over the exact DoFs of `goal` in `r`, if there are any.
+fn exact_norm(goal: &wire::ChainGoal, e: &[f64; 6], r: std::ops::Range<usize>) -> Option<f64> {
+    let sq: f64 = r
+        .clone()
+        .filter(|&i| exact(goal, i))
+        .map(|i| e[i] * e[i])
+        .sum();
+    r.clone().any(|i| exact(goal, i)).then(|| sq.sqrt())
+}
+
+/// The exact-DoF position and rotation error norms of the active goals of the `solved` ticks.
+fn exact_errors(solved: &[&Tick], chains: usize) -> (Vec<f64>, Vec<f64>) {
+    let (mut pos, mut rot) = (Vec::new(), Vec::new());
+    for t in solved {
+        for (c, goal) in active_goals(t, chains) {
+            let e = t.answer.pose_errors[c];
+            pos.extend(exact_norm(goal, &e, 0..3));
+            rot.extend(exact_norm(goal, &e, 3..6));
+        }
+    }
+    (pos, rot)
+}
+
+/// How many of the `solved` ticks did not hold some ranged DoF of an active goal.
+fn ticks_outside(solved: &[&Tick], chains: usize) -> usize {
+    solved
+        .iter()
+        .filter(|t| {
+            active_goals(t, chains).any(|(c, goal)| {
+                let held = t.answer.goals_held[c];
+                (0..6).any(|i| {
+                    let ranged = !exact(goal, i) && (goal.upper[i] - goal.lower[i]).is_finite();
+                    ranged && held & (1 << i) == 0
+                })
+            })
+        })
+        .count()
+}
+
+/// The mean and largest of `v` (NaN if it is empty).
+fn mean_max(v: &[f64]) -> (f64, f64) {
+    if v.is_empty() {
+        (f64::NAN, f64::NAN)
+    } else {
+        (
+            v.iter().sum::<f64>() / v.len() as f64,
+            v.iter().copied().fold(0.0, f64::max),
+        )
+    }
+}
+
+/// The largest abs(v) / v̄ and abs(a) / ā over the ticks and joints (ā where it is known).
+fn bound_ratios(s: &Series, robot: &Robot) -> (f64, f64) {
+    let (mut v_ratio, mut a_ratio) = (0.0_f64, 0.0_f64);
+    for k in 0..s.t.len() {
+        for j in 0..robot.model.dof() {
+            let vbar = robot.model.vars[j].velocity * s.velocity_scale[k];
+            v_ratio = v_ratio.max(s.v[k][j].abs() / vbar);
+            let abar = robot.acceleration_limits[j];
+            if abar.is_finite() {
+                a_ratio = a_ratio.max(s.a[k][j].abs() / abar);
+            }
+        }
+    }
+    (v_ratio, a_ratio)
+}
+
+/// Σ abs(jerk) over the ticks and the `n` joints.
+fn total_jerk(s: &Series, n: usize) -> f64 {
+    let mut jerk = 0.0;
+    for k in 0..s.t.len() {
+        for j in 0..n {
+            jerk += s.jerk[k][j].abs();
+        }
+    }
+    jerk
+}
+
+/// Σ abs(Δq) over the ticks and the `n` joints.
+fn movement(s: &Series, n: usize) -> f64 {
+    let mut movement = 0.0;
+    for k in 1..s.t.len() {
+        for j in 0..n {
+            movement += (s.q[k][j] - s.q[k - 1][j]).abs();
+        }
+    }
+    movement
+}
+
+/// The daemon's receive-to-send time over `ticks`: p50, p99 and max (µs; NaN without ticks).
+fn solve_times(ticks: &[Tick]) -> (f64, f64, f64) {
+    let mut solve: Vec<f64> = ticks
+        .iter()
+        .map(|t| t.answer.solve_time_ns as f64 * 1e-3)
+        .collect();
+    solve.sort_by(f64::total_cmp);
+    (
+        quantile(&solve, 0.5),
+        quantile(&solve, 0.99),
+        solve.last().copied().unwrap_or(f64::NAN),
+    )
 }
 
 const PALETTE: [RGBColor; 8] = [
