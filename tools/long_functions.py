@@ -79,7 +79,7 @@ def functions(path: Path):
             ch = code[j]
             if ch in "(<[":
                 depth_paren += 1
-            elif ch in ")>]":
+            elif ch in ")>]" and not (ch == ">" and code[j - 1] == "-"):  # `->` opens nothing
                 depth_paren -= 1
             elif ch == ";" and depth_paren <= 0:
                 j = -1
