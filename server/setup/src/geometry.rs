@@ -185,15 +185,7 @@ fn geometry_points(
                 positive("box y", y)?,
                 positive("box z", z)?,
             );
-            let mut corners = Vec::with_capacity(8);
-            for sx in [-0.5, 0.5] {
-                for sy in [-0.5, 0.5] {
-                    for sz in [-0.5, 0.5] {
-                        corners.push(Point3::new(sx * x, sy * y, sz * z));
-                    }
-                }
-            }
-            (corners, format!("box {x} × {y} × {z}"))
+            (box_corners(x, y, z), format!("box {x} × {y} × {z}"))
         }
         urdf_rs::Geometry::Cylinder { radius, length } => {
             let (r, l) = (
@@ -218,42 +210,71 @@ fn geometry_points(
             (points, format!("capsule r {r} × {l}"))
         }
         urdf_rs::Geometry::Mesh { filename, scale } => {
-            let path = resolve(filename, urdf, packages).ok_or_else(|| {
-                bad(format!(
-                    "mesh {filename}: not found (give --package NAME=DIR for package:// paths)"
-                ))
-            })?;
-            let scene = mesh_loader::Loader::default()
-                .load(&path)
-                .map_err(|e| bad(format!("mesh {} cannot be read: {e}", path.display())))?;
-            let [sx, sy, sz] = scale.as_ref().map_or([1.0; 3], |s| s.0);
-            let points: Vec<Point3<f64>> = scene
-                .meshes
-                .iter()
-                .flat_map(|m| m.vertices.iter())
-                .map(|v| {
-                    Point3::new(
-                        f64::from(v[0]) * sx,
-                        f64::from(v[1]) * sy,
-                        f64::from(v[2]) * sz,
-                    )
-                })
-                .collect();
-            if points.is_empty() {
-                return Err(bad(format!("mesh {} has no vertices", path.display())));
-            }
-            if !points
-                .iter()
-                .all(|p| p.coords.iter().all(|c| c.is_finite()))
-            {
-                return Err(bad(format!(
-                    "mesh {} has a vertex that is not finite",
-                    path.display()
-                )));
-            }
+            let points = mesh_points(filename, scale.as_ref(), urdf, packages, link)?;
             (points, format!("mesh {filename}"))
         }
     })
+}
+
+/// The corners of a box of sides `x`, `y`, `z` centred on the origin.
+fn box_corners(x: f64, y: f64, z: f64) -> Vec<Point3<f64>> {
+    let mut corners = Vec::with_capacity(8);
+    for sx in [-0.5, 0.5] {
+        for sy in [-0.5, 0.5] {
+            for sz in [-0.5, 0.5] {
+                corners.push(Point3::new(sx * x, sy * y, sz * z));
+            }
+        }
+    }
+    corners
+}
+
+/// The vertices of mesh `filename` (found as [`resolve`] finds it), scaled by `scale`.
+fn mesh_points(
+    filename: &str,
+    scale: Option<&urdf_rs::Vec3>,
+    urdf: &Path,
+    packages: &Packages,
+    link: &str,
+) -> Result<Vec<Point3<f64>>, SetupError> {
+    let bad = |what: String| SetupError::Geometry {
+        link: link.to_owned(),
+        what,
+    };
+    let path = resolve(filename, urdf, packages).ok_or_else(|| {
+        bad(format!(
+            "mesh {filename}: not found (give --package NAME=DIR for package:// paths)"
+        ))
+    })?;
+    let scene = mesh_loader::Loader::default()
+        .load(&path)
+        .map_err(|e| bad(format!("mesh {} cannot be read: {e}", path.display())))?;
+    let [sx, sy, sz] = scale.map_or([1.0; 3], |s| s.0);
+    let points: Vec<Point3<f64>> = scene
+        .meshes
+        .iter()
+        .flat_map(|m| m.vertices.iter())
+        .map(|v| {
+            Point3::new(
+                f64::from(v[0]) * sx,
+                f64::from(v[1]) * sy,
+                f64::from(v[2]) * sz,
+            )
+        })
+        .collect();
+    if points.is_empty() {
+        return Err(bad(format!("mesh {} has no vertices", path.display())));
+    }
+    if !points
+        .iter()
+        .all(|p| p.coords.iter().all(|c| c.is_finite()))
+    {
+        return Err(bad(format!(
+            "mesh {} has a vertex that is not finite",
+            path.display()
+        )));
+    }
+    Ok(points)
 }
 
 /// A polygon of `RING` points around the z axis at height `z` that contains the circle of
