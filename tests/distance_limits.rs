@@ -239,6 +239,12 @@ fn obstacle(id: &str, shape: Shape, pose: Isometry3<f64>) -> Obstacle {
     }
 }
 
+/// A world of one sphere `id` of `radius` centred at `c`, its `min_distance` 2 cm.
+fn sphere_world(id: &str, radius: f64, c: [f64; 3]) -> World {
+    let pose = Isometry3::translation(c[0], c[1], c[2]);
+    world_of(0.02, vec![obstacle(id, Shape::Sphere { radius }, pose)])
+}
+
 /// An obstacle under the circle, 3 cm into the region the limit keeps clear: the
 /// closest distance with the limits, and the largest distance of the tool from where it is in
 /// the run without the world, over the ticks where that run stays 1 cm clear of the limit.
@@ -381,14 +387,7 @@ fn sphere_into_still_arm(speed: f64) -> (Invariant, f64) {
     for k in 0..2500 {
         let travelled = (speed * k as f64 * dt).min(0.4);
         let centre = from + (middle - from) * (travelled / 0.4);
-        let world = world_of(
-            0.02,
-            vec![obstacle(
-                "ball",
-                Shape::Sphere { radius: 0.05 },
-                Isometry3::translation(centre.x, centre.y, centre.z),
-            )],
-        );
+        let world = sphere_world("ball", 0.05, [centre.x, centre.y, centre.z]);
         g.set_world(&world);
         let answer = g.step(&hold, dt).unwrap();
         invariant.check(&r, &world, &previous, &answer, k);
@@ -418,14 +417,7 @@ fn a_world_update_that_encloses_a_link_is_flagged_and_left() {
     let mut g = generator(&r, DistanceLimits::Qp);
     let hold = position_goal(tool(&r, &r.q0));
     let centre = forearm_middle(&r);
-    let world = world_of(
-        0.02,
-        vec![obstacle(
-            "around",
-            Shape::Sphere { radius: 0.1 },
-            Isometry3::translation(centre.x, centre.y, centre.z),
-        )],
-    );
+    let world = sphere_world("around", 0.1, [centre.x, centre.y, centre.z]);
     g.set_world(&world);
     let mut invariant = Invariant::new(&r);
     let mut previous = r.q0.clone();
@@ -530,14 +522,7 @@ fn bad_distance_inputs_are_clear_errors() {
     }
     // A world update around the base is refused; a floor the base stands on is not.
     let r = robot("ur5");
-    let world = world_of(
-        0.02,
-        vec![obstacle(
-            "pillar",
-            Shape::Sphere { radius: 0.08 },
-            Isometry3::translation(0.0, 0.0, 0.05),
-        )],
-    );
+    let world = sphere_world("pillar", 0.08, [0.0, 0.0, 0.05]);
     let floor = world_of(
         0.02,
         vec![obstacle("floor", Shape::HalfSpace, Isometry3::identity())],
@@ -561,14 +546,7 @@ fn bad_distance_inputs_are_clear_errors() {
         "{e:?}"
     );
     assert!(e.to_string().contains("base_link"), "{e}");
-    let far = world_of(
-        0.02,
-        vec![obstacle(
-            "far",
-            Shape::Sphere { radius: 0.05 },
-            Isometry3::translation(1.0, 1.0, 0.0),
-        )],
-    );
+    let far = sphere_world("far", 0.05, [1.0, 1.0, 0.0]);
     r.check_world(&far).unwrap();
 }
 

@@ -3,10 +3,13 @@
 //! keeping clear of obstacles (checked by geometry computed here, not by the solver's code).
 
 mod common;
+#[path = "common/geometry.rs"]
+mod geometry;
 
 use common::{assert_nearly_equal, robot, Rng, ROBOTS};
+use geometry::{ppose, pv};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
-use parry3d_f64::math::{Pose3, Rot3, Vector as PVector};
+use parry3d_f64::math::{Pose3, Vector as PVector};
 use parry3d_f64::shape::{Ball, Capsule as PCapsule, Cuboid, HalfSpace, Shape as PShape};
 use rangedik_core::goals::{DofRange, Goals, PoseGoal};
 use rangedik_core::kinematics::KinematicState;
@@ -15,18 +18,6 @@ use rangedik_core::robot::{ConfigError, Robot};
 use rangedik_core::settings::{PerTask, TaskKind, TaskSettings};
 use rangedik_core::tasks::self_collision::PlacedCapsule;
 use rangedik_core::world::{Obstacle, PlacedObstacle, Shape, World};
-
-fn pv(v: &Vector3<f64>) -> PVector {
-    PVector::new(v.x, v.y, v.z)
-}
-
-fn ppose(iso: &Isometry3<f64>) -> Pose3 {
-    let q = iso.rotation.quaternion();
-    Pose3::from_parts(
-        pv(&iso.translation.vector),
-        Rot3::from_xyzw(q.i, q.j, q.k, q.w),
-    )
-}
 
 fn random_pose(rng: &mut Rng, spread: f64) -> Isometry3<f64> {
     let t = Translation3::new(
@@ -434,13 +425,8 @@ fn independent_box_distance(
     best
 }
 
-fn circle_goal(robot: &Robot, theta: f64) -> Goals {
-    let centre = [0.4869, 0.10915 - 0.1, 0.431859];
-    let position = [
-        centre[0],
-        centre[1] + 0.1 * theta.cos(),
-        centre[2] + 0.1 * theta.sin(),
-    ];
+/// tool0 at `position`, pointing straight down (exact), free to spin about its axis.
+fn down_goal(position: [f64; 3]) -> Goals {
     let down = [
         -std::f64::consts::FRAC_1_SQRT_2,
         std::f64::consts::FRAC_1_SQRT_2,
@@ -451,8 +437,18 @@ fn circle_goal(robot: &Robot, theta: f64) -> Goals {
     ranges[5] = DofRange::FREE;
     let mut goals = Goals::default();
     goals.poses[0] = Some(PoseGoal::new(0, position, down, ranges).unwrap());
-    let _ = robot;
     goals
+}
+
+fn circle_goal(robot: &Robot, theta: f64) -> Goals {
+    let centre = [0.4869, 0.10915 - 0.1, 0.431859];
+    let position = [
+        centre[0],
+        centre[1] + 0.1 * theta.cos(),
+        centre[2] + 0.1 * theta.sin(),
+    ];
+    let _ = robot;
+    down_goal(position)
 }
 
 #[test]
@@ -563,14 +559,6 @@ fn a_floor_the_goal_dips_under_stops_the_tool() {
         ))
         .unwrap();
     generator.set_world(&world);
-    let down = [
-        -std::f64::consts::FRAC_1_SQRT_2,
-        std::f64::consts::FRAC_1_SQRT_2,
-        0.0,
-        0.0,
-    ];
-    let mut ranges = [DofRange::EXACT; 6];
-    ranges[5] = DofRange::FREE;
     let dt = 1.0 / 100.0;
     let mut lowest = f64::INFINITY;
     let mut tool_lowest = f64::INFINITY;
@@ -579,9 +567,9 @@ fn a_floor_the_goal_dips_under_stops_the_tool() {
     for k in 0..700 {
         // The goal sinks from 0.43 m to 0.1 m under the floor, and stays there.
         let z = (0.431859 - 0.001 * k as f64).max(-0.1);
-        let mut goals = Goals::default();
-        goals.poses[0] = Some(PoseGoal::new(0, [0.4869, 0.10915, z], down, ranges).unwrap());
-        let answer = generator.step(&goals, dt).unwrap();
+        let answer = generator
+            .step(&down_goal([0.4869, 0.10915, z]), dt)
+            .unwrap();
         kin.update(&robot.model, answer.joints());
         tool_lowest = tool_lowest.min(kin.pose(ee).translation.z - floor);
         // The lowest point of every moving capsule's surface, from the kinematics alone.

@@ -1,6 +1,7 @@
 //! Distances on a robot's own capsules computed here (segments by golden-section search, planes
 //! analytically) and by parry3d (boxes), for checking the solver's distance limits with geometry
 //! that is not the solver's.
+#![allow(dead_code)]
 
 use nalgebra::{Isometry3, Point3, Vector3};
 use parry3d_f64::math::{Pose3, Rot3, Vector as PVector};
@@ -9,11 +10,13 @@ use rangedik_core::kinematics::KinematicState;
 use rangedik_core::robot::Robot;
 use rangedik_core::world::{Shape, World};
 
-fn pv(v: &Vector3<f64>) -> PVector {
+/// nalgebra's vector as parry3d's.
+pub fn pv(v: &Vector3<f64>) -> PVector {
     PVector::new(v.x, v.y, v.z)
 }
 
-fn ppose(iso: &Isometry3<f64>) -> Pose3 {
+/// nalgebra's isometry as parry3d's pose.
+pub fn ppose(iso: &Isometry3<f64>) -> Pose3 {
     let q = iso.rotation.quaternion();
     Pose3::from_parts(
         pv(&iso.translation.vector),
