@@ -133,98 +133,22 @@ impl ServerConfig {
     /// Parses a config; robot paths are relative to `dir`.
     pub fn from_toml_str(text: &str, file: &str, dir: &Path) -> Result<Self, ConfigError> {
         let raw: ServerFile = parse_toml(text, file)?;
-        let invalid = |key: &str, value: String, why: &str| invalid_value(file, key, value, why);
         if let Err(why) = check_prefix(&raw.service_prefix) {
-            return Err(invalid(
+            return Err(invalid_value(
+                file,
                 "service_prefix",
                 format!("{:?}", raw.service_prefix),
                 why,
             ));
         }
-        let mut robots = Vec::new();
-        for entry in &raw.robot {
-            let robot = if let Some(name) = entry.config.strip_prefix("builtin:") {
-                Robot::builtin(name).ok_or_else(|| {
-                    let names: Vec<&str> = BUILTIN_ROBOTS.iter().map(|(n, _, _)| *n).collect();
-                    invalid(
-                        "robot.config",
-                        format!("{:?}", entry.config),
-                        &format!("no such built-in robot; built in: {names:?}"),
-                    )
-                })?
-            } else {
-                let path: PathBuf = dir.join(&entry.config);
-                Robot::load(&path)?
-            };
-            if robots.iter().any(|r: &Robot| r.name == robot.name) {
-                return Err(invalid(
-                    "robot.config",
-                    format!("{:?}", entry.config),
-                    "offers a robot name twice",
-                ));
-            }
-            robots.push(robot);
-        }
-        if robots.is_empty() {
-            robots.push(Robot::builtin_ur5());
-        }
-        if let Err(why) = check_budget_us(raw.budget_us) {
-            return Err(invalid("budget_us", raw.budget_us.to_string(), why));
-        }
-        if !(raw.spin_us.is_finite() && raw.spin_us >= 0.0 && raw.spin_us <= 1e6) {
-            return Err(invalid(
-                "spin_us",
-                raw.spin_us.to_string(),
-                "must be between 0 and 1e6",
-            ));
-        }
-        if raw.max_sessions == 0 || raw.max_sessions > 256 {
-            return Err(invalid(
-                "max_sessions",
-                raw.max_sessions.to_string(),
-                "must be in 1..=256",
-            ));
-        }
-        let workers = raw.workers.unwrap_or(raw.cpus.len().max(1));
-        if !(1..=MAX_WORKERS).contains(&workers) {
-            return Err(invalid(
-                "workers",
-                workers.to_string(),
-                &format!("must be in 1..={MAX_WORKERS}"),
-            ));
-        }
-        let online = crate::cpu::online_cpus();
-        for &cpu in &raw.cpus {
-            match &online {
-                Some(online) if !online.contains(&cpu) => {
-                    return Err(invalid(
-                        "cpus",
-                        cpu.to_string(),
-                        &format!("is not an online CPU (online: {online:?})"),
-                    ));
-                }
-                None if cpu >= 1024 => {
-                    return Err(invalid("cpus", cpu.to_string(), "is not a CPU index"));
-                }
-                _ => {}
-            }
-        }
-        let world = match &raw.world {
-            Some(path) => World::load(&dir.join(path))?,
-            None => World::default(),
-        };
-        for robot in &robots {
-            if let Err(e) = robot.check_world(&world) {
-                let file = raw.world.as_deref().unwrap_or("world");
-                return Err(invalid(
-                    "world",
-                    format!("{file:?}"),
-                    &format!("robot {}: {e}", robot.name),
-                ));
-            }
-        }
+        let robots = raw.robots(file, dir)?;
+        raw.check_limits(file)?;
+        let workers = raw.workers(file)?;
+        raw.check_cpus(file)?;
+        let world = raw.world(&robots, file, dir)?;
         if let Err(e) = tracing_subscriber::EnvFilter::try_new(&raw.log_level) {
-            return Err(invalid(
+            return Err(invalid_value(
+                file,
                 "log_level",
                 format!("{:?}", raw.log_level),
                 &format!("is not a tracing filter ({e})"),
@@ -245,6 +169,134 @@ impl ServerConfig {
             world,
             record: raw.record.map(|d| dir.join(d)),
         })
+    }
+}
+
+impl ServerFile {
+    /// The robots offered, each name once (the shipped UR5 if none is given).
+    fn robots(&self, file: &str, dir: &Path) -> Result<Vec<Robot>, ConfigError> {
+        let mut robots = Vec::new();
+        for entry in &self.robot {
+            let robot = entry.robot(file, dir)?;
+            if robots.iter().any(|r: &Robot| r.name == robot.name) {
+                return Err(invalid_value(
+                    file,
+                    "robot.config",
+                    format!("{:?}", entry.config),
+                    "offers a robot name twice",
+                ));
+            }
+            robots.push(robot);
+        }
+        if robots.is_empty() {
+            robots.push(Robot::builtin_ur5());
+        }
+        Ok(robots)
+    }
+
+    /// Checks the latency budget, the busy-poll time and the most sessions at once.
+    fn check_limits(&self, file: &str) -> Result<(), ConfigError> {
+        let invalid = |key: &str, value: String, why: &str| invalid_value(file, key, value, why);
+        if let Err(why) = check_budget_us(self.budget_us) {
+            return Err(invalid("budget_us", self.budget_us.to_string(), why));
+        }
+        if !(self.spin_us.is_finite() && self.spin_us >= 0.0 && self.spin_us <= 1e6) {
+            return Err(invalid(
+                "spin_us",
+                self.spin_us.to_string(),
+                "must be between 0 and 1e6",
+            ));
+        }
+        if self.max_sessions == 0 || self.max_sessions > 256 {
+            return Err(invalid(
+                "max_sessions",
+                self.max_sessions.to_string(),
+                "must be in 1..=256",
+            ));
+        }
+        Ok(())
+    }
+
+    /// The number of worker threads: as given, or one per entry of `cpus` (at least one).
+    fn workers(&self, file: &str) -> Result<usize, ConfigError> {
+        let workers = self.workers.unwrap_or(self.cpus.len().max(1));
+        if !(1..=MAX_WORKERS).contains(&workers) {
+            return Err(invalid_value(
+                file,
+                "workers",
+                workers.to_string(),
+                &format!("must be in 1..={MAX_WORKERS}"),
+            ));
+        }
+        Ok(workers)
+    }
+
+    /// Checks that each of `cpus` is an online CPU (or, when which are online is unknown, a
+    /// plausible CPU index).
+    fn check_cpus(&self, file: &str) -> Result<(), ConfigError> {
+        let online = crate::cpu::online_cpus();
+        for &cpu in &self.cpus {
+            match &online {
+                Some(online) if !online.contains(&cpu) => {
+                    return Err(invalid_value(
+                        file,
+                        "cpus",
+                        cpu.to_string(),
+                        &format!("is not an online CPU (online: {online:?})"),
+                    ));
+                }
+                None if cpu >= 1024 => {
+                    return Err(invalid_value(
+                        file,
+                        "cpus",
+                        cpu.to_string(),
+                        "is not a CPU index",
+                    ));
+                }
+                _ => {}
+            }
+        }
+        Ok(())
+    }
+
+    /// The collision world (empty without a `world` file), checked against each of `robots`.
+    fn world(&self, robots: &[Robot], file: &str, dir: &Path) -> Result<World, ConfigError> {
+        let world = match &self.world {
+            Some(path) => World::load(&dir.join(path))?,
+            None => World::default(),
+        };
+        for robot in robots {
+            if let Err(e) = robot.check_world(&world) {
+                let world_file = self.world.as_deref().unwrap_or("world");
+                return Err(invalid_value(
+                    file,
+                    "world",
+                    format!("{world_file:?}"),
+                    &format!("robot {}: {e}", robot.name),
+                ));
+            }
+        }
+        Ok(world)
+    }
+}
+
+impl RobotEntry {
+    /// The robot this entry names: a built-in one, or one loaded from a file under `dir`.
+    fn robot(&self, file: &str, dir: &Path) -> Result<Robot, ConfigError> {
+        if let Some(name) = self.config.strip_prefix("builtin:") {
+            Robot::builtin(name).ok_or_else(|| {
+                let names: Vec<&str> = BUILTIN_ROBOTS.iter().map(|(n, _, _)| *n).collect();
+                invalid_value(
+                    file,
+                    "robot.config",
+                    format!("{:?}", self.config),
+                    &format!("no such built-in robot; built in: {names:?}"),
+                )
+            })
+        } else {
+            let path: PathBuf = dir.join(&self.config);
+            Robot::load(&path)
+        }
     }
 }
 
