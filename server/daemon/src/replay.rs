@@ -281,6 +281,52 @@ pub struct ReplayReport {
 
 /// Replays `recording` (see the module doc).
 pub fn replay(recording: &Recording, file: &str) -> Result<ReplayReport, ReplayError> {
+    let mut worker = start_worker(recording, file)?;
+    let mut report = ReplayReport {
+        ticks: 0,
+        matched: 0,
+        cut_replayed: 0,
+        cut_by_clock: 0,
+        first_divergence: None,
+        gap_at: None,
+    };
+    for event in &recording.events {
+        let (applied, _done) = mpsc::sync_channel(1);
+        let command = match event {
+            Recorded::Configure(c) => configure_command(c, file, report.ticks, applied)?,
+            Recorded::Reset(r) => Command::Reset {
+                q0: r.q0.clone(),
+                too_close: r.too_close,
+                applied,
+            },
+            Recorded::World(w) => Command::World {
+                world: std::sync::Arc::new(w.world()),
+                applied,
+            },
+            Recorded::Telemetry(_) => {
+                // As the live worker did between the same two ticks (its losses are evaluated
+                // at the last answer).
+                let _ = worker.telemetry();
+                continue;
+            }
+            Recorded::Tick(t) => {
+                if t.trailer.dropped_before > 0 {
+                    report.gap_at = Some(report.ticks);
+                    break;
+                }
+                compare_tick(&mut worker, t, &mut report);
+                continue;
+            }
+        };
+        // A change the recorded session refused is refused here as well.
+        let _ = worker.apply(command);
+    }
+    Ok(report)
+}
+
+/// A fresh session worker as the recorded session started: its robot config (the URDF checked
+/// against its recorded hash), settings and world.
+fn start_worker(recording: &Recording, file: &str) -> Result<SessionWorker, ReplayError> {
     let h = &recording.header;
     let robot_error = |why: String| ReplayError::Robot {
         file: file.to_owned(),
@@ -311,60 +357,28 @@ pub fn replay(recording: &Recording, file: &str) -> Result<ReplayReport, ReplayE
         echo: h.echo,
         world: world.world(),
     };
-    let mut worker = SessionWorker::new(&spec).map_err(|e| robot_error(e.to_string()))?;
-    let mut report = ReplayReport {
-        ticks: 0,
-        matched: 0,
-        cut_replayed: 0,
-        cut_by_clock: 0,
-        first_divergence: None,
-        gap_at: None,
-    };
-    for event in &recording.events {
-        let (applied, _done) = mpsc::sync_channel(1);
-        let command = match event {
-            Recorded::Configure(c) => {
-                // The live daemon validated every change it applied: one that fails here is a
-                // damaged file (and could not be applied without panicking).
-                checked(c).map_err(|why| ReplayError::Foreign {
-                    file: file.to_owned(),
-                    why: format!("a configure before tick {}: {why}", report.ticks),
-                })?;
-                Command::Configure {
-                    tasks: Box::new(c.tasks),
-                    solver: c.solver,
-                    budget_us: c.budget_us,
-                    applied,
-                }
-            }
-            Recorded::Reset(r) => Command::Reset {
-                q0: r.q0.clone(),
-                too_close: r.too_close,
-                applied,
-            },
-            Recorded::World(w) => Command::World {
-                world: std::sync::Arc::new(w.world()),
-                applied,
-            },
-            Recorded::Telemetry(_) => {
-                // As the live worker did between the same two ticks (its losses are evaluated
-                // at the last answer).
-                let _ = worker.telemetry();
-                continue;
-            }
-            Recorded::Tick(t) => {
-                if t.trailer.dropped_before > 0 {
-                    report.gap_at = Some(report.ticks);
-                    break;
-                }
-                compare_tick(&mut worker, t, &mut report);
-                continue;
-            }
-        };
-        // A change the recorded session refused is refused here as well.
-        let _ = worker.apply(command);
-    }
-    Ok(report)
+    SessionWorker::new(&spec).map_err(|e| robot_error(e.to_string()))
+}
+
+/// The command that applies recorded settings `c`, met after `ticks` ticks, once checked.
+fn configure_command(
+    c: &Configured,
+    file: &str,
+    ticks: usize,
+    applied: mpsc::SyncSender<()>,
+) -> Result<Command, ReplayError> {
+    // The live daemon validated every change it applied: one that fails here is a damaged
+    // file (and could not be applied without panicking).
+    checked(c).map_err(|why| ReplayError::Foreign {
+        file: file.to_owned(),
+        why: format!("a configure before tick {ticks}: {why}"),
+    })?;
+    Ok(Command::Configure {
+        tasks: Box::new(c.tasks),
+        solver: c.solver,
+        budget_us: c.budget_us,
+        applied,
+    })
 }
 
 /// Recorded settings as the daemon checks them before it applies them.
