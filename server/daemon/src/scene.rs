@@ -346,79 +346,95 @@ impl SceneState {
             if goal.active == 0 {
                 continue;
             }
-            let p = goal.position;
-            let q = goal.quaternion;
-            let rotation =
-                UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[3], q[0], q[1], q[2]));
-            let extent = |i: usize| {
-                let w = goal.upper[i] - goal.lower[i];
-                if w.is_finite() {
-                    w.max(0.005)
-                } else {
-                    2.0
-                }
-            };
-            let centre = |i: usize| {
-                let (l, u) = (goal.lower[i], goal.upper[i]);
-                if (u - l).is_finite() {
-                    0.5 * (l + u)
-                } else {
-                    0.0
-                }
-            };
-            let frame =
-                Isometry3::from_parts(nalgebra::Translation3::new(p[0], p[1], p[2]), rotation);
-            let boxed = frame * Isometry3::translation(centre(0), centre(1), centre(2));
-            let mut e = entity(at, base_frame, format!("goal/{c}"), false);
-            e.cubes.push(CubePrimitive {
-                pose: Some(pose(&boxed)),
-                size: Some(Vector3 {
-                    x: extent(0),
-                    y: extent(1),
-                    z: extent(2),
-                }),
-                color: colour(0.17, 0.63, 0.17, 0.3),
-            });
-            entities.push(e);
+            entities.push(goal_box(at, base_frame, c, goal));
         }
         if update.flags & FLAG_LOOK_AT != 0 {
-            if let Some(camera) = &self.robot.camera {
-                let target = Point3::from(update.look_at);
-                let mut e = entity(at, base_frame, "look_at".into(), false);
-                e.spheres.push(SpherePrimitive {
-                    pose: Some(pose(&Isometry3::translation(target.x, target.y, target.z))),
-                    size: Some(Vector3 {
-                        x: 0.02,
-                        y: 0.02,
-                        z: 0.02,
-                    }),
-                    color: colour(0.84, 0.15, 0.16, 0.9),
-                });
-                // The cone of equally good view axes: apex at the camera, as long as the
-                // target is far, its half-angle the session's look_at_cone.
-                let cam = self.kin.pose(camera.link);
-                let apex = cam * camera.centre;
-                let axis = cam.rotation * camera.axis.into_inner();
-                let length = (target - apex).norm().max(0.05);
-                let radius = length * look_at_cone.tan().min(10.0);
-                let rotation = UnitQuaternion::rotation_between(&V3::z(), &axis)
-                    .unwrap_or_else(UnitQuaternion::identity);
-                let middle = apex + axis * (0.5 * length);
-                e.cylinders.push(CylinderPrimitive {
-                    pose: Some(pose(&Isometry3::from_parts(middle.coords.into(), rotation))),
-                    size: Some(Vector3 {
-                        x: 2.0 * radius,
-                        y: 2.0 * radius,
-                        z: length,
-                    }),
-                    // Narrow at the camera (bottom, −z), wide at the target's distance.
-                    bottom_scale: 0.0,
-                    top_scale: 1.0,
-                    color: colour(0.84, 0.15, 0.16, 0.15),
-                });
-                entities.push(e);
-            }
+            entities.extend(self.look_at(at, base_frame, update, look_at_cone));
         }
         replacing_all(at, entities)
     }
+
+    /// The look-at target as a small sphere and the cone of equally good view axes from the
+    /// camera, if the robot has one.
+    fn look_at(
+        &self,
+        at: u64,
+        base_frame: &str,
+        update: &wire::GoalUpdate,
+        look_at_cone: f64,
+    ) -> Option<SceneEntity> {
+        let camera = self.robot.camera.as_ref()?;
+        let target = Point3::from(update.look_at);
+        let mut e = entity(at, base_frame, "look_at".into(), false);
+        e.spheres.push(SpherePrimitive {
+            pose: Some(pose(&Isometry3::translation(target.x, target.y, target.z))),
+            size: Some(Vector3 {
+                x: 0.02,
+                y: 0.02,
+                z: 0.02,
+            }),
+            color: colour(0.84, 0.15, 0.16, 0.9),
+        });
+        // The cone of equally good view axes: apex at the camera, as long as the target is
+        // far, its half-angle the session's look_at_cone.
+        let cam = self.kin.pose(camera.link);
+        let apex = cam * camera.centre;
+        let axis = cam.rotation * camera.axis.into_inner();
+        let length = (target - apex).norm().max(0.05);
+        let radius = length * look_at_cone.tan().min(10.0);
+        let rotation = UnitQuaternion::rotation_between(&V3::z(), &axis)
+            .unwrap_or_else(UnitQuaternion::identity);
+        let middle = apex + axis * (0.5 * length);
+        e.cylinders.push(CylinderPrimitive {
+            pose: Some(pose(&Isometry3::from_parts(middle.coords.into(), rotation))),
+            size: Some(Vector3 {
+                x: 2.0 * radius,
+                y: 2.0 * radius,
+                z: length,
+            }),
+            // Narrow at the camera (bottom, −z), wide at the target's distance.
+            bottom_scale: 0.0,
+            top_scale: 1.0,
+            color: colour(0.84, 0.15, 0.16, 0.15),
+        });
+        Some(e)
+    }
+}
+
+/// Chain `c`'s goal as a box of its translational range at the goal pose (a 5 mm cube where
+/// exact, 2 m across where free).
+fn goal_box(at: u64, base_frame: &str, c: usize, goal: &wire::ChainGoal) -> SceneEntity {
+    let p = goal.position;
+    let q = goal.quaternion;
+    let rotation =
+        UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[3], q[0], q[1], q[2]));
+    let extent = |i: usize| {
+        let w = goal.upper[i] - goal.lower[i];
+        if w.is_finite() {
+            w.max(0.005)
+        } else {
+            2.0
+        }
+    };
+    let centre = |i: usize| {
+        let (l, u) = (goal.lower[i], goal.upper[i]);
+        if (u - l).is_finite() {
+            0.5 * (l + u)
+        } else {
+            0.0
+        }
+    };
+    let frame = Isometry3::from_parts(nalgebra::Translation3::new(p[0], p[1], p[2]), rotation);
+    let boxed = frame * Isometry3::translation(centre(0), centre(1), centre(2));
+    let mut e = entity(at, base_frame, format!("goal/{c}"), false);
+    e.cubes.push(CubePrimitive {
+        pose: Some(pose(&boxed)),
+        size: Some(Vector3 {
+            x: extent(0),
+            y: extent(1),
+            z: extent(2),
+        }),
+        color: colour(0.17, 0.63, 0.17, 0.3),
+    });
+    e
 }
