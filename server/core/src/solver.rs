@@ -300,6 +300,19 @@ fn quadratic_form(hess: &Hessian, x: &[f64], u: &[f64]) -> f64 {
     sum
 }
 
+/// The joints free at `u`: those that the gradient `grad` does not hold at a bound of `joint_box`.
+#[inline]
+fn free_joints(joint_box: &MotionBox, u: &[f64], grad: &[f64; MAX_DOF]) -> [bool; MAX_DOF] {
+    let n = u.len();
+    let mut free = [false; MAX_DOF];
+    for j in 0..n {
+        let held = (u[j] <= joint_box.lower[j] && grad[j] > 0.0)
+            || (u[j] >= joint_box.upper[j] && grad[j] < 0.0);
+        free[j] = !held;
+    }
+    free
+}
+
 /// Cholesky factor of `H[idx, idx] + μI` into `l`; false if it is not positive definite.
 fn cholesky(hess: &Hessian, idx: &[usize], mu: f64, l: &mut [[f64; MAX_DOF]; MAX_DOF]) -> bool {
     let k = idx.len();
@@ -399,6 +412,45 @@ struct NewtonScratch {
     hess: Hessian,
     trial_hess: Hessian,
     factor: [[f64; MAX_DOF]; MAX_DOF],
+}
+
+/// What a tick's phases share: its clock, its time step and how it began.
+struct Tick {
+    /// When the tick began.
+    start: Instant,
+    /// The objective's evaluations before the tick.
+    evaluations_before: u64,
+    /// The time step solved for (the nominal one after a pause).
+    dt: f64,
+    /// Whether the tick restarted at rest after a pause.
+    paused: bool,
+    /// Whether the distance limits apply.
+    limits: bool,
+}
+
+/// The distances at a tick's answer, as [`Answer`] reports them.
+#[derive(Default)]
+struct Distances {
+    self_distance: Option<f64>,
+    world_distance: Option<f64>,
+    too_close: bool,
+    distance_limited: bool,
+}
+
+/// A Newton line search's trial point and its gradient.
+struct Trial {
+    q: [f64; MAX_DOF],
+    grad: [f64; MAX_DOF],
+}
+
+/// How a Newton iteration's line search ended.
+enum Search {
+    /// A trial met Armijo's condition: its value (the point and gradient in [`Trial`]).
+    Accepted(f64),
+    /// The deadline passed: `u` is the best trial, if one improved on the start.
+    Cut { improved: bool },
+    /// No trial met Armijo's condition down to 1e-9 of the step.
+    Failed,
 }
 
 /// The largest share of a final step's predicted decrease that the Hessian model's error bound
@@ -602,12 +654,39 @@ impl MotionGenerator {
         )
     }
 
+    /// A tick, live or replayed (`replay`: see [`Deadline::replay`]), in its phases.
+    // Its phases are inlined: out of line the four cost 101 instructions a tick more (+0.26 %,
+    // UR5; the distance limits' alone 35), and callgrind counts their dear parts in functions
+    // of their own (the motion box, the evaluations, `Clearance::measure`, the report).
     fn step_until(
         &mut self,
         goals: &Goals,
         dt: f64,
         replay: Option<Option<u32>>,
     ) -> Result<Answer, GoalError> {
+        let tick = self.begin_tick(goals, dt, replay)?;
+        let (status, iterations, target) = self.solve_target(tick.dt, tick.start);
+        let (mut u, stay) = self.approach(&target, tick.dt);
+        if status == Status::NumericalFailure {
+            u = stay;
+        }
+        let mut loss = self.answer_loss(status, &mut u, &stay, &target);
+        let distances = if tick.limits {
+            self.hold_distance_limits(&mut u, &stay, &mut loss)
+        } else {
+            Distances::default()
+        };
+        Ok(self.finish_tick(&tick, &u, (status, iterations), loss, distances))
+    }
+
+    /// A tick's preparation: clock, goals, a restart after a pause, floors, objective, motion box.
+    #[inline]
+    fn begin_tick(
+        &mut self,
+        goals: &Goals,
+        dt: f64,
+        replay: Option<Option<u32>>,
+    ) -> Result<Tick, GoalError> {
         let start = Instant::now();
         self.deadline = Deadline {
             at: self.settings.budget().map(|b| start + b),
@@ -665,12 +744,25 @@ impl MotionGenerator {
             velocity: smoothness.velocity_limits(),
             acceleration: smoothness.acceleration_limits(),
         });
+        Ok(Tick {
+            start,
+            evaluations_before,
+            dt,
+            paused,
+            limits,
+        })
+    }
 
-        let (status, iterations, target) = self.solve_target(dt, start);
-        let (mut u, stay) = self.approach(&target, dt);
-        if status == Status::NumericalFailure {
-            u = stay;
-        }
+    /// The answer `u`'s loss, `u` pulled back towards `stay` first if the tick was cut short.
+    #[inline]
+    fn answer_loss(
+        &mut self,
+        status: Status,
+        u: &mut [f64; MAX_DOF],
+        stay: &[f64; MAX_DOF],
+        target: &[f64; MAX_DOF],
+    ) -> f64 {
+        let n = self.dof();
         // Cut short, the answer is the best trial found from the start point, or its way there;
         // if that is worse than staying where the robot is, it is pulled back towards staying,
         // and is the stay point itself if no halving of the move does better. Without this a
@@ -686,7 +778,7 @@ impl MotionGenerator {
         let mut loss;
         if status == Status::TimeBudget {
             let stay_loss = self.objective.value(&stay[..n]);
-            let mut moved = u;
+            let mut moved = *u;
             loss = self.objective.value(&moved[..n]);
             for _ in 0..STAY_HALVINGS {
                 if loss <= stay_loss {
@@ -697,9 +789,9 @@ impl MotionGenerator {
                 }
                 loss = self.objective.value(&moved[..n]);
             }
-            u = moved;
+            *u = moved;
             if loss > stay_loss {
-                u = stay;
+                *u = *stay;
                 loss = self.objective.value(&u[..n]);
                 debug_assert_eq!(loss, stay_loss);
             }
@@ -714,35 +806,61 @@ impl MotionGenerator {
         } else {
             loss = self.objective.value(&u[..n]);
         }
+        loss
+    }
 
-        // The distance limits: an answer that would bring a pair below its floor is corrected.
+    /// The distance limits: `u` and its `loss` corrected if it would bring a pair below its floor.
+    #[inline]
+    fn hold_distance_limits(
+        &mut self,
+        u: &mut [f64; MAX_DOF],
+        stay: &[f64; MAX_DOF],
+        loss: &mut f64,
+    ) -> Distances {
+        let n = self.dof();
         let mut distance_limited = false;
-        let (mut self_distance, mut world_distance, mut too_close) = (None, None, false);
-        if limits {
-            let floors = std::mem::take(&mut self.floors);
-            let mut m = self.measure_at(&u[..n], &floors);
-            if !m.holds {
-                u = self.keep_clear(&u, &stay, &floors);
-                loss = self.objective.value(&u[..n]);
-                m = self.measure_at(&u[..n], &floors);
-                debug_assert!(m.holds, "the corrected answer keeps the limits");
-                distance_limited = true;
-            }
-            self.floors = floors;
-            self.keep_floors();
-            too_close = !self.floors.is_empty();
-            let own = &self.objective.self_collision().pairs;
-            self_distance = (!own.is_empty()).then_some(m.own);
-            world_distance = m.world.is_finite().then_some(m.world);
+        let floors = std::mem::take(&mut self.floors);
+        let mut m = self.measure_at(&u[..n], &floors);
+        if !m.holds {
+            *u = self.keep_clear(u, stay, &floors);
+            *loss = self.objective.value(&u[..n]);
+            m = self.measure_at(&u[..n], &floors);
+            debug_assert!(m.holds, "the corrected answer keeps the limits");
+            distance_limited = true;
         }
-        self.history = [u, self.history[0], self.history[1]];
+        self.floors = floors;
+        self.keep_floors();
+        let own = &self.objective.self_collision().pairs;
+        Distances {
+            self_distance: (!own.is_empty()).then_some(m.own),
+            world_distance: m.world.is_finite().then_some(m.world),
+            too_close: !self.floors.is_empty(),
+            distance_limited,
+        }
+    }
+
+    /// A tick's end: the history moved on to the answer `u`, and the answer's report.
+    #[inline]
+    fn finish_tick(
+        &mut self,
+        tick: &Tick,
+        u: &[f64; MAX_DOF],
+        (status, iterations): (Status, usize),
+        loss: f64,
+        mut distances: Distances,
+    ) -> Answer {
+        let n = self.dof();
+        let dt = tick.dt;
+        self.history = [*u, self.history[0], self.history[1]];
         self.earlier_dt = self.previous_dt;
         self.previous_dt = dt;
         let (pose_errors, goals_held) = self.pose_report();
         let look_at_angle = self.objective.current_look_at_angle();
-        if !limits {
-            world_distance = self.objective.closest_obstacle(&u[..n]).map(|c| c.distance);
-            too_close = world_distance.is_some_and(|d| d < self.objective.world().min_distance);
+        if !tick.limits {
+            distances.world_distance = self.objective.closest_obstacle(&u[..n]).map(|c| c.distance);
+            distances.too_close = distances
+                .world_distance
+                .is_some_and(|d| d < self.objective.world().min_distance);
         }
         let mut limited = self.motion.limited(&u[..n]);
         for (j, &x) in u[..n].iter().enumerate() {
@@ -752,36 +870,38 @@ impl MotionGenerator {
                 limited |= 1 << j;
             }
         }
-        let free =
-            status == Status::Converged && !self.transit && limited == 0 && !distance_limited;
+        let free = status == Status::Converged
+            && !self.transit
+            && limited == 0
+            && !distances.distance_limited;
         self.free_answers = if free {
             (self.free_answers + 1).min(3)
         } else {
             0
         };
-        Ok(Answer {
-            q: u,
+        Answer {
+            q: *u,
             dof: n,
             status,
             iterations,
-            evaluations: self.objective.evaluations() - evaluations_before,
+            evaluations: self.objective.evaluations() - tick.evaluations_before,
             loss,
-            solve_time: start.elapsed(),
+            solve_time: tick.start.elapsed(),
             pose_errors,
             goals_held,
             look_at_angle,
-            world_distance,
-            self_distance,
-            too_close,
-            distance_limited,
+            world_distance: distances.world_distance,
+            self_distance: distances.self_distance,
+            too_close: distances.too_close,
+            distance_limited: distances.distance_limited,
             limited,
-            paused,
+            paused: tick.paused,
             deadline_check: if status == Status::TimeBudget {
                 self.deadline.checks
             } else {
                 0
             },
-        })
+        }
     }
 
     /// The answer nearest `u` (in this tick's box, breaking a distance limit) that keeps every
@@ -1031,19 +1151,19 @@ impl MotionGenerator {
     /// not held at a bound by the gradient), the damped Newton system on it, then a projected
     /// backtracking line search with Armijo's condition. `Err` on a non-finite value.
     // This, the target's solve, the approach, the report, the Newton direction and the FK are
-    // kept out of line: inlined into `step_until` the tick cost 2 % more instructions.
+    // kept out of line: inlined into `step_until` the tick cost 2 % more instructions. Its
+    // per-iteration helpers (the free set, the final step, the line search) are inlined into it.
     #[inline(never)]
     fn solve_newton(&mut self, u: &mut [f64]) -> Result<(Status, usize), SolveError> {
         let n = u.len();
-        let NewtonScratch {
-            hess,
-            trial_hess,
-            factor,
-        } = &mut *self.newton;
         let mut grad = [0.0; MAX_DOF];
-        let mut f = self.objective.eval_with_hessian(u, &mut grad[..n], hess);
-        let mut trial = [0.0; MAX_DOF];
-        let mut trial_grad = [0.0; MAX_DOF];
+        let mut f = self
+            .objective
+            .eval_with_hessian(u, &mut grad[..n], &mut self.newton.hess);
+        let mut trial = Trial {
+            q: [0.0; MAX_DOF],
+            grad: [0.0; MAX_DOF],
+        };
         for iteration in 0..self.settings.max_iterations {
             if !f.is_finite() {
                 return Err(SolveError::NonFinite);
@@ -1051,12 +1171,8 @@ impl MotionGenerator {
             if iteration > 0 && self.deadline.passed() {
                 return Ok((Status::TimeBudget, iteration));
             }
-            let mut free = [false; MAX_DOF];
-            for j in 0..n {
-                let held = (u[j] <= self.joint_box.lower[j] && grad[j] > 0.0)
-                    || (u[j] >= self.joint_box.upper[j] && grad[j] < 0.0);
-                free[j] = !held;
-            }
+            let free = free_joints(&self.joint_box, u, &grad);
+            let NewtonScratch { hess, factor, .. } = &mut *self.newton;
             let Some(step) = newton_direction(hess, &grad[..n], &free[..n], factor) else {
                 return Err(SolveError::NonFinite);
             };
@@ -1064,88 +1180,126 @@ impl MotionGenerator {
             if largest <= self.settings.step_tolerance {
                 return Ok((Status::Converged, iteration));
             }
-            if largest <= self.settings.final_step {
-                // A step this small is the last: Newton's next one would be below the step
-                // tolerance (measured on the 30 Hz example circles: a 2e-5 to 5e-5 rad step is followed by one of
-                // 0.5e-7 to 1.5e-7), so
-                // its end needs only its value, to check the decrease, not the derivatives that
-                // would find the next step.
-                let mut decrease = 0.0;
-                for j in 0..n {
-                    trial[j] = self.joint_box.clamp(j, u[j] + step[j]);
-                    decrease += grad[j] * (trial[j] - u[j]);
-                }
-                // The model's change along it, `gᵀd + ½ dᵀHd`: where it predicts a decrease,
-                // the step is taken on the prediction, without evaluating its end (measured on
-                // the example circles: every such step decreased the objective, the prediction
-                // within 5e-8 of the change, against decreases of 1e-12 to 2e-6).
-                let predicted = decrease + 0.5 * quadratic_form(hess, &trial[..n], u);
-                let step_l1: f64 = (0..n).map(|j| (trial[j] - u[j]).abs()).sum();
-                let trusted = self
-                    .objective
-                    .model_error_bound(u, step_l1)
-                    .is_some_and(|bound| bound <= MODEL_TRUST * -predicted);
-                if trusted && predicted < 0.0 && predicted.is_finite() {
-                    u.copy_from_slice(&trial[..n]);
-                    self.predicted_loss = Some(f + predicted);
-                    return Ok((Status::Converged, iteration + 1));
-                }
-                let ft = self.objective.value(&trial[..n]);
-                if ft.is_finite() && ft <= f + 1e-4 * decrease {
-                    u.copy_from_slice(&trial[..n]);
-                    return Ok((Status::Converged, iteration + 1));
-                }
-            }
-            // Projected backtracking line search.
-            let mut alpha = 1.0;
-            let mut accepted = false;
-            // The best trial seen (lower than `f`, short of Armijo's condition), for a deadline.
-            let mut best: Option<(f64, [f64; MAX_DOF])> = None;
-            for _ in 0..30 {
-                // The budget is hard: a long backtrack stops here, at the best point found —
-                // except that a tick's first line search goes on until some trial improves on
-                // the start (usually the first or second): otherwise a budget shorter than a
-                // few evaluations (a debug build, an overloaded core) would never move the
-                // robot. Overrun: those few evaluations, ~4 µs each in a release build.
-                let must_progress = iteration == 0 && best.is_none();
-                if !must_progress && self.deadline.passed() {
-                    if let Some((_, q)) = best {
-                        u.copy_from_slice(&q[..n]);
-                    }
-                    return Ok((Status::TimeBudget, iteration + usize::from(best.is_some())));
-                }
-                let mut decrease = 0.0;
-                for j in 0..n {
-                    trial[j] = self.joint_box.clamp(j, u[j] + alpha * step[j]);
-                    decrease += grad[j] * (trial[j] - u[j]);
-                }
-                let ft =
-                    self.objective
-                        .eval_with_hessian(&trial[..n], &mut trial_grad[..n], trial_hess);
-                if ft.is_finite() && ft <= f + 1e-4 * decrease {
-                    accepted = true;
-                    f = ft;
-                    break;
-                }
-                if ft.is_finite() && ft < best.map_or(f, |b| b.0) {
-                    best = Some((ft, trial));
-                }
-                alpha *= 0.5;
-            }
-            if !accepted {
-                // No decrease along the Newton direction down to 1e-9 of it: at a stationary
-                // point to machine precision (or stuck); either way, stop here.
+            if largest <= self.settings.final_step
+                && self.final_step(u, &step, &grad, f, &mut trial.q)
+            {
                 return Ok((Status::Converged, iteration + 1));
             }
-            let moved = (0..n).fold(0.0_f64, |m, j| m.max((trial[j] - u[j]).abs()));
-            u.copy_from_slice(&trial[..n]);
-            grad = trial_grad;
+            f = match self.line_search(u, &step, &grad, f, iteration == 0, &mut trial) {
+                Search::Accepted(ft) => ft,
+                Search::Cut { improved } => {
+                    return Ok((Status::TimeBudget, iteration + usize::from(improved)));
+                }
+                // No decrease along the Newton direction down to 1e-9 of it: at a stationary
+                // point to machine precision (or stuck); either way, stop here.
+                Search::Failed => return Ok((Status::Converged, iteration + 1)),
+            };
+            let moved = (0..n).fold(0.0_f64, |m, j| m.max((trial.q[j] - u[j]).abs()));
+            u.copy_from_slice(&trial.q[..n]);
+            grad = trial.grad;
+            let NewtonScratch {
+                hess, trial_hess, ..
+            } = &mut *self.newton;
             std::mem::swap(hess, trial_hess);
             if moved <= self.settings.step_tolerance {
                 return Ok((Status::Converged, iteration + 1));
             }
         }
         Ok((Status::IterationCap, self.settings.max_iterations))
+    }
+
+    /// A final (small) Newton step: true if taken into `u`, on the model's prediction or its value.
+    #[inline]
+    fn final_step(
+        &mut self,
+        u: &mut [f64],
+        step: &[f64; MAX_DOF],
+        grad: &[f64; MAX_DOF],
+        f: f64,
+        trial: &mut [f64; MAX_DOF],
+    ) -> bool {
+        let n = u.len();
+        // Newton's next step would be below the step tolerance (measured on the 30 Hz example
+        // circles: a 2e-5 to 5e-5 rad step is followed by one of 0.5e-7 to 1.5e-7), so its end
+        // needs only its value, to check the decrease, not the derivatives that would find the
+        // next step.
+        let mut decrease = 0.0;
+        for j in 0..n {
+            trial[j] = self.joint_box.clamp(j, u[j] + step[j]);
+            decrease += grad[j] * (trial[j] - u[j]);
+        }
+        // The model's change along it, `gᵀd + ½ dᵀHd`: where it predicts a decrease,
+        // the step is taken on the prediction, without evaluating its end (measured on
+        // the example circles: every such step decreased the objective, the prediction
+        // within 5e-8 of the change, against decreases of 1e-12 to 2e-6).
+        let predicted = decrease + 0.5 * quadratic_form(&self.newton.hess, &trial[..n], u);
+        let step_l1: f64 = (0..n).map(|j| (trial[j] - u[j]).abs()).sum();
+        let trusted = self
+            .objective
+            .model_error_bound(u, step_l1)
+            .is_some_and(|bound| bound <= MODEL_TRUST * -predicted);
+        if trusted && predicted < 0.0 && predicted.is_finite() {
+            u.copy_from_slice(&trial[..n]);
+            self.predicted_loss = Some(f + predicted);
+            return true;
+        }
+        let ft = self.objective.value(&trial[..n]);
+        if ft.is_finite() && ft <= f + 1e-4 * decrease {
+            u.copy_from_slice(&trial[..n]);
+            return true;
+        }
+        false
+    }
+
+    /// Projected backtracking line search with Armijo's condition from `u` (value `f`) on `step`.
+    #[inline]
+    fn line_search(
+        &mut self,
+        u: &mut [f64],
+        step: &[f64; MAX_DOF],
+        grad: &[f64; MAX_DOF],
+        f: f64,
+        first: bool,
+        trial: &mut Trial,
+    ) -> Search {
+        let n = u.len();
+        let mut alpha = 1.0;
+        // The best trial seen (lower than `f`, short of Armijo's condition), for a deadline.
+        let mut best: Option<(f64, [f64; MAX_DOF])> = None;
+        for _ in 0..30 {
+            // The budget is hard: a long backtrack stops here, at the best point found —
+            // except that a tick's first line search goes on until some trial improves on
+            // the start (usually the first or second): otherwise a budget shorter than a
+            // few evaluations (a debug build, an overloaded core) would never move the
+            // robot. Overrun: those few evaluations, ~4 µs each in a release build.
+            let must_progress = first && best.is_none();
+            if !must_progress && self.deadline.passed() {
+                if let Some((_, q)) = best {
+                    u.copy_from_slice(&q[..n]);
+                }
+                return Search::Cut {
+                    improved: best.is_some(),
+                };
+            }
+            let mut decrease = 0.0;
+            for j in 0..n {
+                trial.q[j] = self.joint_box.clamp(j, u[j] + alpha * step[j]);
+                decrease += grad[j] * (trial.q[j] - u[j]);
+            }
+            let ft = self.objective.eval_with_hessian(
+                &trial.q[..n],
+                &mut trial.grad[..n],
+                &mut self.newton.trial_hess,
+            );
+            if ft.is_finite() && ft <= f + 1e-4 * decrease {
+                return Search::Accepted(ft);
+            }
+            if ft.is_finite() && ft < best.map_or(f, |b| b.0) {
+                best = Some((ft, trial.q));
+            }
+            alpha *= 0.5;
+        }
+        Search::Failed
     }
 
     /// PANOC with restarts (see [`SolverSettings::gradient_tolerance`]) from `u`, in place.
