@@ -13,28 +13,34 @@
 //! every checked capsule pair and every capsule–obstacle pair at least their `min_distance`
 //! apart, and a pair already closer never closer (`keep_clear`, on [`crate::clearance`] and
 //! [`crate::least_distance`]).
+//!
+//! This file holds the generator, its tick (the motion box, the solve, the answer) and its
+//! settings; `newton` the projected Gauss–Newton solve, `distances` the distance limits of an
+//! answer, `panoc` the PANOC solve.
 
-use std::cell::RefCell;
 use std::time::{Duration, Instant};
 
-use optimization_engine::constraints::Rectangle;
-use optimization_engine::core::panoc::{PANOCCache, PANOCOptimizer};
-use optimization_engine::core::{ExitStatus, Problem};
+use optimization_engine::core::panoc::PANOCCache;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
 
 use crate::bounds::{MotionBox, MotionState};
-use crate::clearance::{Below, Clearance, Measure};
+use crate::clearance::{Below, Clearance};
 use crate::goals::{GoalError, Goals, MAX_CHAINS};
 use crate::least_distance::LeastDistance;
 use crate::losses::Goal;
 use crate::model::MAX_DOF;
 use crate::objective::Objective;
-use crate::settings::{
-    SettingsError, SolverMethod, SolverSettings, TaskLosses, TaskSettings, MAX_RESTARTS,
-};
+use crate::settings::{SettingsError, SolverMethod, SolverSettings, TaskLosses, TaskSettings};
 use crate::tasks::pose::{position_error, rotation_error};
 use crate::tasks::Hessian;
+
+mod distances;
+mod newton;
+mod panoc;
+
+use distances::Distances;
+use newton::NewtonScratch;
 
 /// Why a solve stopped without an answer: the tick keeps the previous solution and reports
 /// [`Status::NumericalFailure`].
@@ -161,185 +167,6 @@ impl Answer {
     }
 }
 
-/// The Newton direction `−(H_FF + μI)⁻¹ g_F` on the free joints `F` (zero on the others), by an
-/// in-place Cholesky factorisation of the free block. `μ` starts at 1e-10 of the largest
-/// diagonal entry (so that a flat direction cannot make the system singular) and grows a
-/// hundredfold until the block factorises. `None` if it never does (non-finite input).
-#[inline(never)]
-fn newton_direction(
-    hess: &Hessian,
-    grad: &[f64],
-    free: &[bool],
-    l: &mut [[f64; MAX_DOF]; MAX_DOF],
-) -> Option<[f64; MAX_DOF]> {
-    let n = grad.len();
-    let mut indices = [0usize; MAX_DOF];
-    let mut k = 0;
-    for (j, _) in free.iter().enumerate().filter(|(_, f)| **f) {
-        indices[k] = j;
-        k += 1;
-    }
-    let idx = &indices[..k];
-    let mut step = [0.0; MAX_DOF];
-    if k == 0 {
-        return Some(step);
-    }
-    let scale = idx
-        .iter()
-        .map(|&j| hess[(j, j)].abs())
-        .fold(0.0_f64, f64::max)
-        .max(1e-12);
-    let mut mu = 1e-10 * scale;
-    for _ in 0..12 {
-        // The common sizes with every loop's length known, so that they unroll.
-        let fixed = match k {
-            6 => Some(fixed_newton_step::<6>(hess, grad, idx, mu, &mut step)),
-            7 => Some(fixed_newton_step::<7>(hess, grad, idx, mu, &mut step)),
-            _ => None,
-        };
-        match fixed {
-            Some(true) => return step[..n].iter().all(|v| v.is_finite()).then_some(step),
-            Some(false) => {
-                mu *= 100.0;
-                continue;
-            }
-            None => {}
-        }
-        if cholesky(hess, idx, mu, l) {
-            // L y = −g_F, then Lᵀ x = y.
-            let mut y = [0.0; MAX_DOF];
-            for r in 0..k {
-                let mut v = -grad[idx[r]];
-                for c in 0..r {
-                    v -= l[r][c] * y[c];
-                }
-                y[r] = v / l[r][r];
-            }
-            for r in (0..k).rev() {
-                let mut v = y[r];
-                for c in r + 1..k {
-                    v -= l[c][r] * step[idx[c]];
-                }
-                step[idx[r]] = v / l[r][r];
-            }
-            return step[..n].iter().all(|v| v.is_finite()).then_some(step);
-        }
-        mu *= 100.0;
-    }
-    None
-}
-
-/// [`newton_direction`]'s factorisation and solves for a free block of exactly `K` joints, into
-/// `step`: false if `H_FF + μI` is not positive definite.
-#[inline(always)]
-#[allow(clippy::needless_range_loop)] // index loops of known length, written to unroll
-fn fixed_newton_step<const K: usize>(
-    hess: &Hessian,
-    grad: &[f64],
-    idx: &[usize],
-    mu: f64,
-    step: &mut [f64; MAX_DOF],
-) -> bool {
-    let mut l = [[0.0; K]; K];
-    let mut inverse = [0.0; K];
-    for r in 0..K {
-        for c in 0..=r {
-            let mut v = hess[(idx[r], idx[c])];
-            for i in 0..c {
-                v -= l[r][i] * l[c][i];
-            }
-            if r == c {
-                v += mu;
-                if !(v > 0.0 && v.is_finite()) {
-                    return false;
-                }
-                let d = v.sqrt();
-                l[r][r] = d;
-                inverse[r] = 1.0 / d;
-            } else {
-                l[r][c] = v * inverse[c];
-            }
-        }
-    }
-    let mut y = [0.0; K];
-    for r in 0..K {
-        let mut v = -grad[idx[r]];
-        for c in 0..r {
-            v -= l[r][c] * y[c];
-        }
-        y[r] = v * inverse[r];
-    }
-    for r in (0..K).rev() {
-        let mut v = y[r];
-        for c in r + 1..K {
-            v -= l[c][r] * y[c];
-        }
-        y[r] = v * inverse[r];
-    }
-    for r in 0..K {
-        step[idx[r]] = y[r];
-    }
-    true
-}
-
-/// `(x − u)ᵀ H (x − u)` over the first `u.len()` joints.
-fn quadratic_form(hess: &Hessian, x: &[f64], u: &[f64]) -> f64 {
-    let n = u.len();
-    let mut d = [0.0; MAX_DOF];
-    for j in 0..n {
-        d[j] = x[j] - u[j];
-    }
-    let mut sum = 0.0;
-    for r in 0..n {
-        let mut row = 0.0;
-        for c in 0..n {
-            row += hess[(r, c)] * d[c];
-        }
-        sum += d[r] * row;
-    }
-    sum
-}
-
-/// The joints free at `u`: those that the gradient `grad` does not hold at a bound of `joint_box`.
-#[inline]
-fn free_joints(joint_box: &MotionBox, u: &[f64], grad: &[f64; MAX_DOF]) -> [bool; MAX_DOF] {
-    let n = u.len();
-    let mut free = [false; MAX_DOF];
-    for j in 0..n {
-        let held = (u[j] <= joint_box.lower[j] && grad[j] > 0.0)
-            || (u[j] >= joint_box.upper[j] && grad[j] < 0.0);
-        free[j] = !held;
-    }
-    free
-}
-
-/// Cholesky factor of `H[idx, idx] + μI` into `l`; false if it is not positive definite.
-fn cholesky(hess: &Hessian, idx: &[usize], mu: f64, l: &mut [[f64; MAX_DOF]; MAX_DOF]) -> bool {
-    let k = idx.len();
-    for r in 0..k {
-        for c in 0..=r {
-            let mut v = hess[(idx[r], idx[c])];
-            if r == c {
-                v += mu;
-            }
-            v -= l[r][..c]
-                .iter()
-                .zip(&l[c][..c])
-                .map(|(a, b)| a * b)
-                .sum::<f64>();
-            if r == c {
-                if !(v > 0.0 && v.is_finite()) {
-                    return false;
-                }
-                l[r][r] = v.sqrt();
-            } else {
-                l[r][c] = v / l[c][c];
-            }
-        }
-    }
-    true
-}
-
 /// How an answer that would break a distance limit is corrected (see docs/motion-bounds.md).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -407,13 +234,6 @@ pub struct MotionGenerator {
     floors_epoch: Option<u64>,
 }
 
-/// Scratch matrices of [`MotionGenerator::solve_newton`].
-struct NewtonScratch {
-    hess: Hessian,
-    trial_hess: Hessian,
-    factor: [[f64; MAX_DOF]; MAX_DOF],
-}
-
 /// What a tick's phases share: its clock, its time step and how it began.
 struct Tick {
     /// When the tick began.
@@ -428,51 +248,8 @@ struct Tick {
     limits: bool,
 }
 
-/// The distances at a tick's answer, as [`Answer`] reports them.
-#[derive(Default)]
-struct Distances {
-    self_distance: Option<f64>,
-    world_distance: Option<f64>,
-    too_close: bool,
-    distance_limited: bool,
-}
-
-/// A Newton line search's trial point and its gradient.
-struct Trial {
-    q: [f64; MAX_DOF],
-    grad: [f64; MAX_DOF],
-}
-
-/// How a Newton iteration's line search ended.
-enum Search {
-    /// A trial met Armijo's condition: its value (the point and gradient in [`Trial`]).
-    Accepted(f64),
-    /// The deadline passed: `u` is the best trial, if one improved on the start.
-    Cut { improved: bool },
-    /// No trial met Armijo's condition down to 1e-9 of the step.
-    Failed,
-}
-
-/// The largest share of a final step's predicted decrease that the Hessian model's error bound
-/// may reach for the step to be taken on the prediction, unevaluated: at half, the objective
-/// is sure to fall by at least half the predicted decrease (to second order), where Armijo's
-/// test would ask for 1e-4 of the slope's.
-const MODEL_TRUST: f64 = 0.5;
-
 /// How often a budget-cut answer worse than staying put is halved towards staying.
 const STAY_HALVINGS: usize = 3;
-
-/// How far above its limit the QP keeps a pair's linearised distance (m): the linearisation's
-/// error over one tick's move is second order (reach × |Δq|², microns at 1 kHz), so the exact
-/// check usually passes the QP's answer as it is. Raised tenfold once if it does not.
-const LINEARISATION_MARGIN: f64 = 1e-4;
-
-/// The smallest share of the largest joint's, in the direction that moves too-close pairs
-/// apart, for which a joint is sent to its edge of the box when escaping.
-const ESCAPE_SHARE: f64 = 1e-3;
-
-/// Bisections of [`MotionGenerator::search_path`] (the path to 1/256 of its length).
-const PATH_BISECTIONS: usize = 8;
 
 /// Tolerance for "an exact goal holds" in the answer's `goals_held`, position (m).
 pub const EXACT_POSITION_HOLDS: f64 = 1e-3;
@@ -541,19 +318,6 @@ impl MotionGenerator {
     pub fn set_distance_limits(&mut self, limits: DistanceLimits) {
         self.distance_limits = limits;
         self.floors_epoch = None;
-    }
-
-    /// The pairs below their limit at the last measure become the floors (no allocation: the
-    /// floors have room for every pair).
-    fn keep_floors(&mut self) {
-        self.floors.clear();
-        self.floors.extend_from_slice(self.clearance.below());
-    }
-
-    /// The distance limits at `q` with these floors (the kinematics end at `q`).
-    fn measure_at(&mut self, q: &[f64], floors: &[Below]) -> Measure {
-        self.objective
-            .measure_clearance(q, &mut self.clearance, floors)
     }
 
     /// The current configuration (the last solution).
@@ -809,36 +573,6 @@ impl MotionGenerator {
         loss
     }
 
-    /// The distance limits: `u` and its `loss` corrected if it would bring a pair below its floor.
-    #[inline]
-    fn hold_distance_limits(
-        &mut self,
-        u: &mut [f64; MAX_DOF],
-        stay: &[f64; MAX_DOF],
-        loss: &mut f64,
-    ) -> Distances {
-        let n = self.dof();
-        let mut distance_limited = false;
-        let floors = std::mem::take(&mut self.floors);
-        let mut m = self.measure_at(&u[..n], &floors);
-        if !m.holds {
-            *u = self.keep_clear(u, stay, &floors);
-            *loss = self.objective.value(&u[..n]);
-            m = self.measure_at(&u[..n], &floors);
-            debug_assert!(m.holds, "the corrected answer keeps the limits");
-            distance_limited = true;
-        }
-        self.floors = floors;
-        self.keep_floors();
-        let own = &self.objective.self_collision().pairs;
-        Distances {
-            self_distance: (!own.is_empty()).then_some(m.own),
-            world_distance: m.world.is_finite().then_some(m.world),
-            too_close: !self.floors.is_empty(),
-            distance_limited,
-        }
-    }
-
     /// A tick's end: the history moved on to the answer `u`, and the answer's report.
     #[inline]
     fn finish_tick(
@@ -902,157 +636,6 @@ impl MotionGenerator {
                 0
             },
         }
-    }
-
-    /// The answer nearest `u` (in this tick's box, breaking a distance limit) that keeps every
-    /// limit, by [`DistanceLimits`]; `stay` is staying put as near as the box allows. Ends at a
-    /// point whose exact distances keep every floor: at worst `history[0]`, which does.
-    fn keep_clear(
-        &mut self,
-        u: &[f64; MAX_DOF],
-        stay: &[f64; MAX_DOF],
-        floors: &[Below],
-    ) -> [f64; MAX_DOF] {
-        let n = self.dof();
-        let q1 = self.history[0];
-        let mut candidate = *u;
-        if matches!(
-            self.distance_limits,
-            DistanceLimits::Qp | DistanceLimits::QpJointSpace
-        ) {
-            // Rows at q₁ for every pair that a move as far as the answer's (twice, and 1 cm)
-            // could bring below its limit.
-            let reach = 2.0 * self.objective.clearance_moved(&q1[..n], &self.clearance) + 0.01;
-            self.objective
-                .clearance_rows(&q1[..n], &mut self.clearance, reach);
-            let mut margin = LINEARISATION_MARGIN;
-            for _ in 0..2 {
-                match self.project(u, floors, margin) {
-                    Some(x) => {
-                        if self.measure_at(&x[..n], floors).holds {
-                            return x;
-                        }
-                        candidate = x;
-                    }
-                    None => break,
-                }
-                margin *= 10.0;
-            }
-        }
-        self.search_path(&candidate, stay, floors)
-    }
-
-    /// The QP of the distance limits: the point of this tick's box nearest `u` (in the
-    /// objective's curvature metric, or the joint space) whose linearised distances at
-    /// `history[0]` keep `margin` above their limits (never decrease, for a pair within it).
-    /// With a pair already below its limit, the target is instead the corner of the box that
-    /// moves the too-close pairs apart fastest. `None` if infeasible.
-    fn project(
-        &mut self,
-        u: &[f64; MAX_DOF],
-        floors: &[Below],
-        margin: f64,
-    ) -> Option<[f64; MAX_DOF]> {
-        let n = self.dof();
-        let q1 = self.history[0];
-        let qp = &mut self.qp;
-        qp.clear();
-        qp.push_box(&self.motion.lower[..n], &self.motion.upper[..n])
-            .ok()?;
-        let mut escape = [0.0; MAX_DOF];
-        let mut escaping = false;
-        for row in self.clearance.row_list() {
-            let g = &row.gradient[..n];
-            let at_q1: f64 = g.iter().zip(&q1[..n]).map(|(g, q)| g * q).sum();
-            let too_close = floors.iter().any(|b| b.pair == row.pair);
-            let rhs = if too_close {
-                let norm = g.iter().map(|v| v * v).sum::<f64>().sqrt();
-                if norm > 1e-12 {
-                    for (e, v) in escape[..n].iter_mut().zip(g) {
-                        *e += v / norm;
-                    }
-                    escaping = true;
-                }
-                0.0
-            } else {
-                (row.limit + margin - row.distance).min(0.0)
-            };
-            if qp.push(g, at_q1 + rhs).is_err() {
-                // The rows come closest first; the exact check covers the far ones left out.
-                break;
-            }
-        }
-        let mut target = *u;
-        if escaping {
-            // Joints that move the too-close pairs apart go to that edge of the box; a joint
-            // whose share is rounding noise (one that moves both capsules of a self pair alike:
-            // exactly 0, ±1e-16 in floating point) keeps the solver's answer.
-            let largest = escape[..n].iter().fold(0.0_f64, |m, e| m.max(e.abs()));
-            for j in 0..n {
-                let share = escape[j] / largest;
-                target[j] = if share > ESCAPE_SHARE {
-                    self.motion.upper[j]
-                } else if share < -ESCAPE_SHARE {
-                    self.motion.lower[j]
-                } else {
-                    u[j]
-                };
-            }
-        }
-        let mut x = [0.0; MAX_DOF];
-        let curvature = self.distance_limits == DistanceLimits::Qp
-            && !escaping
-            && self.settings.method == SolverMethod::Newton;
-        let hess = &self.newton.hess;
-        let scale = (0..n).map(|j| hess[(j, j)].abs()).fold(0.0_f64, f64::max);
-        let ridge = (1e-3 * scale).max(1e-9);
-        let solved = if curvature {
-            qp.solve(
-                &target[..n],
-                |i, j| hess[(i, j)] + if i == j { ridge } else { 0.0 },
-                &mut x[..n],
-            )
-        } else {
-            qp.solve(
-                &target[..n],
-                |i, j| f64::from(u8::from(i == j)),
-                &mut x[..n],
-            )
-        };
-        solved.ok()?;
-        for (j, v) in x[..n].iter_mut().enumerate() {
-            *v = self.motion.clamp(j, *v);
-        }
-        Some(x)
-    }
-
-    /// The furthest point towards `candidate` along the path from staying put (`stay`, or
-    /// `history[0]` if staying in the box breaks a limit) that keeps every floor, by bisection
-    /// on exact distances.
-    fn search_path(
-        &mut self,
-        candidate: &[f64; MAX_DOF],
-        stay: &[f64; MAX_DOF],
-        floors: &[Below],
-    ) -> [f64; MAX_DOF] {
-        let n = self.dof();
-        let (mut ok, mut bad) = if self.measure_at(&stay[..n], floors).holds {
-            (*stay, *candidate)
-        } else {
-            (self.history[0], *stay)
-        };
-        for _ in 0..PATH_BISECTIONS {
-            let mut mid = [0.0; MAX_DOF];
-            for j in 0..n {
-                mid[j] = 0.5 * (ok[j] + bad[j]);
-            }
-            if self.measure_at(&mid[..n], floors).holds {
-                ok = mid;
-            } else {
-                bad = mid;
-            }
-        }
-        ok
     }
 
     /// This tick's target: the objective's optimum in the joint limits, from the target's last
@@ -1144,270 +727,6 @@ impl MotionGenerator {
             }
             SolverMethod::Panoc => self.solve_panoc(u, start),
         }
-    }
-
-    /// Projected Gauss–Newton from `u`, in place, until the Newton step is below
-    /// `step_tolerance`, the iteration cap or the deadline. Each iteration: the free set (joints
-    /// not held at a bound by the gradient), the damped Newton system on it, then a projected
-    /// backtracking line search with Armijo's condition. `Err` on a non-finite value.
-    // This, the target's solve, the approach, the report, the Newton direction and the FK are
-    // kept out of line: inlined into `step_until` the tick cost 2 % more instructions. Its
-    // per-iteration helpers (the free set, the final step, the line search) are inlined into it.
-    #[inline(never)]
-    fn solve_newton(&mut self, u: &mut [f64]) -> Result<(Status, usize), SolveError> {
-        let n = u.len();
-        let mut grad = [0.0; MAX_DOF];
-        let mut f = self
-            .objective
-            .eval_with_hessian(u, &mut grad[..n], &mut self.newton.hess);
-        let mut trial = Trial {
-            q: [0.0; MAX_DOF],
-            grad: [0.0; MAX_DOF],
-        };
-        for iteration in 0..self.settings.max_iterations {
-            if !f.is_finite() {
-                return Err(SolveError::NonFinite);
-            }
-            if iteration > 0 && self.deadline.passed() {
-                return Ok((Status::TimeBudget, iteration));
-            }
-            let free = free_joints(&self.joint_box, u, &grad);
-            let NewtonScratch { hess, factor, .. } = &mut *self.newton;
-            let Some(step) = newton_direction(hess, &grad[..n], &free[..n], factor) else {
-                return Err(SolveError::NonFinite);
-            };
-            let largest = step[..n].iter().fold(0.0_f64, |m, d| m.max(d.abs()));
-            if largest <= self.settings.step_tolerance {
-                return Ok((Status::Converged, iteration));
-            }
-            if largest <= self.settings.final_step
-                && self.final_step(u, &step, &grad, f, &mut trial.q)
-            {
-                return Ok((Status::Converged, iteration + 1));
-            }
-            f = match self.line_search(u, &step, &grad, f, iteration == 0, &mut trial) {
-                Search::Accepted(ft) => ft,
-                Search::Cut { improved } => {
-                    return Ok((Status::TimeBudget, iteration + usize::from(improved)));
-                }
-                // No decrease along the Newton direction down to 1e-9 of it: at a stationary
-                // point to machine precision (or stuck); either way, stop here.
-                Search::Failed => return Ok((Status::Converged, iteration + 1)),
-            };
-            let moved = (0..n).fold(0.0_f64, |m, j| m.max((trial.q[j] - u[j]).abs()));
-            u.copy_from_slice(&trial.q[..n]);
-            grad = trial.grad;
-            let NewtonScratch {
-                hess, trial_hess, ..
-            } = &mut *self.newton;
-            std::mem::swap(hess, trial_hess);
-            if moved <= self.settings.step_tolerance {
-                return Ok((Status::Converged, iteration + 1));
-            }
-        }
-        Ok((Status::IterationCap, self.settings.max_iterations))
-    }
-
-    /// A final (small) Newton step: true if taken into `u`, on the model's prediction or its value.
-    #[inline]
-    fn final_step(
-        &mut self,
-        u: &mut [f64],
-        step: &[f64; MAX_DOF],
-        grad: &[f64; MAX_DOF],
-        f: f64,
-        trial: &mut [f64; MAX_DOF],
-    ) -> bool {
-        let n = u.len();
-        // Newton's next step would be below the step tolerance (measured on the 30 Hz example
-        // circles: a 2e-5 to 5e-5 rad step is followed by one of 0.5e-7 to 1.5e-7), so its end
-        // needs only its value, to check the decrease, not the derivatives that would find the
-        // next step.
-        let mut decrease = 0.0;
-        for j in 0..n {
-            trial[j] = self.joint_box.clamp(j, u[j] + step[j]);
-            decrease += grad[j] * (trial[j] - u[j]);
-        }
-        // The model's change along it, `gᵀd + ½ dᵀHd`: where it predicts a decrease,
-        // the step is taken on the prediction, without evaluating its end (measured on
-        // the example circles: every such step decreased the objective, the prediction
-        // within 5e-8 of the change, against decreases of 1e-12 to 2e-6).
-        let predicted = decrease + 0.5 * quadratic_form(&self.newton.hess, &trial[..n], u);
-        let step_l1: f64 = (0..n).map(|j| (trial[j] - u[j]).abs()).sum();
-        let trusted = self
-            .objective
-            .model_error_bound(u, step_l1)
-            .is_some_and(|bound| bound <= MODEL_TRUST * -predicted);
-        if trusted && predicted < 0.0 && predicted.is_finite() {
-            u.copy_from_slice(&trial[..n]);
-            self.predicted_loss = Some(f + predicted);
-            return true;
-        }
-        let ft = self.objective.value(&trial[..n]);
-        if ft.is_finite() && ft <= f + 1e-4 * decrease {
-            u.copy_from_slice(&trial[..n]);
-            return true;
-        }
-        false
-    }
-
-    /// Projected backtracking line search with Armijo's condition from `u` (value `f`) on `step`.
-    #[inline]
-    fn line_search(
-        &mut self,
-        u: &mut [f64],
-        step: &[f64; MAX_DOF],
-        grad: &[f64; MAX_DOF],
-        f: f64,
-        first: bool,
-        trial: &mut Trial,
-    ) -> Search {
-        let n = u.len();
-        let mut alpha = 1.0;
-        // The best trial seen (lower than `f`, short of Armijo's condition), for a deadline.
-        let mut best: Option<(f64, [f64; MAX_DOF])> = None;
-        for _ in 0..30 {
-            // The budget is hard: a long backtrack stops here, at the best point found —
-            // except that a tick's first line search goes on until some trial improves on
-            // the start (usually the first or second): otherwise a budget shorter than a
-            // few evaluations (a debug build, an overloaded core) would never move the
-            // robot. Overrun: those few evaluations, ~4 µs each in a release build.
-            let must_progress = first && best.is_none();
-            if !must_progress && self.deadline.passed() {
-                if let Some((_, q)) = best {
-                    u.copy_from_slice(&q[..n]);
-                }
-                return Search::Cut {
-                    improved: best.is_some(),
-                };
-            }
-            let mut decrease = 0.0;
-            for j in 0..n {
-                trial.q[j] = self.joint_box.clamp(j, u[j] + alpha * step[j]);
-                decrease += grad[j] * (trial.q[j] - u[j]);
-            }
-            let ft = self.objective.eval_with_hessian(
-                &trial.q[..n],
-                &mut trial.grad[..n],
-                &mut self.newton.trial_hess,
-            );
-            if ft.is_finite() && ft <= f + 1e-4 * decrease {
-                return Search::Accepted(ft);
-            }
-            if ft.is_finite() && ft < best.map_or(f, |b| b.0) {
-                best = Some((ft, trial.q));
-            }
-            alpha *= 0.5;
-        }
-        Search::Failed
-    }
-
-    /// PANOC with restarts (see [`SolverSettings::gradient_tolerance`]) from `u`, in place.
-    fn solve_panoc(&mut self, u: &mut [f64; MAX_DOF], start: Instant) -> (Status, usize) {
-        let n = self.dof();
-        // PANOC stops on ‖γ·FPR‖, and γ shrinks with the local Lipschitz estimate: on a stiff
-        // wall it can stop while the gradient is still large. Restart from its answer (a fresh
-        // estimate there) while the unit-step projected gradient says it is not done.
-        let mut iterations = 0;
-        let mut status = Status::NumericalFailure;
-        let mut grad = [0.0; MAX_DOF];
-        for restart in 0..MAX_RESTARTS {
-            let remaining = self.settings.max_iterations.saturating_sub(iterations);
-            if remaining == 0 {
-                status = Status::IterationCap;
-                break;
-            }
-            // Replaying, no clock: a tick that PANOC finished live finishes here too.
-            let clock = self
-                .settings
-                .budget()
-                .filter(|_| self.deadline.replay.is_none());
-            let budget = match clock {
-                Some(b) => match b.checked_sub(start.elapsed()) {
-                    Some(left) if !left.is_zero() => Some(left),
-                    // The first solve always runs (PANOC checks its clock after each
-                    // iteration, so it takes at least one step): a budget spent before it
-                    // would otherwise never move the robot.
-                    _ if iterations == 0 && restart == 0 => Some(Duration::from_nanos(1)),
-                    _ => {
-                        status = Status::TimeBudget;
-                        break;
-                    }
-                },
-                None => None,
-            };
-            let before = *u;
-            match self.solve_once(&mut u[..n], remaining, budget) {
-                Ok((s, it)) => {
-                    status = s;
-                    iterations += it;
-                }
-                Err(_) => {
-                    *u = before;
-                    status = Status::NumericalFailure;
-                    break;
-                }
-            }
-            if status != Status::Converged {
-                break;
-            }
-            self.objective.eval(&u[..n], Some(&mut grad[..n]));
-            if self.projected_gradient_norm(&u[..n], &grad[..n]) <= self.settings.gradient_tolerance
-            {
-                break;
-            }
-        }
-        (status, iterations)
-    }
-
-    /// One PANOC solve from `u`, in place.
-    fn solve_once(
-        &mut self,
-        u: &mut [f64],
-        max_iterations: usize,
-        budget: Option<Duration>,
-    ) -> Result<(Status, usize), SolveError> {
-        let objective = RefCell::new(&mut self.objective);
-        let cost = |x: &[f64], c: &mut f64| {
-            *c = objective.borrow_mut().eval(x, None);
-            Ok(())
-        };
-        let gradient = |x: &[f64], g: &mut [f64]| {
-            objective.borrow_mut().eval(x, Some(g));
-            Ok(())
-        };
-        let n = u.len();
-        let bounds = Rectangle::new(
-            Some(&self.joint_box.lower[..n]),
-            Some(&self.joint_box.upper[..n]),
-        );
-        let problem = Problem::new(&bounds, gradient, cost);
-        let mut panoc = PANOCOptimizer::new(problem, &mut self.cache)
-            .with_tolerance(self.settings.tolerance)
-            .with_max_iter(max_iterations);
-        if let Some(budget) = budget {
-            panoc = panoc.with_max_duration(budget);
-        }
-        let s = panoc.solve(u).map_err(|_| SolveError::Panoc)?;
-        let status = match s.exit_status() {
-            ExitStatus::Converged => Status::Converged,
-            ExitStatus::NotConvergedIterations => Status::IterationCap,
-            ExitStatus::NotConvergedOutOfTime => Status::TimeBudget,
-        };
-        Ok((status, s.iterations()))
-    }
-
-    /// `‖u − Π(u − ∇F(u))‖`: zero exactly at a stationary point of the box-constrained problem.
-    fn projected_gradient_norm(&self, u: &[f64], grad: &[f64]) -> f64 {
-        u.iter()
-            .zip(grad)
-            .zip(self.joint_box.lower.iter().zip(&self.joint_box.upper))
-            .map(|((&x, &g), (&l, &h))| {
-                let d = x - (x - g).clamp(l, h);
-                d * d
-            })
-            .sum::<f64>()
-            .sqrt()
     }
 
     /// The answer for a rejected input: the current configuration, unchanged.
