@@ -35,7 +35,9 @@ profile (MATURIN_PEP517_ARGS): the commands are the documents', the build profil
 docs/ICEORYX2_NOTES.md is left out: it is a crib sheet of iceoryx2's own API for developers,
 quoted from its sources, not a guide to rangedik.
 
-    python3 tools/doc_blocks.py [--list] [--profile debug|release]
+    python3 tools/doc_blocks.py [--list] [--profile debug|release] [--only DOC]...
+
+(`--only docs/commands.md` runs that document's blocks alone; every mark is checked anyway.)
 
 The examples need RDK_DOCS_CMAKE_BUILD (a CMake build of client-c with its examples: the C and
 C++ programs) and RDK_DOCS_PYTHON (a Python with the rangedik package); tools/test-clients.sh
@@ -314,6 +316,7 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--list", action="store_true", help="list the blocks and their marks only")
     ap.add_argument("--profile", default="debug", choices=["debug", "release"])
+    ap.add_argument("--only", action="append", default=[], help="run only this document's blocks")
     args = ap.parse_args()
 
     blocks = [b for d in documents() for b in blocks_of(d)]
@@ -335,6 +338,8 @@ def main() -> int:
     if args.list:
         return 0
 
+    if args.only:
+        blocks = [b for b in blocks if b.path in args.only]
     before = set(os.listdir(ROOT))
     runner = Runner(args.profile)
     failed = []
