@@ -356,8 +356,9 @@ impl Session {
         self.open_mut()?.session.set_wait(wait).map_err(to_py)
     }
 
-    /// The newest telemetry sample (a dict), waiting up to `timeout` seconds for one (the
-    /// daemon publishes about every 100 ms); None if none came.
+    /// The newest telemetry sample (a dict), waiting up to `timeout` seconds for one; None if
+    /// none came. The daemon publishes one per 100 ms of answered ticks, and the first call
+    /// subscribes: samples come from the ticks after it (call it once before streaming).
     #[pyo3(signature = (timeout = 0.5))]
     fn telemetry<'py>(
         &mut self,
