@@ -1,12 +1,9 @@
 //! Self-collision avoidance (§IV-C3): the distance between two links' capsules,
 //! `χ_c = |a − b| − r_A − r_B` with `a, b` the closest points of the capsules' segments
-//! (parry's segment–segment closest points). By the envelope theorem the closest-point
+//! (the segments' closest points, as parry finds them). By the envelope theorem the closest-point
 //! parameters are held fixed when differentiating: `∂χ_c/∂q = nᵀ (J_a − J_b)`, `n = (a − b)/|a − b|`.
 
 use nalgebra::{Point3, Vector3};
-use parry3d_f64::math::Vector as PVector;
-use parry3d_f64::query::closest_points::closest_points_segment_segment_with_locations_nD;
-use parry3d_f64::shape::SegmentPointLocation;
 
 use super::{weighted_jet, Terms};
 use crate::kinematics::KinematicState;
@@ -40,15 +37,72 @@ pub struct CapsuleDistance {
     pub normal: Vector3<f64>,
 }
 
-fn to_parry(p: &Point3<f64>) -> PVector {
-    PVector::new(p.x, p.y, p.z)
+/// The closest points of segments `[a0, a1]` and `[b0, b1]`, as the parameters `(s, t)` of
+/// `a0 + s (a1 − a0)` and `b0 + t (b1 − b0)`: Ericson's clamped solve (Real-Time Collision
+/// Detection, §5.1.9), with parry's tolerances (`f64::EPSILON` for a point-like segment, and
+/// parallel segments when `a e` and `b²` are within 4 ulps) so that it finds the very points
+/// parry's `closest_points_segment_segment` does, without its generic vector type and point
+/// locations (a third of the instructions; the tests compare the two).
+#[inline]
+fn closest_parameters(
+    a0: &Point3<f64>,
+    a1: &Point3<f64>,
+    b0: &Point3<f64>,
+    b1: &Point3<f64>,
+) -> (f64, f64) {
+    let eps = f64::EPSILON;
+    let (d1, d2, r) = (a1 - a0, b1 - b0, a0 - b0);
+    let (a, e, f) = (d1.norm_squared(), d2.norm_squared(), d2.dot(&r));
+    if a <= eps && e <= eps {
+        return (0.0, 0.0);
+    }
+    if a <= eps {
+        return (0.0, (f / e).clamp(0.0, 1.0));
+    }
+    let c = d1.dot(&r);
+    if e <= eps {
+        return ((-c / a).clamp(0.0, 1.0), 0.0);
+    }
+    let b = d1.dot(&d2);
+    let (ae, bb) = (a * e, b * b);
+    let denom = ae - bb;
+    let mut s = if denom > eps && !within_4_ulps(ae, bb) {
+        ((b * f - c * e) / denom).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let mut t = (b * s + f) / e;
+    if t < 0.0 {
+        t = 0.0;
+        s = (-c / a).clamp(0.0, 1.0);
+    } else if t > 1.0 {
+        t = 1.0;
+        s = ((b - c) / a).clamp(0.0, 1.0);
+    }
+    (s, t)
 }
 
-fn point_at(a: &Point3<f64>, b: &Point3<f64>, loc: SegmentPointLocation) -> Point3<f64> {
-    match loc {
-        SegmentPointLocation::OnVertex(0) => *a,
-        SegmentPointLocation::OnVertex(_) => *b,
-        SegmentPointLocation::OnEdge([wa, wb]) => Point3::from(a.coords * wa + b.coords * wb),
+/// `approx::ulps_eq!(x, y)` for `x − y > f64::EPSILON` (its absolute test already failed):
+/// the same sign, and at most 4 representable values apart.
+#[inline]
+fn within_4_ulps(x: f64, y: f64) -> bool {
+    if x.is_sign_negative() != y.is_sign_negative() {
+        return false;
+    }
+    let (i, j) = (x.to_bits() as i64, y.to_bits() as i64);
+    i.abs_diff(j) <= 4
+}
+
+/// The point at parameter `s` of `[a, b]`, as parry's point location would place it (an end
+/// exactly at 0 and 1, else `(1 − s) a + s b`).
+#[inline]
+fn point_at(a: &Point3<f64>, b: &Point3<f64>, s: f64) -> Point3<f64> {
+    if s == 0.0 {
+        *a
+    } else if s == 1.0 {
+        *b
+    } else {
+        Point3::from(a.coords * (1.0 - s) + b.coords * s)
     }
 }
 
@@ -125,12 +179,9 @@ pub fn capsule_distance(kin: &KinematicState, a: &Capsule, b: &Capsule) -> Capsu
 pub fn placed_distance(a: &PlacedCapsule, b: &PlacedCapsule) -> CapsuleDistance {
     let (a0, a1) = (a.start, a.end);
     let (b0, b1) = (b.start, b.end);
-    let (la, lb) = closest_points_segment_segment_with_locations_nD(
-        (&to_parry(&a0), &to_parry(&a1)),
-        (&to_parry(&b0), &to_parry(&b1)),
-    );
-    let point_a = point_at(&a0, &a1, la);
-    let point_b = point_at(&b0, &b1, lb);
+    let (s, t) = closest_parameters(&a0, &a1, &b0, &b1);
+    let point_a = point_at(&a0, &a1, s);
+    let point_b = point_at(&b0, &b1, t);
     let delta = point_a - point_b;
     let gap = delta.norm();
     let normal = if gap > 1e-9 {
@@ -296,5 +347,96 @@ impl SelfCollision {
                 capsule_distance(kin, &self.capsules[a], &self.capsules[b]).distance
             }),
         );
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use parry3d_f64::math::Vector as PVector;
+    use parry3d_f64::query::closest_points::closest_points_segment_segment_with_locations_nD;
+    use parry3d_f64::shape::SegmentPointLocation;
+
+    fn parry_points(
+        a: (Point3<f64>, Point3<f64>),
+        b: (Point3<f64>, Point3<f64>),
+    ) -> (Point3<f64>, Point3<f64>) {
+        let v = |p: &Point3<f64>| PVector::new(p.x, p.y, p.z);
+        let (la, lb) = closest_points_segment_segment_with_locations_nD(
+            (&v(&a.0), &v(&a.1)),
+            (&v(&b.0), &v(&b.1)),
+        );
+        let at = |p: &(Point3<f64>, Point3<f64>), loc| match loc {
+            SegmentPointLocation::OnVertex(0) => p.0,
+            SegmentPointLocation::OnVertex(_) => p.1,
+            SegmentPointLocation::OnEdge([wa, wb]) => {
+                Point3::from(p.0.coords * wa + p.1.coords * wb)
+            }
+        };
+        (at(&a, la), at(&b, lb))
+    }
+
+    /// The same closest points as parry's, to the bit: crossing, parallel, collinear,
+    /// point-like and touching segments, and pseudo-random ones at capsule scale.
+    #[test]
+    fn closest_points_are_parrys() {
+        let p = Point3::new;
+        let mut cases = vec![
+            (
+                (p(0.0, 0.0, 0.0), p(1.0, 0.0, 0.0)),
+                (p(0.5, -1.0, 0.2), p(0.5, 1.0, 0.2)),
+            ),
+            (
+                (p(0.0, 0.0, 0.0), p(1.0, 0.0, 0.0)),
+                (p(0.2, 0.1, 0.0), p(1.2, 0.1, 0.0)),
+            ),
+            (
+                (p(0.0, 0.0, 0.0), p(1.0, 0.0, 0.0)),
+                (p(2.0, 0.0, 0.0), p(3.0, 0.0, 0.0)),
+            ),
+            (
+                (p(0.1, 0.2, 0.3), p(0.1, 0.2, 0.3)),
+                (p(0.0, 0.0, 0.0), p(0.0, 1.0, 0.0)),
+            ),
+            (
+                (p(0.0, 0.0, 0.0), p(0.0, 0.5, 0.0)),
+                (p(0.3, 0.3, 0.3), p(0.3, 0.3, 0.3)),
+            ),
+            (
+                (p(0.1, 0.2, 0.3), p(0.1, 0.2, 0.3)),
+                (p(0.4, 0.2, 0.3), p(0.4, 0.2, 0.3)),
+            ),
+            (
+                (p(0.0, 0.0, 0.0), p(1.0, 1.0, 0.0)),
+                (p(1.0, 1.0, 0.0), p(2.0, 0.0, 0.5)),
+            ),
+        ];
+        // A linear congruential sequence: repeatable without a dependency.
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for _ in 0..20_000 {
+            let mut q = [0.0; 13];
+            q.iter_mut().for_each(|x| *x = next());
+            let (a0, b0) = (p(q[0], q[1], q[2]), p(q[3], q[4], q[5]));
+            let d = Vector3::new(q[6], q[7], q[8]);
+            let (a1, b1) = if q[12] > 0.2 {
+                (a0 + d, p(q[9], q[10], q[11]))
+            } else {
+                // Nearly parallel: the second segment along the first's direction, nudged.
+                let nudge = Vector3::new(1e-12, 0.0, 1e-9 * q[9]);
+                (a0 + d, b0 + d * (1.0 + 1e-9 * q[10]) + nudge)
+            };
+            cases.push(((a0, a1), (b0, b1)));
+        }
+        for (a, b) in cases {
+            let (s, t) = closest_parameters(&a.0, &a.1, &b.0, &b.1);
+            let ours = (point_at(&a.0, &a.1, s), point_at(&b.0, &b.1, t));
+            assert_eq!(ours, parry_points(a, b), "{a:?} {b:?}");
+        }
     }
 }
