@@ -77,16 +77,17 @@ pub fn manipulability_and_gradient(
     grad.iter_mut().for_each(|g| *g = 0.0);
     // The common chain lengths with every loop's length known, so that they unroll.
     match chain.vars.len() {
-        6 => gradient_of::<6>(kin, &chain.vars, jacobian, grad),
-        7 => gradient_of::<7>(kin, &chain.vars, jacobian, grad),
-        _ => gradient_of::<0>(kin, &chain.vars, jacobian, grad),
+        6 => gradient_of::<6, 6>(kin, &chain.vars, jacobian, grad),
+        7 => gradient_of::<7, 7>(kin, &chain.vars, jacobian, grad),
+        _ => gradient_of::<0, MAX_DOF>(kin, &chain.vars, jacobian, grad),
     }
 }
 
 /// [`manipulability_and_gradient`] over the chain's variables `vars`, for a chain of exactly
-/// `K` of them (`K = 0`: any length).
+/// `K` of them (`K = 0`: any length), with scratch for `L` columns (`K`, or [`MAX_DOF`]: only
+/// what is used is zeroed).
 #[inline(always)]
-fn gradient_of<const K: usize>(
+fn gradient_of<const K: usize, const L: usize>(
     kin: &KinematicState,
     vars: &[usize],
     jacobian: &Jacobian,
@@ -106,11 +107,11 @@ fn gradient_of<const K: usize>(
     }
     // X = A⁻¹ J, so tr(A⁻¹ ∂J Jᵀ) = Σ ∂J ⊙ X; the chain's columns, in ancestry order (chain
     // variables are numbered base to tip).
-    let mut jv = [Vector3::zeros(); MAX_DOF];
-    let mut xl = [Vector3::zeros(); MAX_DOF];
-    let mut xa = [Vector3::zeros(); MAX_DOF];
-    let mut z = [Vector3::zeros(); MAX_DOF];
-    let mut revolute = [false; MAX_DOF];
+    let mut jv = [Vector3::zeros(); L];
+    let mut xl = [Vector3::zeros(); L];
+    let mut xa = [Vector3::zeros(); L];
+    let mut z = [Vector3::zeros(); L];
+    let mut revolute = [false; L];
     for (p, &j) in vars.iter().enumerate() {
         let column: Vector6<f64> = jacobian.fixed_view::<6, 1>(0, j).into_owned();
         let x = chol.solve(&column);
@@ -124,13 +125,15 @@ fn gradient_of<const K: usize>(
     // sums, O(n) instead of O(n²):
     //   Σ_{j ≥ i} [(z_i × Jv_j)·Xl_j + (z_i × z_j)·Xa_j] = z_i · Σ_{j ≥ i} (Jv_j × Xl_j + z_j × Xa_j)
     //   Σ_{j < i} (z_j × Jv_i)·Xl_j = Jv_i · Σ_{j < i} (Xl_j × z_j)        (revolute j only)
-    let mut suffix = [Vector3::zeros(); MAX_DOF + 1];
+    let mut suffix = [Vector3::zeros(); L];
+    let mut after = Vector3::zeros();
     for p in (0..k).rev() {
         let mut term = jv[p].cross(&xl[p]);
         if revolute[p] {
             term += z[p].cross(&xa[p]);
         }
-        suffix[p] = suffix[p + 1] + term;
+        suffix[p] = after + term;
+        after = suffix[p];
     }
     let mut prefix = Vector3::zeros();
     for p in 0..k {
@@ -167,7 +170,7 @@ pub fn add_terms(
     let kind = TaskKind::Manipulability;
     let goal = Goal::Specific(settings.manipulability_goal);
     let m = if terms.wants_gradient() {
-        manipulability_and_gradient(kin, chain, jacobian, scratch)
+        manipulability_and_gradient(kin, chain, jacobian, &mut scratch[..terms.dof()])
     } else {
         chain_manipulability(jacobian, chain)
     };
