@@ -175,6 +175,35 @@ impl<'a> Terms<'a> {
         }
     }
 
+    /// `H += Σ s_k v_k v_kᵀ` over the first `n` entries and the rows with `s_k > 0`, in one
+    /// pass over `H` (each entry loaded and stored once, not once a row): the same sums in the
+    /// same order as [`Terms::add_curvature`] row after row (a row without curvature adds
+    /// exact zeros).
+    #[inline]
+    pub fn add_curvatures<const M: usize>(&mut self, s: &[f64; M], v: &[[f64; MAX_DOF]; M]) {
+        let Some(h) = self.hess.as_deref_mut() else {
+            return;
+        };
+        let scales = s.map(|k| if k > 0.0 { k } else { 0.0 });
+        match self.n {
+            6 => add_outers::<6, M>(h, &scales, v),
+            7 => add_outers::<7, M>(h, &scales, v),
+            n => {
+                for (k, row) in scales.iter().zip(v) {
+                    for r in 0..n {
+                        let vr = k * row[r];
+                        if vr == 0.0 {
+                            continue;
+                        }
+                        for c in 0..n {
+                            h[(r, c)] += vr * row[c];
+                        }
+                    }
+                }
+            }
+        }
+    }
+
     /// `H[j, j] += s` (a task whose `∇χ` is the unit vector of joint `j`); `s` is taken as given.
     #[inline]
     pub fn add_diagonal(&mut self, j: usize, s: f64) {
@@ -192,6 +221,28 @@ fn add_outer<const N: usize>(h: &mut Hessian, s: f64, v: &[f64]) {
         let vc = s * v[c];
         for r in 0..N {
             h[(r, c)] += vc * v[r];
+        }
+    }
+}
+
+/// [`add_outer`] of each row in turn, in one pass over the first `N` rows and columns.
+#[inline(always)]
+fn add_outers<const N: usize, const M: usize>(
+    h: &mut Hessian,
+    s: &[f64; M],
+    v: &[[f64; MAX_DOF]; M],
+) {
+    for c in 0..N {
+        let mut vc = [0.0; M];
+        for k in 0..M {
+            vc[k] = s[k] * v[k][c];
+        }
+        for r in 0..N {
+            let mut x = h[(r, c)];
+            for k in 0..M {
+                x += vc[k] * v[k][r];
+            }
+            h[(r, c)] = x;
         }
     }
 }

@@ -138,11 +138,7 @@ pub fn add_terms(
                 rows[i + 3][j] = ang[i];
             }
         }
-        for (row, &k) in rows.iter().zip(&curv) {
-            if k > 0.0 {
-                terms.add_curvature(k, row);
-            }
-        }
+        terms.add_curvatures(&curv, &rows);
     }
     let a = goal.orientation * dp;
     let b = goal.orientation * (jl_inv.transpose() * dr);
