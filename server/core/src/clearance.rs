@@ -142,7 +142,9 @@ impl Clearance {
     /// their limit) the smaller of that and its distance there. The pairs below their limit
     /// here are kept for [`Clearance::below`]. `known`: the self-collision capsules already
     /// placed there and the pair distances computed there (NaN where not), if the caller has
-    /// them.
+    /// them. `first`: a self pair to measure before the others (the closest near here: with the
+    /// smallest distance found first, the bounding spheres rule out more of the rest; the
+    /// result does not depend on it).
     pub fn measure(
         &mut self,
         kin: &KinematicState,
@@ -150,6 +152,7 @@ impl Clearance {
         world: &WorldCollision,
         floors: &[Below],
         known: Option<(&[PlacedCapsule], &[f64])>,
+        first: Option<usize>,
     ) -> Measure {
         self.place(kin, own, world, known.map(|(placed, _)| placed));
         let known_distance = |i: usize| known.map_or(f64::NAN, |(_, d)| d[i]);
@@ -166,7 +169,12 @@ impl Clearance {
             holds: true,
         };
         let limit = own.min_distance;
-        for (i, &(a, b)) in own.pairs.iter().enumerate() {
+        let first = first.filter(|&i| i < own.pairs.len());
+        let order = first
+            .into_iter()
+            .chain((0..own.pairs.len()).filter(|&i| Some(i) != first));
+        for i in order {
+            let (a, b) = own.pairs[i];
             let (pa, pb) = (&self.own[a], &self.own[b]);
             let bound = pa.distance_lower_bound(pb);
             // A floor is at most the limit: a bound at or above both says nothing new.

@@ -21,6 +21,16 @@ use crate::tasks::world_collision::{Closest, WorldCollision};
 use crate::tasks::{joint_range, manipulability, pose, Hessian, Terms};
 use crate::world::World;
 
+/// The index of the smallest of `distances` (NaN where unknown), if any is known.
+fn closest_known(distances: &[f64]) -> Option<usize> {
+    distances
+        .iter()
+        .enumerate()
+        .filter(|(_, d)| !d.is_nan())
+        .min_by(|a, b| a.1.total_cmp(b.1))
+        .map(|(i, _)| i)
+}
+
 /// The weighted-sum objective of one robot.
 pub struct Objective {
     model: Arc<RobotModel>,
@@ -181,7 +191,16 @@ impl Objective {
         let placed = self
             .placed_valid
             .then_some((&self.placed[..], &self.pair_distances[..]));
-        clearance.measure(&self.kin, &self.self_collision, &self.world, floors, placed)
+        // The last evaluation's distances (at `q` or near it) say which pair to measure first.
+        let first = closest_known(&self.pair_distances);
+        clearance.measure(
+            &self.kin,
+            &self.self_collision,
+            &self.world,
+            floors,
+            placed,
+            first,
+        )
     }
 
     /// The distance limits' rows at `q` ([`Clearance::rows`]) for moves of up to `reach`.
