@@ -60,7 +60,12 @@ impl<'a> Terms<'a> {
             g[..n].fill(0.0);
         }
         if let Some(h) = terms.hess.as_deref_mut() {
-            h.view_mut((0, 0), (n, n)).fill(0.0);
+            // Column by column (the storage is column-major, MAX_DOF rows): a view's strided
+            // iterator cost ~400 instructions an evaluation.
+            let entries = h.as_mut_slice();
+            for c in 0..n {
+                entries[c * MAX_DOF..c * MAX_DOF + n].fill(0.0);
+            }
         }
         terms
     }
