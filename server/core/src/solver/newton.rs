@@ -40,9 +40,13 @@ pub(super) fn newton_direction(
     let mut mu = 1e-10 * scale;
     for _ in 0..12 {
         // The common sizes with every loop's length known, so that they unroll.
-        let fixed = match k {
-            6 => Some(fixed_newton_step::<6>(hess, grad, idx, mu, &mut step)),
-            7 => Some(fixed_newton_step::<7>(hess, grad, idx, mu, &mut step)),
+        // Every joint free (the common case) with the indices known too.
+        let (h, g, s) = (hess, grad, &mut step);
+        let fixed = match (k, k == n) {
+            (6, true) => Some(fixed_newton_step::<6, true>(h, g, idx, mu, s)),
+            (7, true) => Some(fixed_newton_step::<7, true>(h, g, idx, mu, s)),
+            (6, false) => Some(fixed_newton_step::<6, false>(h, g, idx, mu, s)),
+            (7, false) => Some(fixed_newton_step::<7, false>(h, g, idx, mu, s)),
             _ => None,
         };
         match fixed {
@@ -78,16 +82,18 @@ pub(super) fn newton_direction(
 }
 
 /// [`newton_direction`]'s factorisation and solves for a free block of exactly `K` joints, into
-/// `step`: false if `H_FF + μI` is not positive definite.
+/// `step`: false if `H_FF + μI` is not positive definite. `ALL`: the block is the first `K`
+/// joints (`idx` is `0..K`), so that no index is looked up.
 #[inline(always)]
 #[allow(clippy::needless_range_loop)] // index loops of known length, written to unroll
-pub(super) fn fixed_newton_step<const K: usize>(
+pub(super) fn fixed_newton_step<const K: usize, const ALL: bool>(
     hess: &Hessian,
     grad: &[f64],
     idx: &[usize],
     mu: f64,
     step: &mut [f64; MAX_DOF],
 ) -> bool {
+    let idx: [usize; K] = std::array::from_fn(|r| if ALL { r } else { idx[r] });
     let mut l = [[0.0; K]; K];
     let mut inverse = [0.0; K];
     for r in 0..K {
