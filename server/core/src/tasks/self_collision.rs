@@ -8,7 +8,7 @@ use nalgebra::{Point3, Vector3};
 use super::{weighted_jet, Terms};
 use crate::kinematics::KinematicState;
 use crate::losses::Goal;
-use crate::model::{RobotModel, MAX_DOF};
+use crate::model::{DofMask, RobotModel, MAX_DOF};
 use crate::settings::{TaskKind, TaskSettings};
 
 /// A capsule fixed in a link: segment `[start, end]` in the link frame, and a radius.
@@ -227,7 +227,10 @@ pub fn placed_distance(a: &PlacedCapsule, b: &PlacedCapsule) -> CapsuleDistance 
 }
 
 /// Adds `scale · ∂χ_c/∂q` to `grad` for a pair whose distance was computed by
-/// [`capsule_distance`]: `nᵀ (J_a − J_b)` with `J_a`, `J_b` the point Jacobians.
+/// [`capsule_distance`]: `nᵀ (J_a − J_b)` with `J_a`, `J_b` the point Jacobians. A joint that
+/// moves both links moves the pair rigidly: its two columns give `nᵀ (z × (a − b)) = 0` (`n`
+/// along `a − b`), so only the joints that move one of them are summed (the others' two terms
+/// cancelled to rounding noise).
 pub fn add_distance_gradient(
     kin: &KinematicState,
     model: &RobotModel,
@@ -237,8 +240,10 @@ pub fn add_distance_gradient(
     scale: f64,
     grad: &mut [f64],
 ) {
-    add_point_gradient(kin, model, a.link, &d.point_a, &d.normal, scale, grad);
-    add_point_gradient(kin, model, b.link, &d.point_b, &d.normal, -scale, grad);
+    let (ma, mb) = (model.links[a.link].movers, model.links[b.link].movers);
+    let both = ma & mb;
+    add_movers_gradient(kin, model, ma & !both, &d.point_a, &d.normal, scale, grad);
+    add_movers_gradient(kin, model, mb & !both, &d.point_b, &d.normal, -scale, grad);
 }
 
 /// Adds `scale · nᵀ J_p` to `grad`: the rate of change along `normal` of the point `point`
@@ -253,6 +258,20 @@ pub fn add_point_gradient(
     grad: &mut [f64],
 ) {
     let movers = model.links[link].movers;
+    add_movers_gradient(kin, model, movers, point, normal, scale, grad);
+}
+
+/// [`add_point_gradient`] over the joints of the bit set `movers` only.
+#[inline]
+fn add_movers_gradient(
+    kin: &KinematicState,
+    model: &RobotModel,
+    movers: DofMask,
+    point: &Point3<f64>,
+    normal: &Vector3<f64>,
+    scale: f64,
+    grad: &mut [f64],
+) {
     for (j, g) in grad.iter_mut().enumerate().take(model.dof()) {
         if movers & (1 << j) == 0 {
             continue;
