@@ -11,6 +11,32 @@ use crate::model::{Motion, RobotModel, MAX_DOF};
 /// Geometric Jacobian: rows 0..3 linear velocity, rows 3..6 angular velocity.
 pub type Jacobian = SMatrix<f64, 6, MAX_DOF>;
 
+/// `r ⊗ (c, s e_k)`: nalgebra's Hamilton product with the turn's two zero imaginary parts left
+/// out (each of their products is ±0, and adding ±0 changes nothing but a zero's sign), its
+/// remaining terms in nalgebra's order.
+#[inline]
+fn turn_about_coordinate_axis(r: &Quaternion<f64>, k: usize, c: f64, s: f64) -> Quaternion<f64> {
+    let (w, i, j, kk) = (r.w, r.i, r.j, r.k);
+    match k {
+        // rhs = (w c, i s, j 0, k 0)
+        0 => Quaternion::new(
+            w * c - i * s,
+            w * s + i * c,
+            j * c + kk * s,
+            -(j * s) + kk * c,
+        ),
+        // rhs = (w c, i 0, j s, k 0)
+        1 => Quaternion::new(w * c - j * s, i * c - kk * s, w * s + j * c, i * s + kk * c),
+        // rhs = (w c, i 0, j 0, k s)
+        _ => Quaternion::new(
+            w * c - kk * s,
+            i * c + j * s,
+            -(i * s) + j * c,
+            w * s + kk * c,
+        ),
+    }
+}
+
 /// Link poses and joint axes of one configuration.
 #[derive(Clone, Debug)]
 pub struct KinematicState {
@@ -22,6 +48,11 @@ pub struct KinematicState {
     pub axis_points: [Point3<f64>; MAX_DOF],
     /// Whether each variable is prismatic.
     prismatic: [bool; MAX_DOF],
+    /// Per link: its joint origin has no rotation (the parent's rotation carries over).
+    plain_origin: Vec<bool>,
+    /// Per link: its revolute axis as `(k, ±1)` when it is `±e_k` (the turn's quaternion has
+    /// one imaginary part, so half its products are by zero).
+    coordinate_axis: Vec<Option<(usize, f64)>>,
 }
 
 impl KinematicState {
@@ -31,11 +62,29 @@ impl KinematicState {
         for (p, var) in prismatic.iter_mut().zip(&model.vars) {
             *p = var.prismatic;
         }
+        let plain_origin = model
+            .links
+            .iter()
+            .map(|l| l.origin.rotation == UnitQuaternion::identity())
+            .collect();
+        let coordinate_axis = model
+            .links
+            .iter()
+            .map(|l| match l.motion {
+                Motion::Revolute(axis) => (0..3).find_map(|k| {
+                    let on_axis = (0..3).all(|i| i == k || axis[i] == 0.0);
+                    (on_axis && axis[k].abs() == 1.0).then_some((k, axis[k]))
+                }),
+                _ => None,
+            })
+            .collect();
         Self {
             link_poses: vec![Isometry3::identity(); model.links.len()],
             axes: [Vector3::zeros(); MAX_DOF],
             axis_points: [Point3::origin(); MAX_DOF],
             prismatic,
+            plain_origin,
+            coordinate_axis,
         }
     }
 
@@ -45,7 +94,13 @@ impl KinematicState {
         debug_assert_eq!(q.len(), model.dof());
         for (i, link) in model.links.iter().enumerate().skip(1) {
             let parent = link.parent.expect("non-base link has a parent");
-            let joint_frame = self.link_poses[parent] * link.origin;
+            // Without a rotation in the origin, the product is the translation's alone (the
+            // same floating-point operations: a product by the identity quaternion is exact).
+            let joint_frame = if self.plain_origin[i] {
+                self.link_poses[parent] * link.origin.translation
+            } else {
+                self.link_poses[parent] * link.origin
+            };
             let pose = match (link.motion, link.var) {
                 (Motion::Revolute(axis), Some(v)) => {
                     self.axes[v] = joint_frame.rotation * axis.into_inner();
@@ -53,9 +108,12 @@ impl KinematicState {
                     // The joint frame turned about its axis: the translation stays, the
                     // rotation is R ⊗ (cos(q/2), sin(q/2) a).
                     let (s, c) = (0.5 * q[v]).sin_cos();
-                    let turn = Quaternion::from_parts(c, axis.into_inner() * s);
-                    let rotation =
-                        UnitQuaternion::new_unchecked(joint_frame.rotation.into_inner() * turn);
+                    let r = joint_frame.rotation.into_inner();
+                    let turned = match self.coordinate_axis[i] {
+                        Some((k, sign)) => turn_about_coordinate_axis(&r, k, c, sign * s),
+                        None => r * Quaternion::from_parts(c, axis.into_inner() * s),
+                    };
+                    let rotation = UnitQuaternion::new_unchecked(turned);
                     Isometry3::from_parts(joint_frame.translation, rotation)
                 }
                 (Motion::Prismatic(axis), Some(v)) => {
@@ -115,5 +173,87 @@ impl KinematicState {
     /// Whether variable `j` is prismatic.
     pub fn is_prismatic(&self, j: usize) -> bool {
         self.prismatic[j]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::Robot;
+
+    /// The link poses of `q` by the plain products (every origin as an isometry, every turn as
+    /// a full quaternion): what `update` computes with its zero products left out.
+    fn plain_poses(model: &RobotModel, q: &[f64]) -> Vec<Isometry3<f64>> {
+        let mut poses = vec![Isometry3::identity(); model.links.len()];
+        for (i, link) in model.links.iter().enumerate().skip(1) {
+            let joint_frame = poses[link.parent.unwrap()] * link.origin;
+            poses[i] = match (link.motion, link.var) {
+                (Motion::Revolute(axis), Some(v)) => {
+                    let (s, c) = (0.5 * q[v]).sin_cos();
+                    let turn = Quaternion::from_parts(c, axis.into_inner() * s);
+                    let rotation =
+                        UnitQuaternion::new_unchecked(joint_frame.rotation.into_inner() * turn);
+                    Isometry3::from_parts(joint_frame.translation, rotation)
+                }
+                (Motion::Prismatic(axis), Some(v)) => {
+                    joint_frame * Translation3::from(axis.into_inner() * q[v])
+                }
+                _ => joint_frame,
+            };
+        }
+        poses
+    }
+
+    /// Each coordinate axis, either sign, against the full product (the shipped URDFs turn
+    /// about y and z only).
+    #[test]
+    fn a_turn_about_a_coordinate_axis_is_the_full_product_to_the_bit() {
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for _ in 0..2_000 {
+            let r = Quaternion::new(next(), next(), next(), next());
+            let (s, c) = (4.0 * next()).sin_cos();
+            for k in 0..3 {
+                for sign in [1.0, -1.0] {
+                    let mut axis = Vector3::zeros();
+                    axis[k] = sign;
+                    let full = r * Quaternion::from_parts(c, axis * s);
+                    assert_eq!(
+                        turn_about_coordinate_axis(&r, k, c, sign * s),
+                        full,
+                        "{k} {sign}"
+                    );
+                }
+            }
+        }
+    }
+
+    /// To the bit (a zero's sign aside: `==` on floats) on the shipped robots, whose URDFs have
+    /// origins with and without rotations and axes along ±x, ±y and ±z.
+    #[test]
+    fn update_is_the_plain_products_to_the_bit() {
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        for name in ["ur5", "sawyer", "panda"] {
+            let robot = Robot::builtin(name).unwrap();
+            let model = &robot.model;
+            let mut kin = KinematicState::new(model);
+            for _ in 0..200 {
+                let q: Vec<f64> = (0..model.dof())
+                    .map(|_| {
+                        state = state
+                            .wrapping_mul(6_364_136_223_846_793_005)
+                            .wrapping_add(1);
+                        ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 12.0
+                    })
+                    .collect();
+                kin.update(model, &q);
+                assert_eq!(kin.link_poses, plain_poses(model, &q), "{name} {q:?}");
+            }
+        }
     }
 }
