@@ -37,6 +37,32 @@ fn turn_about_coordinate_axis(r: &Quaternion<f64>, k: usize, c: f64, s: f64) -> 
     }
 }
 
+/// `r · (±e_k)`: nalgebra's `UnitQuaternion × Vector3` (`t = 2 v × a`, `t w + v × t + a`)
+/// with the products by the axis's zero entries left out, the rest in nalgebra's order (the
+/// cross product is cyclic in the indices, so one expression serves the three axes).
+#[inline]
+fn rotate_coordinate_axis(r: &UnitQuaternion<f64>, k: usize, sign: f64) -> Vector3<f64> {
+    match k {
+        0 => rotate_axis::<0>(r, sign),
+        1 => rotate_axis::<1>(r, sign),
+        _ => rotate_axis::<2>(r, sign),
+    }
+}
+
+/// [`rotate_coordinate_axis`] of the axis `K`, its indices constants.
+#[inline(always)]
+fn rotate_axis<const K: usize>(r: &UnitQuaternion<f64>, sign: f64) -> Vector3<f64> {
+    let (k, k1, k2) = (K, (K + 1) % 3, (K + 2) % 3);
+    let (v, w) = (r.as_ref().imag(), r.as_ref().w);
+    // t = 2 v × a: t_k = 0, t_k1 = 2 v_k2 σ, t_k2 = −2 v_k1 σ.
+    let (t1, t2) = ((v[k2] * sign) * 2.0, (-(v[k1] * sign)) * 2.0);
+    let mut out = Vector3::zeros();
+    out[k] = (v[k1] * t2 - v[k2] * t1) + sign;
+    out[k1] = t1 * w - v[k] * t2;
+    out[k2] = t2 * w + v[k] * t1;
+    out
+}
+
 /// Link poses and joint axes of one configuration.
 #[derive(Clone, Debug)]
 pub struct KinematicState {
@@ -103,7 +129,10 @@ impl KinematicState {
             };
             let pose = match (link.motion, link.var) {
                 (Motion::Revolute(axis), Some(v)) => {
-                    self.axes[v] = joint_frame.rotation * axis.into_inner();
+                    self.axes[v] = match self.coordinate_axis[i] {
+                        Some((k, sign)) => rotate_coordinate_axis(&joint_frame.rotation, k, sign),
+                        None => joint_frame.rotation * axis.into_inner(),
+                    };
                     self.axis_points[v] = Point3::from(joint_frame.translation.vector);
                     // The joint frame turned about its axis: the translation stays, the
                     // rotation is R ⊗ (cos(q/2), sin(q/2) a).
@@ -233,6 +262,28 @@ mod tests {
         }
     }
 
+    /// Each coordinate axis, either sign, turned by a unit quaternion as nalgebra turns it.
+    #[test]
+    fn a_coordinate_axis_is_turned_as_nalgebra_turns_it_to_the_bit() {
+        let mut state = 0x9e37_79b9_7f4a_7c15_u64;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+        };
+        for _ in 0..2_000 {
+            let r = UnitQuaternion::new_normalize(Quaternion::new(next(), next(), next(), next()));
+            for k in 0..3 {
+                for sign in [1.0, -1.0] {
+                    let mut axis = Vector3::zeros();
+                    axis[k] = sign;
+                    assert_eq!(rotate_coordinate_axis(&r, k, sign), r * axis, "{k} {sign}");
+                }
+            }
+        }
+    }
+
     /// To the bit (a zero's sign aside: `==` on floats) on the shipped robots, whose URDFs have
     /// origins with and without rotations and axes along ±x, ±y and ±z.
     #[test]
@@ -253,6 +304,17 @@ mod tests {
                     .collect();
                 kin.update(model, &q);
                 assert_eq!(kin.link_poses, plain_poses(model, &q), "{name} {q:?}");
+                let plain = plain_poses(model, &q);
+                for (i, link) in model.links.iter().enumerate().skip(1) {
+                    if let (Motion::Revolute(axis), Some(v)) = (link.motion, link.var) {
+                        let frame = plain[link.parent.unwrap()] * link.origin;
+                        assert_eq!(
+                            kin.axes[v],
+                            frame.rotation * axis.into_inner(),
+                            "{name} {i}"
+                        );
+                    }
+                }
             }
         }
     }
