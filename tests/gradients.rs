@@ -377,3 +377,98 @@ fn gauss_newton_model_is_exact_where_it_should_be_and_consistent_everywhere() {
         }
     }
 }
+
+/// The Newton solve's linearised model at a step `d` from the last evaluation at `q`:
+/// `F + gᵀd + ½ dᵀHd` plus the rows' correction, with its gradient and Hessian model.
+fn linearised_model(
+    objective: &Objective,
+    q: &[f64],
+    (f, grad, hess): (f64, &[f64], &Hessian),
+    d: &[f64; MAX_DOF],
+) -> (f64, [f64; MAX_DOF], Hessian) {
+    let n = q.len();
+    let mut g = [0.0; MAX_DOF];
+    let mut h = *hess;
+    let mut quadratic = 0.0;
+    for r in 0..n {
+        let hd: f64 = (0..n).map(|c| hess[(r, c)] * d[c]).sum();
+        g[r] = grad[r] + hd;
+        quadratic += d[r] * (grad[r] + 0.5 * hd);
+    }
+    let correction = objective
+        .linearised(q, d, Some((&mut g, &mut h)))
+        .expect("the last evaluation was at q, with a Hessian model");
+    (f + quadratic + correction, g, h)
+}
+
+#[test]
+fn linearised_model_derivatives_match_finite_differences_and_its_error_is_the_kinematics() {
+    // Every task with rows (pose, joint ranges, self-collision) and those without (smoothness,
+    // manipulability), goals in every loss regime; steps of 1e-3 rad.
+    for name in ROBOTS {
+        let robot = robot(name);
+        let mut rng = Rng(0x11EA ^ name.len() as u64);
+        let n = robot.model.dof();
+        let (mut closer, mut curved) = (0, 0);
+        for sample in 0..80 {
+            let q = rng.configuration(&robot, 0.05);
+            let mut objective = robot.objective();
+            let goals = goals_near(&robot, &q, &mut rng);
+            objective.set_tick(&goals, &history_near(&q, &mut rng), 1.0 / 30.0);
+            let (mut grad, mut hess) = (vec![0.0; n], Hessian::zeros());
+            let f = objective.eval_with_hessian(&q, &mut grad, &mut hess);
+            let at = (f, &grad[..], &hess);
+            let mut d = [0.0; MAX_DOF];
+            for x in &mut d[..n] {
+                *x = rng.uniform(-1e-3, 1e-3);
+            }
+            let (m, g, h) = linearised_model(&objective, &q, at, &d);
+            // Its gradient against central differences of its value.
+            for i in 0..n {
+                let e = 1e-7;
+                let (mut dp, mut dm) = (d, d);
+                dp[i] += e;
+                dm[i] -= e;
+                let (mp, _, _) = linearised_model(&objective, &q, at, &dp);
+                let (mm, _, _) = linearised_model(&objective, &q, at, &dm);
+                let label = format!("{name} sample {sample}, ∂m/∂d{i}");
+                assert_nearly_equal((mp - mm) / (2.0 * e), g[i], 1e-4, 1e-6, &label);
+                assert!(h[(i, i)].is_finite() && h[(i, i)] >= 0.0, "{label}: H_ii");
+            }
+            // Its value against the objective: off by at most the kinematics' curvature it
+            // leaves out (the bound), plus the smoothness and manipulability losses' third order.
+            let step: Vec<f64> = (0..n).map(|j| q[j] + d[j]).collect();
+            let l1: f64 = d[..n].iter().map(|x| x.abs()).sum();
+            let bound = objective.model_error_bound(&q, l1).expect("at q");
+            let gauss_newton = f
+                + (0..n).map(|j| grad[j] * d[j]).sum::<f64>()
+                + 0.5
+                    * (0..n)
+                        .map(|r| d[r] * (0..n).map(|c| hess[(r, c)] * d[c]).sum::<f64>())
+                        .sum::<f64>();
+            let truth = objective.value(&step);
+            let (error, gn_error) = ((truth - m).abs(), (truth - gauss_newton).abs());
+            assert!(
+                error <= bound + 1e-9,
+                "{name} sample {sample}: the linearised model is off by {error:e}, beyond the \
+                 kinematics' bound {bound:e}"
+            );
+            if gn_error > bound {
+                // The Gauss–Newton model off by more than the kinematics can make it: a loss
+                // curving within the step, which the linearised model follows.
+                curved += 1;
+                if error < 0.1 * gn_error {
+                    closer += 1;
+                }
+            }
+        }
+        assert!(
+            curved >= 2,
+            "{name}: only {curved} samples with a curving loss"
+        );
+        assert_eq!(
+            closer, curved,
+            "{name}: linearised model not closer at every curved sample"
+        );
+    }
+}

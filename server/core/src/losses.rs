@@ -295,12 +295,24 @@ impl Centred {
         }
     }
 
+    /// The weight `w`.
+    pub fn weight(&self) -> f64 {
+        self.weight
+    }
+
     /// `w f`, `w f'`, `w f''` at `χ` of the Groove at 0 (`h = ∞`) or of the Swamp Groove over
     /// `[−h, h]` preferring 0: [`Goal::Specific`]`(0)` and [`Goal::RangePreferred`]`(−h, h, 0)`.
     ///
     /// `inv_h` is `1/h` (0 for the Groove).
     #[inline]
     pub fn jet(&self, chi: f64, inv_h: f64) -> Jet {
+        self.jet_and_wall(chi, inv_h).0
+    }
+
+    /// [`Self::jet`], and whether `χ` is in the wall of `[−h, h]`: the wall's exponential
+    /// `exp(−(χ/(h b))ⁿ)` below `1 − 1e-12` (beyond a quarter of `h` at the paper's `n = 20`).
+    #[inline]
+    pub fn jet_and_wall(&self, chi: f64, inv_h: f64) -> (Jet, bool) {
         let d2 = chi * chi;
         let inv_c2 = self.inv_c2;
         let e = exp_neg(0.5 * d2 * inv_c2);
@@ -314,6 +326,7 @@ impl Centred {
         let mut f = -e + a2 * dm2 * d2;
         let mut df = chi * ec + a2 * mf * dm2 * chi;
         let mut d2f = ec * (1.0 - d2 * inv_c2) + a2 * mf * (mf - 1.0) * dm2;
+        let mut wall = false;
         if inv_h != 0.0 {
             // The wall of `[−h, h]`: `a1 (1 − exp(−(χ/(h b))ⁿ))`.
             let k = inv_h * self.inv_b;
@@ -324,14 +337,15 @@ impl Centred {
             let t = xbn1 * xb;
             // Deep inside the range `exp(−t) = 1 − t` to within t²/2 < 5e-25: no exponential
             // (the common case, every joint at every evaluation).
-            let ew = if t < 1e-12 { 1.0 - t } else { exp_neg(t) };
+            wall = t >= 1e-12;
+            let ew = if wall { exp_neg(t) } else { 1.0 - t };
             let d1 = nf * xbn1;
             let a1 = self.a1 * ew;
             f += self.a1 - a1;
             df += a1 * d1 * k;
             d2f += a1 * (nf * (nf - 1.0) * xbn2 - d1 * d1) * k * k;
         }
-        (self.weight * f, self.weight * df, self.weight * d2f)
+        ((self.weight * f, self.weight * df, self.weight * d2f), wall)
     }
 }
 

@@ -18,7 +18,7 @@ use crate::tasks::look_at::{self, look_at_angle, Camera};
 use crate::tasks::self_collision::{PlacedCapsule, SelfCollision};
 use crate::tasks::smoothness::Smoothness;
 use crate::tasks::world_collision::{Closest, WorldCollision};
-use crate::tasks::{joint_range, manipulability, pose, Hessian, Terms};
+use crate::tasks::{joint_range, manipulability, pose, Hessian, ModelRows, Terms};
 use crate::world::World;
 
 /// The index of the smallest of `distances` (NaN where unknown), if any is known.
@@ -67,6 +67,10 @@ pub struct Objective {
     /// Whether `placed` and `pair_distances` hold the self-collision capsules at `kin_q` (the
     /// last evaluation ran the self-collision task there).
     placed_valid: bool,
+    /// The task rows of the last evaluation with a Hessian model.
+    rows: Box<ModelRows>,
+    /// Where that evaluation was (NaN: none since the goals or settings changed).
+    rows_q: [f64; MAX_DOF],
 }
 
 #[derive(Clone, Copy, PartialEq)]
@@ -136,6 +140,8 @@ impl Objective {
             memo_neglected: f64::INFINITY,
             geometry_epoch: 0,
             placed_valid: false,
+            rows: Box::default(),
+            rows_q: [f64::NAN; MAX_DOF],
             model,
         }
     }
@@ -150,6 +156,7 @@ impl Objective {
     pub fn set_world(&mut self, world: &World) {
         self.world.set_world(world);
         self.memo = Memo::Empty;
+        self.rows_q[0] = f64::NAN;
         self.geometry_epoch += 1;
     }
 
@@ -264,6 +271,7 @@ impl Objective {
         self.smoothness.set_velocity_scale(settings.velocity_scale);
         self.smoothness.set_time_step(self.dt);
         self.memo = Memo::Empty;
+        self.rows_q[0] = f64::NAN;
     }
 
     /// Sets this tick's goals, the previous three solutions (most recent first) and `dt`.
@@ -273,6 +281,7 @@ impl Objective {
         self.dt = dt;
         self.smoothness.set_time_step(dt);
         self.memo = Memo::Empty;
+        self.rows_q[0] = f64::NAN;
     }
 
     /// How many full evaluations have run (for benchmarks and tests).
@@ -343,6 +352,21 @@ impl Objective {
             .then_some(0.5 * self.memo_neglected * step_l1 * step_l1)
     }
 
+    /// The modelled tasks of the last evaluation with a Hessian model along their linearised
+    /// functions, less their Gauss–Newton terms, at a step `d` from `q`
+    /// ([`ModelRows::correction`]; with `derivatives`, its gradient and Hessian-model change
+    /// added to them). `None` unless that evaluation was at `q` and recorded every row.
+    pub fn linearised(
+        &self,
+        q: &[f64],
+        d: &[f64; MAX_DOF],
+        derivatives: Option<(&mut [f64; MAX_DOF], &mut Hessian)>,
+    ) -> Option<f64> {
+        let n = q.len();
+        (q == &self.rows_q[..n] && self.rows.is_complete())
+            .then(|| self.rows.correction(n, d, &self.settings, derivatives))
+    }
+
     /// Per-task-kind losses at `q`.
     pub fn breakdown(&mut self, q: &[f64]) -> TaskLosses {
         let mut losses = TaskLosses::default();
@@ -387,13 +411,20 @@ impl Objective {
             memo_grad,
             memo_neglected,
             reach,
+            rows,
+            rows_q,
             ..
         } = self;
         let model: &RobotModel = model;
         let n = model.dof();
-        let with_grad = with_grad || hess.is_some();
+        let with_hess = hess.is_some();
+        let with_grad = with_grad || with_hess;
         let mut terms =
             Terms::new(n, with_grad.then_some(&mut memo_grad[..n]), hess, parts).with_reach(*reach);
+        if with_hess {
+            rows_q[..n].copy_from_slice(q);
+            terms = terms.with_rows(rows);
+        }
 
         for (c, chain) in model.chains.iter().enumerate().take(MAX_CHAINS) {
             let pose_goal = goals.poses[c].as_ref();

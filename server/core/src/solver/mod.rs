@@ -15,8 +15,9 @@
 //! [`crate::least_distance`]).
 //!
 //! This file holds the generator, its tick (the motion box, the solve, the answer) and its
-//! settings; `newton` the projected Gauss–Newton solve, `distances` the distance limits of an
-//! answer, `panoc` the PANOC solve.
+//! settings; `newton` the projected Gauss–Newton solve, `linearised` its model with the losses
+//! exact along the linearised task functions, `distances` the distance limits of an answer,
+//! `panoc` the PANOC solve.
 
 use std::time::{Duration, Instant};
 
@@ -36,6 +37,7 @@ use crate::tasks::pose::{position_error, rotation_error};
 use crate::tasks::Hessian;
 
 mod distances;
+mod linearised;
 mod newton;
 mod panoc;
 

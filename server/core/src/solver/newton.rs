@@ -232,6 +232,10 @@ pub(super) enum Search {
 /// test would ask for 1e-4 of the slope's.
 pub(super) const MODEL_TRUST: f64 = 0.5;
 
+/// How many times [`MODEL_TRUST`] of the Gauss–Newton model's predicted decrease its error
+/// bound may be for the linearised model to be tried ([`MotionGenerator::may_trust`]).
+const LINEARISED_TRIAL: f64 = 4.0;
+
 impl MotionGenerator {
     /// Projected Gauss–Newton from `u`, in place, until the Newton step is below
     /// `step_tolerance`, the iteration cap or the deadline. Each iteration: the free set (joints
@@ -251,6 +255,8 @@ impl MotionGenerator {
             q: [0.0; MAX_DOF],
             grad: [0.0; MAX_DOF],
         };
+        // With `final_step` 0 every step's end is evaluated: no step on a model's prediction.
+        let linearise = self.settings.final_step > 0.0;
         for iteration in 0..self.settings.max_iterations {
             if !f.is_finite() {
                 return Err(SolveError::NonFinite);
@@ -260,7 +266,7 @@ impl MotionGenerator {
             }
             let free = free_joints(&self.joint_box, u, &grad);
             let NewtonScratch { hess, factor, .. } = &mut *self.newton;
-            let Some(step) = newton_direction(hess, &grad[..n], &free[..n], factor) else {
+            let Some(mut step) = newton_direction(hess, &grad[..n], &free[..n], factor) else {
                 return Err(SolveError::NonFinite);
             };
             let largest = step[..n].iter().fold(0.0_f64, |m, d| m.max(d.abs()));
@@ -271,6 +277,23 @@ impl MotionGenerator {
                 && self.final_step(u, &step, &grad, f, &mut trial.q)
             {
                 return Ok((Status::Converged, iteration + 1));
+            }
+            if linearise && self.may_trust(u, &step, &grad) {
+                if let Some((d, m)) = self.linearised_step(u, &step, &grad) {
+                    let step_l1: f64 = d[..n].iter().map(|x| x.abs()).sum();
+                    if self.trusted(u, step_l1, m) {
+                        for j in 0..n {
+                            u[j] = self.joint_box.clamp(j, u[j] + d[j]);
+                        }
+                        self.predicted_loss = Some(f + m);
+                        return Ok((Status::Converged, iteration + 1));
+                    }
+                    // Not trusted: the model's minimiser is the line search's first trial if
+                    // it descends.
+                    if (0..n).map(|j| grad[j] * d[j]).sum::<f64>() < 0.0 {
+                        step = d;
+                    }
+                }
             }
             f = match self.line_search(u, &step, &grad, f, iteration == 0, &mut trial) {
                 Search::Accepted(ft) => ft,
@@ -293,6 +316,37 @@ impl MotionGenerator {
             }
         }
         Ok((Status::IterationCap, self.settings.max_iterations))
+    }
+
+    /// Whether a step from `u` of 1-norm `step_l1` whose model predicts the change `predicted`
+    /// may be taken on that prediction: a decrease, and the model's error bound (the
+    /// kinematics' curvature it leaves out) at most [`MODEL_TRUST`] of it.
+    #[inline]
+    fn trusted(&self, u: &[f64], step_l1: f64, predicted: f64) -> bool {
+        predicted < 0.0
+            && predicted.is_finite()
+            && self
+                .objective
+                .model_error_bound(u, step_l1)
+                .is_some_and(|bound| bound <= MODEL_TRUST * -predicted)
+    }
+
+    /// Whether a step from `u` near the Newton step `step` could be trusted
+    /// ([`Self::trusted`]), judged by the Gauss–Newton model's own prediction along it: where
+    /// the model's error bound is many times that prediction (a long step through curved
+    /// kinematics, a distance at its wall), the linearised model would not be trusted either
+    /// (measured on the obstacle study: the bound at 25 to 15,000 times the prediction where
+    /// it was not; at most 0.5 where it was).
+    #[inline]
+    fn may_trust(&self, u: &[f64], step: &[f64; MAX_DOF], grad: &[f64; MAX_DOF]) -> bool {
+        let n = u.len();
+        let zero = [0.0; MAX_DOF];
+        let slope: f64 = (0..n).map(|j| grad[j] * step[j]).sum();
+        let predicted = slope + 0.5 * quadratic_form(&self.newton.hess, &step[..n], &zero[..n]);
+        let step_l1: f64 = step[..n].iter().map(|x| x.abs()).sum();
+        self.objective
+            .model_error_bound(u, step_l1)
+            .is_some_and(|bound| bound <= LINEARISED_TRIAL * MODEL_TRUST * -predicted)
     }
 
     /// A final (small) Newton step: true if taken into `u`, on the model's prediction or its value.
@@ -321,11 +375,7 @@ impl MotionGenerator {
         // within 5e-8 of the change, against decreases of 1e-12 to 2e-6).
         let predicted = decrease + 0.5 * quadratic_form(&self.newton.hess, &trial[..n], u);
         let step_l1: f64 = (0..n).map(|j| (trial[j] - u[j]).abs()).sum();
-        let trusted = self
-            .objective
-            .model_error_bound(u, step_l1)
-            .is_some_and(|bound| bound <= MODEL_TRUST * -predicted);
-        if trusted && predicted < 0.0 && predicted.is_finite() {
+        if self.trusted(u, step_l1, predicted) {
             u.copy_from_slice(&trial[..n]);
             self.predicted_loss = Some(f + predicted);
             return true;

@@ -17,6 +17,11 @@ pub fn add_terms(terms: &mut Terms, q: &[f64], goals: &[Goal; MAX_DOF], settings
             terms.add_value(kind, f);
             terms.add_gradient_at(i, df);
             terms.add_diagonal(i, d2f.max(0.0));
+            if terms.wants_hessian() && df != 0.0 {
+                let mut unit = [0.0; MAX_DOF];
+                unit[i] = 1.0;
+                terms.add_row(kind, goal, q[i], (f, df, d2f), &unit);
+            }
         }
     }
 }

@@ -106,4 +106,7 @@ pub fn add_terms(
     terms.add_neglected(df, 10.0 * terms.reach());
     terms.add_gradient(df, &scratch[..n]);
     terms.add_curvature(d2f, &scratch[..]);
+    if terms.wants_hessian() {
+        terms.add_row(kind, &goal(settings), theta, (f, df, d2f), scratch);
+    }
 }

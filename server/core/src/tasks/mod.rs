@@ -11,9 +11,9 @@ pub mod self_collision;
 pub mod smoothness;
 pub mod world_collision;
 
-use crate::losses::Goal;
+use crate::losses::{Goal, Jet};
 use crate::model::MAX_DOF;
-use crate::settings::{LossParams, TaskKind, TaskLosses};
+use crate::settings::{LossParams, TaskKind, TaskLosses, TaskSettings};
 
 /// The solver's Gauss–Newton model of `∇²F`: `Σ w f''⁺(χ) ∇χ ∇χᵀ` (only the first `dof` rows
 /// and columns are used).
@@ -32,6 +32,136 @@ pub struct Terms<'a> {
     /// How far any point of the robot can be from a joint axis (m): the scale of the task
     /// functions' second derivatives.
     reach: f64,
+    /// Where the rows of the tasks go, with a Hessian model (see [`ModelRows`]).
+    rows: Option<&'a mut ModelRows>,
+}
+
+/// The most rows [`ModelRows`] holds: six pose DoFs per chain and 48 distances, joint ranges,
+/// look-at angles, velocities and accelerations.
+pub const MAX_ROWS: usize = 6 * crate::goals::MAX_CHAINS + 48;
+
+/// One task function of an evaluation: its value `χ`, gradient `∇χ` (first `n` entries) and
+/// goal, with the weighted jet of its loss there.
+#[derive(Clone, Copy, Debug)]
+pub struct Row {
+    /// The task kind (its weight and loss parameters).
+    pub kind: TaskKind,
+    /// The goal (its loss).
+    pub goal: Goal,
+    /// `χ`.
+    pub chi: f64,
+    /// `w f`, `w f'`, `w f''` at `χ`.
+    pub jet: Jet,
+    /// `∇χ`.
+    pub v: [f64; MAX_DOF],
+}
+
+/// The task functions of an evaluation with a Hessian model whose losses the Newton solve
+/// models exactly along their linearisation: every task with a scalar function and a goal
+/// (pose DoFs, distances, joint ranges, the look-at angle, velocities and accelerations in
+/// their walls) but manipulability (a wide Groove) and the smoothness tasks inside their
+/// walls (linear in `q`, their losses near-quadratic over a step there). A task too many for
+/// [`MAX_ROWS`] makes them incomplete, and the model is not used.
+#[derive(Clone, Debug)]
+pub struct ModelRows {
+    rows: Vec<Row>,
+    complete: bool,
+}
+
+impl Default for ModelRows {
+    fn default() -> Self {
+        Self {
+            rows: Vec::with_capacity(MAX_ROWS),
+            complete: false,
+        }
+    }
+}
+
+impl ModelRows {
+    /// Emptied, for a new evaluation.
+    pub fn clear(&mut self) {
+        self.rows.clear();
+        self.complete = true;
+    }
+
+    /// Marks the rows as not describing the evaluation (not, or not wholly, recorded).
+    pub fn invalidate(&mut self) {
+        self.complete = false;
+    }
+
+    /// Whether every modelled task of the evaluation is in.
+    pub fn is_complete(&self) -> bool {
+        self.complete
+    }
+
+    /// The rows.
+    pub fn rows(&self) -> &[Row] {
+        &self.rows
+    }
+
+    /// The modelled tasks along their linearisation, less their Gauss–Newton terms: at a step
+    /// `d` of the `n` joints, per row with `s = ∇χᵀd`, `w f(χ + s) − w f(χ) − w f'(χ) s −
+    /// ½ w f''⁺(χ) s²`. Added to the Gauss–Newton model `F + gᵀd + ½ dᵀHd`, this makes the
+    /// model whose losses are exact along the linearised task functions. With `derivatives`,
+    /// its gradient in `d` and the change of its Hessian model,
+    /// `(w f''⁺(χ + s) − w f''⁺(χ)) ∇χ ∇χᵀ` (lower triangle only), are added to them.
+    pub fn correction(
+        &self,
+        n: usize,
+        d: &[f64; MAX_DOF],
+        settings: &TaskSettings,
+        derivatives: Option<(&mut [f64; MAX_DOF], &mut Hessian)>,
+    ) -> f64 {
+        match n {
+            6 => self.correction_of::<6>(n, d, settings, derivatives),
+            7 => self.correction_of::<7>(n, d, settings, derivatives),
+            _ => self.correction_of::<0>(n, d, settings, derivatives),
+        }
+    }
+
+    /// [`Self::correction`] for exactly `N` joints (`N = 0`: any number), so that the common
+    /// sizes' loops unroll.
+    #[inline(always)]
+    fn correction_of<const N: usize>(
+        &self,
+        n: usize,
+        d: &[f64; MAX_DOF],
+        settings: &TaskSettings,
+        mut derivatives: Option<(&mut [f64; MAX_DOF], &mut Hessian)>,
+    ) -> f64 {
+        let n = if N == 0 { n } else { N };
+        let mut value = 0.0;
+        for row in &self.rows {
+            let v = &row.v;
+            let mut s = 0.0;
+            for j in 0..n {
+                s += v[j] * d[j];
+            }
+            let (f0, df0, d2f0) = row.jet;
+            let c0 = d2f0.max(0.0);
+            let (w, loss) = (settings.weights[row.kind], &settings.losses[row.kind]);
+            let (f, df, d2f) = weighted_jet(&row.goal, row.chi + s, w, loss);
+            value += f - f0 - df0 * s - 0.5 * c0 * s * s;
+            let Some((grad, hess)) = derivatives.as_mut() else {
+                continue;
+            };
+            let slope = df - df0 - c0 * s;
+            for j in 0..n {
+                grad[j] += slope * v[j];
+            }
+            let k = d2f.max(0.0) - c0;
+            if k != 0.0 {
+                let entries = hess.as_mut_slice();
+                for c in 0..n {
+                    let vc = k * v[c];
+                    for r in c..n {
+                        entries[c * MAX_DOF + r] += vc * v[r];
+                    }
+                }
+            }
+        }
+        value
+    }
 }
 
 impl<'a> Terms<'a> {
@@ -55,6 +185,7 @@ impl<'a> Terms<'a> {
             parts,
             neglected: 0.0,
             reach: 1.0,
+            rows: None,
         };
         if let Some(g) = terms.grad.as_deref_mut() {
             g[..n].fill(0.0);
@@ -68,6 +199,39 @@ impl<'a> Terms<'a> {
             }
         }
         terms
+    }
+
+    /// These terms recording their tasks' rows into `rows` (cleared first; see [`ModelRows`]).
+    pub fn with_rows(mut self, rows: &'a mut ModelRows) -> Self {
+        rows.clear();
+        self.rows = Some(rows);
+        self
+    }
+
+    /// Whether the tasks' rows are recorded (see [`ModelRows`]).
+    #[inline]
+    pub fn records_rows(&self) -> bool {
+        self.rows.is_some()
+    }
+
+    /// Records a task function's row where rows are asked for: its `goal`, value `chi`, the
+    /// weighted `jet` of its loss there and its gradient `v` (zero beyond the `n` joints). With more rows than [`MAX_ROWS`], the rows are incomplete.
+    #[inline]
+    pub fn add_row(&mut self, kind: TaskKind, goal: &Goal, chi: f64, jet: Jet, v: &[f64; MAX_DOF]) {
+        let Some(rows) = self.rows.as_deref_mut() else {
+            return;
+        };
+        if rows.rows.len() == MAX_ROWS {
+            rows.complete = false;
+            return;
+        }
+        rows.rows.push(Row {
+            kind,
+            goal: *goal,
+            chi,
+            jet,
+            v: *v,
+        });
     }
 
     /// These terms with this reach (see [`Terms::reach`]).

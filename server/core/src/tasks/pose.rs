@@ -94,23 +94,23 @@ pub fn add_terms(
     let er = rotation_error(&pose.rotation, &goal.orientation);
     let mut dp = Vector3::zeros();
     let mut dr = Vector3::zeros();
-    let mut curv = [0.0; 6];
+    let mut jets = [(0.0, 0.0, 0.0); 6];
     for i in 0..3 {
         if goal.position_goals[i].is_active() {
             let (f, df, d2f) = weighted_jet(&goal.position_goals[i], ep[i], w_p, loss_p);
+            jets[i] = (f, df, d2f);
             terms.add_value(TaskKind::Position, f);
             terms.add_neglected(df, terms.reach());
             dp[i] = df;
-            curv[i] = d2f;
         }
         if goal.rotation_goals[i].is_active() {
             let (f, df, d2f) = weighted_jet(&goal.rotation_goals[i], er[i], w_r, loss_r);
+            jets[i + 3] = (f, df, d2f);
             terms.add_value(TaskKind::Rotation, f);
             // A rotation error's second derivatives: the axes' turning (1 per rad²) and the
             // log map's (of order 1 below π).
             terms.add_neglected(df, 2.0);
             dr[i] = df;
-            curv[i + 3] = d2f;
         }
     }
     if !terms.wants_gradient() {
@@ -118,27 +118,8 @@ pub fn add_terms(
     }
     let jl_inv = left_jacobian_inverse(&er);
     if terms.wants_hessian() {
-        // Rows of ∂χ/∂q: R_gᵀ J_v and J_l⁻¹(e_r) R_gᵀ J_ω.
-        let rgt = goal
-            .orientation
-            .to_rotation_matrix()
-            .transpose()
-            .into_inner();
-        let rgt_r = jl_inv * rgt;
-        // The rows over the first n columns only (J has MAX_DOF).
-        let n = terms.dof();
-        let mut rows = [[0.0; MAX_DOF]; 6];
-        // Filled column by column, the rows indexed by the column.
-        #[allow(clippy::needless_range_loop)]
-        for j in 0..n {
-            let lin = rgt * jacobian.fixed_view::<3, 1>(0, j);
-            let ang = rgt_r * jacobian.fixed_view::<3, 1>(3, j);
-            for i in 0..3 {
-                rows[i][j] = lin[i];
-                rows[i + 3][j] = ang[i];
-            }
-        }
-        terms.add_curvatures(&curv, &rows);
+        let chi = [ep[0], ep[1], ep[2], er[0], er[1], er[2]];
+        add_hessian_terms(terms, jacobian, goal, &jl_inv, chi, &jets);
     }
     let a = goal.orientation * dp;
     let b = goal.orientation * (jl_inv.transpose() * dr);
@@ -146,6 +127,50 @@ pub fn add_terms(
         let lin = jacobian.fixed_view::<3, 1>(0, j);
         let ang = jacobian.fixed_view::<3, 1>(3, j);
         terms.add_gradient_at(j, a.dot(&lin) + b.dot(&ang));
+    }
+}
+
+/// The Hessian-model terms of a chain's pose DoFs, `w f''⁺ ∇χ ∇χᵀ` (their losses' weighted
+/// `jets` at the errors `chi`), and their rows for the solver's linearised model. The rows of
+/// `∂χ/∂q`: `R_gᵀ J_v` and `J_l⁻¹(e_r) R_gᵀ J_ω` (`jl_inv` = `J_l⁻¹(e_r)`).
+#[inline]
+fn add_hessian_terms(
+    terms: &mut Terms,
+    jacobian: &Jacobian,
+    goal: &PoseGoal,
+    jl_inv: &Matrix3<f64>,
+    chi: [f64; 6],
+    jets: &[(f64, f64, f64); 6],
+) {
+    let rgt = goal
+        .orientation
+        .to_rotation_matrix()
+        .transpose()
+        .into_inner();
+    let rgt_r = jl_inv * rgt;
+    // The rows over the first n columns only (J has MAX_DOF).
+    let n = terms.dof();
+    let mut rows = [[0.0; MAX_DOF]; 6];
+    // Filled column by column, the rows indexed by the column.
+    #[allow(clippy::needless_range_loop)]
+    for j in 0..n {
+        let lin = rgt * jacobian.fixed_view::<3, 1>(0, j);
+        let ang = rgt_r * jacobian.fixed_view::<3, 1>(3, j);
+        for i in 0..3 {
+            rows[i][j] = lin[i];
+            rows[i + 3][j] = ang[i];
+        }
+    }
+    terms.add_curvatures(&jets.map(|j| j.2), &rows);
+    for (i, g) in goal.dof_goals().iter().enumerate() {
+        if g.is_active() {
+            let kind = if i < 3 {
+                TaskKind::Position
+            } else {
+                TaskKind::Rotation
+            };
+            terms.add_row(kind, g, chi[i], jets[i], &rows[i]);
+        }
     }
 }
 

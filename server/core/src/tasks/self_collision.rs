@@ -354,6 +354,7 @@ impl SelfCollision {
                 add_distance_gradient(kin, model, ca, cb, &d, 1.0, &mut dd[..n]);
                 terms.add_gradient(df, &dd);
                 terms.add_curvature(d2f, &dd);
+                terms.add_row(kind, &goal, d.distance, (f, df, d2f), &dd);
             }
         }
     }

@@ -10,7 +10,7 @@
 //! unstable recursion, `q` flying off along `3q₁ − 3q₂ + q₃`.)
 
 use super::Terms;
-use crate::losses::Centred;
+use crate::losses::{Centred, Goal};
 use crate::model::MAX_DOF;
 use crate::settings::{TaskKind, TaskSettings};
 
@@ -130,6 +130,8 @@ impl Smoothness {
             Centred::new(&loss[kj], w[kj]),
         ];
         let mut values = [0.0; 3];
+        // Whether any velocity or acceleration is in its wall.
+        let mut walls = false;
         for i in 0..terms.dof() {
             let (v, a, j) = tick_differences(q[i], h1[i], h2[i], h3[i]);
             let (mut slope, mut curvature) = (0.0, 0.0);
@@ -140,7 +142,8 @@ impl Smoothness {
             ];
             for (k, x) in [v, a, j].into_iter().enumerate() {
                 if on[k] {
-                    let (f, df, d2f) = losses[k].jet(x, inverse_widths[k]);
+                    let ((f, df, d2f), wall) = losses[k].jet_and_wall(x, inverse_widths[k]);
+                    walls |= wall;
                     values[k] += f;
                     slope += df;
                     curvature += d2f.max(0.0);
@@ -151,6 +154,39 @@ impl Smoothness {
         }
         for (kind, value) in [kv, ka, kj].into_iter().zip(values) {
             terms.add_value(kind, value);
+        }
+        if walls && terms.records_rows() {
+            self.add_wall_rows(terms, q, history, &losses);
+        }
+    }
+
+    /// The rows of the velocities and accelerations in their walls, for the solver's linearised
+    /// model (exact: the differences are linear in `q`), where the quadratic model is not.
+    fn add_wall_rows(
+        &self,
+        terms: &mut Terms,
+        q: &[f64],
+        history: &[[f64; MAX_DOF]; 3],
+        losses: &[Centred; 3],
+    ) {
+        let [h1, h2, h3] = history;
+        let kinds = [TaskKind::Velocity, TaskKind::Acceleration];
+        for i in 0..terms.dof() {
+            let (v, a, _) = tick_differences(q[i], h1[i], h2[i], h3[i]);
+            let inverse_widths = [
+                self.inverse_velocity_widths[i],
+                self.inverse_acceleration_widths[i],
+            ];
+            for (k, x) in [v, a].into_iter().enumerate() {
+                let (jet, wall) = losses[k].jet_and_wall(x, inverse_widths[k]);
+                if wall && losses[k].weight() != 0.0 {
+                    // The Swamp Groove of `[−h, h]` preferring 0 that `Centred` is.
+                    let h = 1.0 / inverse_widths[k];
+                    let mut unit = [0.0; MAX_DOF];
+                    unit[i] = 1.0;
+                    terms.add_row(kinds[k], &Goal::RangePreferred(-h, h, 0.0), x, jet, &unit);
+                }
+            }
         }
     }
 }

@@ -117,6 +117,7 @@ impl WorldCollision {
                     add_point_gradient(kin, model, link, &d.point, &d.normal, 1.0, &mut dd[..n]);
                     terms.add_gradient(df, &dd);
                     terms.add_curvature(d2f, &dd);
+                    terms.add_row(kind, &goal, d.distance, (f, df, d2f), &dd);
                 }
             }
         }
