@@ -256,6 +256,9 @@ fn time_budget_returns_the_best_iterate_in_time() {
     let mut robot = robot("sawyer");
     robot.solver.time_budget_us = 1.0; // far too short to converge
     robot.solver.tolerance = 1e-12;
+    // Every step's end evaluated: no step on a model's prediction (the linearised model
+    // finishes most ticks in one evaluation, before the first check of the clock).
+    robot.solver.final_step = 0.0;
     let goals = circle(&start_pose(&robot), [0.0; 6], 60);
     let mut generator = robot.motion_generator();
     let mut budget = 0;
@@ -371,6 +374,9 @@ fn a_budget_cut_tick_replays_bit_for_bit_from_its_deadline_check() {
     let mut robot = robot("ur5");
     robot.solver.time_budget_us = 3.0;
     robot.solver.method = SolverMethod::Newton;
+    // Every step's end evaluated, so that ticks take several evaluations (the linearised
+    // model finishes most in one, before the first check of the clock).
+    robot.solver.final_step = 0.0;
     let mut live = robot.motion_generator();
     let mut rng = Rng(11);
     let mut ticks = Vec::new();

@@ -75,6 +75,20 @@ fn stream(session: &mut rangedik_client::Session, from: usize, ticks: usize) -> 
         .collect()
 }
 
+/// Streams `ticks` goals 1 ms apart that jump between two points of the circle a quarter turn
+/// apart: each tick's solve starts far from its optimum and takes several evaluations (on the
+/// circle itself the linearised model finishes most ticks in one, before any check of the
+/// clock), so that a short budget cuts it.
+fn stream_jumps(session: &mut rangedik_client::Session, ticks: usize) -> Vec<u32> {
+    (0..ticks)
+        .map(|k| {
+            std::thread::sleep(Duration::from_millis(1));
+            let goal = circle_goal(session, if k % 2 == 0 { 0 } else { 78 });
+            session.solve(&goal, TIMEOUT).unwrap().status
+        })
+        .collect()
+}
+
 #[test]
 fn a_recorded_session_replays_bit_for_bit() {
     let dir = TempDir::new("rec-replay");
@@ -82,9 +96,9 @@ fn a_recorded_session_replays_bit_for_bit() {
     let mut session = open_when_room(&client, "ur5");
     let q0 = session.info().robot.q0.clone();
     let mut statuses = stream(&mut session, 0, 60);
-    // A 50 µs budget (the solver gets part of it): a debug daemon cuts most ticks short.
+    // A 50 µs budget (the solver gets part of it): a debug daemon cuts most jumping ticks short.
     session.configure(vec![Change::BudgetMicros(50.0)]).unwrap();
-    statuses.extend(stream(&mut session, 60, 40));
+    statuses.extend(stream_jumps(&mut session, 40));
     session
         .configure(vec![Change::BudgetMicros(1000.0)])
         .unwrap();

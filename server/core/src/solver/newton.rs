@@ -234,7 +234,7 @@ pub(super) const MODEL_TRUST: f64 = 0.5;
 
 /// How many times [`MODEL_TRUST`] of the Gauss–Newton model's predicted decrease its error
 /// bound may be for the linearised model to be tried ([`MotionGenerator::may_trust`]).
-const LINEARISED_TRIAL: f64 = 4.0;
+const LINEARISED_TRIAL: f64 = 1.0;
 
 impl MotionGenerator {
     /// Projected Gauss–Newton from `u`, in place, until the Newton step is below

@@ -130,8 +130,8 @@ impl Smoothness {
             Centred::new(&loss[kj], w[kj]),
         ];
         let mut values = [0.0; 3];
-        // Whether any velocity or acceleration is in its wall.
-        let mut walls = false;
+        let records = terms.records_rows();
+        let kinds = [kv, ka, kj];
         for i in 0..terms.dof() {
             let (v, a, j) = tick_differences(q[i], h1[i], h2[i], h3[i]);
             let (mut slope, mut curvature) = (0.0, 0.0);
@@ -143,7 +143,9 @@ impl Smoothness {
             for (k, x) in [v, a, j].into_iter().enumerate() {
                 if on[k] {
                     let ((f, df, d2f), wall) = losses[k].jet_and_wall(x, inverse_widths[k]);
-                    walls |= wall;
+                    if wall && records {
+                        add_wall_row(terms, kinds[k], i, x, inverse_widths[k], (f, df, d2f));
+                    }
                     values[k] += f;
                     slope += df;
                     curvature += d2f.max(0.0);
@@ -155,38 +157,25 @@ impl Smoothness {
         for (kind, value) in [kv, ka, kj].into_iter().zip(values) {
             terms.add_value(kind, value);
         }
-        if walls && terms.records_rows() {
-            self.add_wall_rows(terms, q, history, &losses);
-        }
     }
+}
 
-    /// The rows of the velocities and accelerations in their walls, for the solver's linearised
-    /// model (exact: the differences are linear in `q`), where the quadratic model is not.
-    fn add_wall_rows(
-        &self,
-        terms: &mut Terms,
-        q: &[f64],
-        history: &[[f64; MAX_DOF]; 3],
-        losses: &[Centred; 3],
-    ) {
-        let [h1, h2, h3] = history;
-        let kinds = [TaskKind::Velocity, TaskKind::Acceleration];
-        for i in 0..terms.dof() {
-            let (v, a, _) = tick_differences(q[i], h1[i], h2[i], h3[i]);
-            let inverse_widths = [
-                self.inverse_velocity_widths[i],
-                self.inverse_acceleration_widths[i],
-            ];
-            for (k, x) in [v, a].into_iter().enumerate() {
-                let (jet, wall) = losses[k].jet_and_wall(x, inverse_widths[k]);
-                if wall && losses[k].weight() != 0.0 {
-                    // The Swamp Groove of `[−h, h]` preferring 0 that `Centred` is.
-                    let h = 1.0 / inverse_widths[k];
-                    let mut unit = [0.0; MAX_DOF];
-                    unit[i] = 1.0;
-                    terms.add_row(kinds[k], &Goal::RangePreferred(-h, h, 0.0), x, jet, &unit);
-                }
-            }
-        }
-    }
+/// The row of joint `i`'s velocity or acceleration task (`kind`) in its wall, at the per-tick
+/// difference `x` (range `[−h, h]`, `inverse_width` = `1/h`, preferring 0), for the solver's
+/// linearised model: exact, the difference being linear in `q`, where the quadratic model is
+/// not. Out of line: the tasks' loop stays as tight as without rows.
+#[cold]
+#[inline(never)]
+fn add_wall_row(
+    terms: &mut Terms,
+    kind: TaskKind,
+    i: usize,
+    x: f64,
+    inverse_width: f64,
+    jet: (f64, f64, f64),
+) {
+    let h = 1.0 / inverse_width;
+    let mut unit = [0.0; MAX_DOF];
+    unit[i] = 1.0;
+    terms.add_row(kind, &Goal::RangePreferred(-h, h, 0.0), x, jet, &unit);
 }
