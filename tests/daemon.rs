@@ -349,6 +349,21 @@ fn reconfiguration_mid_stream_applies_between_ticks() {
             "did not resume tracking: {last:?}"
         );
     }
+    // Settled on it first: the loop above ends at the first tick within 3 mm, the arm maybe
+    // still moving from the circle, and overshooting (measured: to 3.6 mm, braking at ā, then
+    // back) — a held pose is one the arm has come to rest at.
+    loop {
+        let before = last;
+        last = session.solve(&hold, TIMEOUT).unwrap();
+        let at_rest = joint_distance(&before, &last) < 1e-6;
+        if at_rest && last.pose_errors[0][..3].iter().all(|e| e.abs() < 5e-4) {
+            break;
+        }
+        assert!(
+            start.elapsed() < Duration::from_secs(30),
+            "did not settle on the pose: {last:?}"
+        );
+    }
     // The optimizer can be switched mid-stream too; both hold the pose.
     for choice in [SolverChoice::Panoc, SolverChoice::Newton] {
         session.configure(vec![Change::Solver(choice)]).unwrap();
@@ -1039,7 +1054,11 @@ fn a_client_waiting_in_block_or_hybrid_mode_does_not_take_a_core() {
             session.set_wait(wait).unwrap();
             let (mut waited, mut cpu) = (0.0, 0.0);
             for k in 0..300 {
-                session.send(&circle_goal(&session, k)).unwrap();
+                // Goals jumping a quarter turn of the circle: each solve takes several
+                // evaluations (on the circle itself one, and the hybrid wait's fixed spin would
+                // be half of a wait).
+                let jump = if k % 2 == 0 { 0 } else { 78 };
+                session.send(&circle_goal(&session, jump)).unwrap();
                 let (t0, c0) = (Instant::now(), thread_cpu_seconds());
                 let answer = session.wait(TIMEOUT).unwrap();
                 (waited, cpu) = (
