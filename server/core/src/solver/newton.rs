@@ -232,10 +232,6 @@ pub(super) enum Search {
 /// test would ask for 1e-4 of the slope's.
 pub(super) const MODEL_TRUST: f64 = 0.5;
 
-/// How many times [`MODEL_TRUST`] of the Gauss–Newton model's predicted decrease its error
-/// bound may be for the linearised model to be tried ([`MotionGenerator::may_trust`]).
-const LINEARISED_TRIAL: f64 = 1.0;
-
 impl MotionGenerator {
     /// Projected Gauss–Newton from `u`, in place, until the Newton step is below
     /// `step_tolerance`, the iteration cap or the deadline. Each iteration: the free set (joints
@@ -331,8 +327,8 @@ impl MotionGenerator {
                 .is_some_and(|bound| bound <= MODEL_TRUST * -predicted)
     }
 
-    /// Whether a step from `u` near the Newton step `step` could be trusted
-    /// ([`Self::trusted`]), judged by the Gauss–Newton model's own prediction along it: where
+    /// Whether a step from `u` near the Newton step `step` could be trusted: [`Self::trusted`]
+    /// on the Gauss–Newton model's own prediction along `step`. Where
     /// the model's error bound is many times that prediction (a long step through curved
     /// kinematics, a distance at its wall), the linearised model would not be trusted either
     /// (measured on the obstacle study: the bound at 25 to 15,000 times the prediction where
@@ -344,9 +340,7 @@ impl MotionGenerator {
         let slope: f64 = (0..n).map(|j| grad[j] * step[j]).sum();
         let predicted = slope + 0.5 * quadratic_form(&self.newton.hess, &step[..n], &zero[..n]);
         let step_l1: f64 = step[..n].iter().map(|x| x.abs()).sum();
-        self.objective
-            .model_error_bound(u, step_l1)
-            .is_some_and(|bound| bound <= LINEARISED_TRIAL * MODEL_TRUST * -predicted)
+        self.trusted(u, step_l1, predicted)
     }
 
     /// A final (small) Newton step: true if taken into `u`, on the model's prediction or its value.

@@ -84,19 +84,9 @@ impl ModelRows {
         self.complete = true;
     }
 
-    /// Marks the rows as not describing the evaluation (not, or not wholly, recorded).
-    pub fn invalidate(&mut self) {
-        self.complete = false;
-    }
-
     /// Whether every modelled task of the evaluation is in.
     pub fn is_complete(&self) -> bool {
         self.complete
-    }
-
-    /// The rows.
-    pub fn rows(&self) -> &[Row] {
-        &self.rows
     }
 
     /// The modelled tasks along their linearisation, less their Gauss–Newton terms: at a step
