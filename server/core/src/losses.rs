@@ -311,8 +311,8 @@ impl Centred {
 
     /// [`Self::jet`], and whether `χ` is in the wall of `[−h, h]`: the wall's exponential
     /// `exp(−(χ/(h b))ⁿ)` below `1 − 1e-12` (beyond a quarter of `h` at the paper's `n = 20`).
-    // Always inlined: called out of line from the smoothness tasks' loop, an evaluation of the
-    // Sawyer's cost ~2,000 instructions more.
+    // Always inlined into the smoothness tasks' loop (measured: out of line, the Sawyer's
+    // obstacle study cost 0.6 % more instructions).
     #[inline(always)]
     pub fn jet_and_wall(&self, chi: f64, inv_h: f64) -> (Jet, bool) {
         let d2 = chi * chi;
