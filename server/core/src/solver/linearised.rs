@@ -16,7 +16,7 @@ use crate::model::MAX_DOF;
 use crate::objective::Objective;
 use crate::tasks::Hessian;
 
-use super::newton::{free_joints, newton_direction, NewtonScratch};
+use super::newton::{free_joints, newton_direction, Factor, NewtonScratch};
 use super::MotionGenerator;
 
 /// The most Newton steps of [`minimise`] on the model.
@@ -121,11 +121,17 @@ impl MotionGenerator {
 /// `factor`), each with a projected backtracking search on the model's values, until one is at
 /// most `final_step`: that one is taken on the model's own quadratic prediction, if it lowers
 /// it, as the solve's final step is. `None` if the model is not available or not finite.
+///
+/// The first step on the model is tried with the Gauss–Newton factor that found `step` (still
+/// in `factor`) on the model's gradient: where the losses barely curve within the step, that
+/// direction is already below `final_step`, and the model's Hessian needs no factorisation
+/// (measured on the UR5's example circle: 132 of the 218 model solves that needed a second
+/// step; 1.1 % fewer instructions a tick there, 0.5 % on the Sawyer's).
 pub(super) fn minimise(
     model: &Linearised,
     step: &[f64; MAX_DOF],
     hess: &mut Hessian,
-    factor: &mut [[f64; MAX_DOF]; MAX_DOF],
+    factor: &mut Factor,
     final_step: f64,
 ) -> Option<([f64; MAX_DOF], f64)> {
     let u = model.u;
@@ -133,29 +139,20 @@ pub(super) fn minimise(
     let zero = [0.0; MAX_DOF];
     let (mut d, _) = model.trial(&zero, step, 1.0, &zero);
     let mut g = [0.0; MAX_DOF];
+    let at = |d: &[f64; MAX_DOF]| -> [f64; MAX_DOF] {
+        std::array::from_fn(|j| if j < n { u[j] + d[j] } else { 0.0 })
+    };
     let mut m = model.at(&d, Some((&mut g, hess)))?;
-    for _ in 0..ITERATIONS {
-        let mut at = [0.0; MAX_DOF];
-        for j in 0..n {
-            at[j] = u[j] + d[j];
+    let mut free = free_joints(model.joint_box, &at(&d)[..n], &g);
+    if let Some(delta) = factor.direction(&g[..n], &free[..n]) {
+        if largest(&delta[..n]) <= final_step {
+            return Some(final_move(model, &d, m, &delta, &g, hess));
         }
-        let free = free_joints(model.joint_box, &at[..n], &g);
+    }
+    for _ in 0..ITERATIONS {
         let delta = newton_direction(hess, &g[..n], &free[..n], factor)?;
-        let largest = delta[..n].iter().fold(0.0_f64, |a, x| a.max(x.abs()));
-        if largest <= final_step {
-            // So short that the model's own quadratic model predicts its change (the losses'
-            // third-order change over it is negligible).
-            let (t, decrease) = model.trial(&d, &delta, 1.0, &g);
-            let mut moved = [0.0; MAX_DOF];
-            for j in 0..n {
-                moved[j] = t[j] - d[j];
-            }
-            let change = decrease + 0.5 * lower_quadratic_form(hess, &moved[..n]);
-            return Some(if change < 0.0 {
-                (t, m + change)
-            } else {
-                (d, m)
-            });
+        if largest(&delta[..n]) <= final_step {
+            return Some(final_move(model, &d, m, &delta, &g, hess));
         }
         let mut alpha = 1.0;
         let mut accepted = None;
@@ -172,8 +169,39 @@ pub(super) fn minimise(
         };
         d = t;
         m = model.at(&d, Some((&mut g, hess)))?;
+        free = free_joints(model.joint_box, &at(&d)[..n], &g);
     }
     Some((d, m))
+}
+
+/// The largest magnitude in `x`.
+fn largest(x: &[f64]) -> f64 {
+    x.iter().fold(0.0_f64, |a, v| a.max(v.abs()))
+}
+
+/// The last step `delta` on the model from `d` (model change `m`, gradient `g` there): so
+/// short that the quadratic model `hess` predicts its change (the losses' third-order change
+/// over it is negligible). The step's end and its change, if that lowers the model; else `d`.
+fn final_move(
+    model: &Linearised,
+    d: &[f64; MAX_DOF],
+    m: f64,
+    delta: &[f64; MAX_DOF],
+    g: &[f64; MAX_DOF],
+    hess: &Hessian,
+) -> ([f64; MAX_DOF], f64) {
+    let n = model.u.len();
+    let (t, decrease) = model.trial(d, delta, 1.0, g);
+    let mut moved = [0.0; MAX_DOF];
+    for j in 0..n {
+        moved[j] = t[j] - d[j];
+    }
+    let change = decrease + 0.5 * lower_quadratic_form(hess, &moved[..n]);
+    if change < 0.0 {
+        (t, m + change)
+    } else {
+        (*d, m)
+    }
 }
 
 /// `xᵀ H x` over the first `x.len()` joints, from the lower triangle of `H` only.

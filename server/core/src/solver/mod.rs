@@ -299,7 +299,7 @@ impl MotionGenerator {
             newton: Box::new(NewtonScratch {
                 hess: Hessian::zeros(),
                 trial_hess: Hessian::zeros(),
-                factor: [[0.0; MAX_DOF]; MAX_DOF],
+                factor: newton::Factor::new(),
             }),
             deadline: Deadline::NONE,
             predicted_loss: None,

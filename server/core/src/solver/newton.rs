@@ -18,9 +18,10 @@ pub(super) fn newton_direction(
     hess: &Hessian,
     grad: &[f64],
     free: &[bool],
-    l: &mut [[f64; MAX_DOF]; MAX_DOF],
+    factor: &mut Factor,
 ) -> Option<[f64; MAX_DOF]> {
     let n = grad.len();
+    factor.n = 0;
     let mut indices = [0usize; MAX_DOF];
     let mut k = 0;
     for (j, _) in free.iter().enumerate().filter(|(_, f)| **f) {
@@ -32,6 +33,7 @@ pub(super) fn newton_direction(
     if k == 0 {
         return Some(step);
     }
+    let l = &mut factor.l;
     let scale = idx
         .iter()
         .map(|&j| hess[(j, j)].abs())
@@ -43,14 +45,17 @@ pub(super) fn newton_direction(
         // Every joint free (the common case) with the indices known too.
         let (h, g, s) = (hess, grad, &mut step);
         let fixed = match (k, k == n) {
-            (6, true) => Some(fixed_newton_step::<6, true>(h, g, idx, mu, s)),
-            (7, true) => Some(fixed_newton_step::<7, true>(h, g, idx, mu, s)),
-            (6, false) => Some(fixed_newton_step::<6, false>(h, g, idx, mu, s)),
-            (7, false) => Some(fixed_newton_step::<7, false>(h, g, idx, mu, s)),
+            (6, true) => Some(fixed_newton_step::<6, true>(h, g, idx, mu, s, l)),
+            (7, true) => Some(fixed_newton_step::<7, true>(h, g, idx, mu, s, l)),
+            (6, false) => Some(fixed_newton_step::<6, false>(h, g, idx, mu, s, l)),
+            (7, false) => Some(fixed_newton_step::<7, false>(h, g, idx, mu, s, l)),
             _ => None,
         };
         match fixed {
-            Some(true) => return step[..n].iter().all(|v| v.is_finite()).then_some(step),
+            Some(true) => {
+                (factor.n, factor.free) = (n, kept(free));
+                return step[..n].iter().all(|v| v.is_finite()).then_some(step);
+            }
             Some(false) => {
                 mu *= 100.0;
                 continue;
@@ -74,6 +79,7 @@ pub(super) fn newton_direction(
                 }
                 step[idx[r]] = v / l[r][r];
             }
+            (factor.n, factor.free) = (n, kept(free));
             return step[..n].iter().all(|v| v.is_finite()).then_some(step);
         }
         mu *= 100.0;
@@ -92,6 +98,7 @@ pub(super) fn fixed_newton_step<const K: usize, const ALL: bool>(
     idx: &[usize],
     mu: f64,
     step: &mut [f64; MAX_DOF],
+    factor: &mut [[f64; MAX_DOF]; MAX_DOF],
 ) -> bool {
     let idx: [usize; K] = std::array::from_fn(|r| if ALL { r } else { idx[r] });
     let mut l = [[0.0; K]; K];
@@ -133,7 +140,77 @@ pub(super) fn fixed_newton_step<const K: usize, const ALL: bool>(
     for r in 0..K {
         step[idx[r]] = y[r];
     }
+    for r in 0..K {
+        factor[r][..=r].copy_from_slice(&l[r][..=r]);
+    }
     true
+}
+
+/// `free` padded to [`MAX_DOF`] joints.
+fn kept(free: &[bool]) -> [bool; MAX_DOF] {
+    let mut all = [false; MAX_DOF];
+    all[..free.len()].copy_from_slice(free);
+    all
+}
+
+/// The Cholesky factor `L` of the free block `H_FF + μI` of the last [`newton_direction`],
+/// kept so that another gradient's direction on the same free set costs two triangular
+/// solves, not a factorisation.
+pub(super) struct Factor {
+    /// `L`, its rows and columns in the free joints' order (lower triangle).
+    pub(super) l: [[f64; MAX_DOF]; MAX_DOF],
+    /// The free joints it is of (the first `n`); `n = 0`: none kept.
+    free: [bool; MAX_DOF],
+    n: usize,
+}
+
+impl Factor {
+    pub(super) fn new() -> Self {
+        Self {
+            l: [[0.0; MAX_DOF]; MAX_DOF],
+            free: [false; MAX_DOF],
+            n: 0,
+        }
+    }
+
+    /// `−(H_FF + μI)⁻¹ g_F` with the kept factor (zero off the free set), if it is of these
+    /// free joints.
+    pub(super) fn direction(&self, grad: &[f64], free: &[bool]) -> Option<[f64; MAX_DOF]> {
+        let n = grad.len();
+        if self.n != n || self.free[..n] != free[..n] {
+            return None;
+        }
+        let all = free.iter().all(|&f| f);
+        let step = match (n, all) {
+            (6, true) => self.solve::<6>(grad),
+            (7, true) => self.solve::<7>(grad),
+            _ => return None,
+        };
+        step[..n].iter().all(|v| v.is_finite()).then_some(step)
+    }
+
+    /// The two triangular solves for every one of `K` joints free.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // index loops of known length, written to unroll
+    fn solve<const K: usize>(&self, grad: &[f64]) -> [f64; MAX_DOF] {
+        let l = &self.l;
+        let mut y = [0.0; MAX_DOF];
+        for r in 0..K {
+            let mut v = -grad[r];
+            for c in 0..r {
+                v -= l[r][c] * y[c];
+            }
+            y[r] = v / l[r][r];
+        }
+        for r in (0..K).rev() {
+            let mut v = y[r];
+            for c in r + 1..K {
+                v -= l[c][r] * y[c];
+            }
+            y[r] = v / l[r][r];
+        }
+        y
+    }
 }
 
 /// `(x − u)ᵀ H (x − u)` over the first `u.len()` joints.
@@ -207,7 +284,7 @@ pub(super) fn cholesky(
 pub(super) struct NewtonScratch {
     pub(super) hess: Hessian,
     pub(super) trial_hess: Hessian,
-    pub(super) factor: [[f64; MAX_DOF]; MAX_DOF],
+    pub(super) factor: Factor,
 }
 
 /// A Newton line search's trial point and its gradient.
