@@ -13,9 +13,10 @@
 //! nothing near pays a few sphere tests per pair.
 
 use super::kinematics::KinematicState;
-use super::model::{RobotModel, MAX_DOF};
+use super::model::{Motion, RobotModel, MAX_DOF};
 use super::tasks::self_collision::{
-    add_distance_gradient, add_point_gradient, placed_distance, PlacedCapsule, SelfCollision,
+    add_distance_gradient, add_point_gradient, placed_distance, Nearest, PlacedCapsule,
+    SelfCollision,
 };
 use super::tasks::world_collision::WorldCollision;
 use super::world::MAX_OBSTACLES;
@@ -65,6 +66,80 @@ pub struct Row {
     pub limit: f64,
     /// `∂d/∂q` (the first `dof` entries).
     pub gradient: [f64; MAX_DOF],
+}
+
+/// What [`Clearance::measure`] may take from an evaluation's self-collision capsules.
+#[derive(Clone, Copy, Debug)]
+pub enum Placed<'a> {
+    /// Nothing: every capsule is placed.
+    Nothing,
+    /// The capsules placed at the measured configuration, with the pair distances computed
+    /// there (NaN where not).
+    Here(&'a [PlacedCapsule], &'a [f64]),
+    /// The capsules placed at a configuration near the measured one ([`Near`]).
+    Near(Near<'a>),
+}
+
+/// An evaluation's self-collision capsules near the measured configuration, what was nearest
+/// there, and a bound on how far any capsule point is from where it was there ([`sweep`]): if
+/// every other pair's bound there, less twice that, is at or above both the limit and the
+/// nearest pair's distance here, that pair alone is measured.
+#[derive(Clone, Copy, Debug)]
+pub struct Near<'a> {
+    /// The capsules there.
+    pub placed: &'a [PlacedCapsule],
+    /// The nearest pair there.
+    pub nearest: Nearest,
+    /// How far a capsule point can have moved since (m).
+    pub sweep: f64,
+}
+
+/// Per joint variable, a bound on how fast any point of a self-collision capsule moves per unit
+/// of the joint, at any configuration: for a revolute joint, on a point's distance from the
+/// joint's axis point (the origin of its joint frame) — the chain's offsets between them
+/// (`Σ |t_k|`, with each prismatic joint's travel) plus the farther of the segment's ends from
+/// its link's origin; for a prismatic joint, 1; 0 for a joint that moves no capsule. `∞` where
+/// a prismatic joint between has no limit.
+pub fn sweep_reach(model: &RobotModel, own: &SelfCollision) -> [f64; MAX_DOF] {
+    let mut reach = [0.0_f64; MAX_DOF];
+    for capsule in &own.capsules {
+        let end = capsule.start.coords.norm().max(capsule.end.coords.norm());
+        // Up from the capsule's link: the offsets passed so far.
+        let mut offsets = 0.0;
+        let mut link = Some(capsule.link);
+        while let Some(k) = link {
+            let l = &model.links[k];
+            let prismatic = matches!(l.motion, Motion::Prismatic(_));
+            if let Some(j) = l.var {
+                reach[j] = reach[j].max(if prismatic { 1.0 } else { offsets + end });
+                if prismatic {
+                    offsets += model.vars[j].lower.abs().max(model.vars[j].upper.abs());
+                }
+            }
+            offsets += l.origin.translation.vector.norm();
+            link = l.parent;
+        }
+    }
+    reach
+}
+
+/// A bound on how far any capsule point moves on the straight joint path from `from` to `to`:
+/// `Σ_j |Δq_j| reach_j` ([`sweep_reach`]: a point's speed is at most `Σ_j |q̇_j| reach_j` at
+/// every configuration of the path).
+pub fn sweep(reach: &[f64; MAX_DOF], from: &[f64], to: &[f64]) -> f64 {
+    let mut total = 0.0;
+    for j in 0..to.len() {
+        total += (to[j] - from[j]).abs() * reach[j];
+    }
+    total
+}
+
+/// A pair's floor: its limit, or its distance when it was below it (in `floors`) if smaller.
+fn floor_of(floors: &[Below], pair: Pair, limit: f64) -> f64 {
+    floors
+        .iter()
+        .find(|b| b.pair == pair)
+        .map_or(limit, |b| b.distance.min(limit))
 }
 
 /// Scratch of the distance limits (placed capsules, the pairs below their limit, the rows),
@@ -140,29 +215,36 @@ impl Clearance {
     /// At the configuration `kin` holds: the smallest self and world distances, and whether
     /// every pair keeps its floor — its limit, or for a pair in `floors` (pairs that were below
     /// their limit) the smaller of that and its distance there. The pairs below their limit
-    /// here are kept for [`Clearance::below`]. `known`: the self-collision capsules already
-    /// placed there and the pair distances computed there (NaN where not), if the caller has
-    /// them. `first`: a self pair to measure before the others (the closest near here: with the
-    /// smallest distance found first, the bounding spheres rule out more of the rest; the
-    /// result does not depend on it).
+    /// here are kept for [`Clearance::below`]. `placed`: what the caller has of the
+    /// self-collision capsules, here or near here. `first`: a self pair to measure before the
+    /// others (the closest near here: with the smallest distance found first, the bounding
+    /// spheres rule out more of the rest; the result does not depend on it).
+    ///
+    /// Measured on [`Placed::Near`]'s nearest pair alone, the capsules of the other pairs are
+    /// left where they were there, within the sweep, unless a floor is broken (then every one
+    /// is placed here, for the correction's [`Clearance::moved_since_measure`]).
     pub fn measure(
         &mut self,
         kin: &KinematicState,
         own: &SelfCollision,
         world: &WorldCollision,
         floors: &[Below],
-        known: Option<(&[PlacedCapsule], &[f64])>,
+        placed: Placed,
         first: Option<usize>,
     ) -> Measure {
-        self.place(kin, own, world, known.map(|(placed, _)| placed));
-        let known_distance = |i: usize| known.map_or(f64::NAN, |(_, d)| d[i]);
-        self.below.clear();
-        let floor_of = |pair: Pair, limit: f64| {
-            floors
-                .iter()
-                .find(|b| b.pair == pair)
-                .map_or(limit, |b| b.distance.min(limit))
+        let (placed, known) = match placed {
+            Placed::Nothing => (None, None),
+            Placed::Here(placed, distances) => (Some(placed), Some(distances)),
+            Placed::Near(near) => {
+                if let Some(m) = self.measure_nearest(kin, own, world, floors, &near) {
+                    return m;
+                }
+                (None, None)
+            }
         };
+        self.place(kin, own, world, placed);
+        let known_distance = |i: usize| known.map_or(f64::NAN, |d| d[i]);
+        self.below.clear();
         let mut m = Measure {
             own: f64::INFINITY,
             world: f64::INFINITY,
@@ -188,10 +270,66 @@ impl Clearance {
             m.own = m.own.min(d);
             if d < limit {
                 let pair = Pair::Own(i);
-                m.holds &= d >= floor_of(pair, limit);
+                m.holds &= d >= floor_of(floors, pair, limit);
                 self.below.push(Below { pair, distance: d });
             }
         }
+        self.measure_world(world, floors, m)
+    }
+
+    /// [`Clearance::measure`] on the pair nearest at a configuration near here alone, if the
+    /// others' bounds there, less twice `sweep`, rule every one of them out; `None` if not.
+    pub(crate) fn measure_nearest(
+        &mut self,
+        kin: &KinematicState,
+        own: &SelfCollision,
+        world: &WorldCollision,
+        floors: &[Below],
+        near: &Near,
+    ) -> Option<Measure> {
+        let Near {
+            placed,
+            nearest,
+            sweep,
+        } = *near;
+        let (a, b) = *own.pairs.get(nearest.pair)?;
+        let limit = own.min_distance;
+        let others = nearest.others - 2.0 * sweep;
+        if others.is_nan() || others < limit {
+            return None;
+        }
+        let (pa, pb) = (own.capsules[a].place(kin), own.capsules[b].place(kin));
+        let d = placed_distance(&pa, &pb).distance;
+        if d.is_nan() || others < d {
+            return None;
+        }
+        self.place(kin, own, world, Some(placed));
+        (self.own[a], self.own[b]) = (pa, pb);
+        self.below.clear();
+        let pair = Pair::Own(nearest.pair);
+        let mut m = Measure {
+            own: d,
+            world: f64::INFINITY,
+            holds: true,
+        };
+        if d < limit {
+            m.holds = d >= floor_of(floors, pair, limit);
+            self.below.push(Below { pair, distance: d });
+        }
+        let m = self.measure_world(world, floors, m);
+        if !m.holds {
+            own.place(kin, &mut self.own);
+        }
+        Some(m)
+    }
+
+    /// The world's pairs into `m` (their distances, floors and pairs below their limit).
+    fn measure_world(
+        &mut self,
+        world: &WorldCollision,
+        floors: &[Below],
+        mut m: Measure,
+    ) -> Measure {
         if world.obstacles.is_empty() || self.world.is_empty() {
             return m;
         }
@@ -214,7 +352,7 @@ impl Clearance {
                         capsule: c,
                         obstacle: o,
                     };
-                    m.holds &= d >= floor_of(pair, limit);
+                    m.holds &= d >= floor_of(floors, pair, limit);
                     self.below.push(Below { pair, distance: d });
                 }
             }

@@ -9,13 +9,13 @@ use std::sync::Arc;
 
 use nalgebra::Isometry3;
 
-use crate::clearance::{Below, Clearance, Measure};
+use crate::clearance::{sweep, sweep_reach, Below, Clearance, Measure, Near, Placed};
 use crate::goals::{Goals, MAX_CHAINS};
 use crate::kinematics::{Jacobian, KinematicState};
 use crate::model::{RobotModel, MAX_DOF};
 use crate::settings::{TaskKind, TaskLosses, TaskSettings};
 use crate::tasks::look_at::{self, look_at_angle, Camera};
-use crate::tasks::self_collision::{PlacedCapsule, SelfCollision};
+use crate::tasks::self_collision::{Found, SelfCollision};
 use crate::tasks::smoothness::Smoothness;
 use crate::tasks::world_collision::{Closest, WorldCollision};
 use crate::tasks::{joint_range, manipulability, pose, Hessian, ModelRows, Terms};
@@ -41,10 +41,9 @@ pub struct Objective {
     scratch: [f64; MAX_DOF],
     settings: TaskSettings,
     self_collision: SelfCollision,
-    placed: Vec<PlacedCapsule>,
-    /// The self-collision pairs' distances where the last evaluation computed them (NaN
-    /// elsewhere), at `kin_q` when `placed_valid`.
-    pair_distances: Vec<f64>,
+    /// What the last evaluation of the self-collision task found (at `kin_q` when
+    /// `placed_valid`, at `placed_at` in any case).
+    found: Found,
     world: WorldCollision,
     camera: Option<Camera>,
     smoothness: Smoothness,
@@ -64,9 +63,13 @@ pub struct Objective {
     memo_neglected: f64,
     /// Bumped whenever the collision geometry changes (the world, a `min_distance`).
     geometry_epoch: u64,
-    /// Whether `placed` and `pair_distances` hold the self-collision capsules at `kin_q` (the
+    /// Whether `found` holds the self-collision capsules at `kin_q` (the
     /// last evaluation ran the self-collision task there).
     placed_valid: bool,
+    /// Where `found` was found (NaN: nowhere yet).
+    placed_at: [f64; MAX_DOF],
+    /// [`sweep_reach`] of the self-collision capsules.
+    sweep_reach: [f64; MAX_DOF],
     /// The task rows of the last evaluation with a Hessian model.
     rows: Box<ModelRows>,
     /// Where that evaluation was (NaN: none since the goals or settings changed).
@@ -108,6 +111,7 @@ impl Objective {
             .map(|c| c.start.coords.norm().max(c.end.coords.norm()) + c.radius)
             .fold(0.0, f64::max);
         let reach = 2.0 * (offsets + beyond).max(0.1);
+        let sweep_reach = sweep_reach(&model, &self_collision);
         let mut history = [0.0; MAX_DOF];
         history[..q0.len()].copy_from_slice(q0);
         let smoothness = Smoothness::new(
@@ -123,8 +127,7 @@ impl Objective {
             scratch: [0.0; MAX_DOF],
             smoothness,
             settings,
-            placed: Vec::with_capacity(self_collision.capsules.len()),
-            pair_distances: Vec::with_capacity(self_collision.pairs.len()),
+            found: Found::new(&self_collision),
             world: WorldCollision::new(&model, &self_collision.capsules, Isometry3::identity()),
             self_collision,
             camera,
@@ -140,6 +143,8 @@ impl Objective {
             memo_neglected: f64::INFINITY,
             geometry_epoch: 0,
             placed_valid: false,
+            placed_at: [f64::NAN; MAX_DOF],
+            sweep_reach,
             rows: Box::default(),
             rows_q: [f64::NAN; MAX_DOF],
             model,
@@ -195,11 +200,23 @@ impl Objective {
         floors: &[Below],
     ) -> Measure {
         self.kinematics_at(q);
-        let placed = self
-            .placed_valid
-            .then_some((&self.placed[..], &self.pair_distances[..]));
+        let n = q.len();
+        // The last evaluation's capsules, here or (a step's answer taken on the model's
+        // prediction) near here: there, if its nearest pair is still nearest here by the
+        // others' margin, that pair alone is measured.
+        let placed = if self.placed_valid {
+            Placed::Here(&self.found.placed, &self.found.distances)
+        } else if self.placed_at[0].is_finite() {
+            Placed::Near(Near {
+                placed: &self.found.placed,
+                nearest: self.found.nearest,
+                sweep: sweep(&self.sweep_reach, &self.placed_at[..n], q),
+            })
+        } else {
+            Placed::Nothing
+        };
         // The last evaluation's distances (at `q` or near it) say which pair to measure first.
-        let first = closest_known(&self.pair_distances);
+        let first = closest_known(&self.found.distances);
         clearance.measure(
             &self.kin,
             &self.self_collision,
@@ -393,6 +410,9 @@ impl Objective {
         self.kinematics_at(q);
         self.placed_valid = self.settings.weights[TaskKind::SelfCollision] != 0.0
             && !self.self_collision.pairs.is_empty();
+        if self.placed_valid {
+            self.placed_at[..q.len()].copy_from_slice(q);
+        }
         // Disjoint borrows of the fields: the model is read through its `Arc`, never cloned.
         let Self {
             model,
@@ -401,8 +421,7 @@ impl Objective {
             scratch,
             settings,
             self_collision,
-            placed,
-            pair_distances,
+            found,
             world,
             camera,
             smoothness,
@@ -445,7 +464,7 @@ impl Objective {
         }
         smoothness.add_terms(&mut terms, q, history, settings);
         joint_range::add_terms(&mut terms, q, &goals.joints, settings);
-        self_collision.add_terms(&mut terms, kin, model, settings, placed, pair_distances);
+        self_collision.add_terms(&mut terms, kin, model, settings, found);
         world.add_terms(&mut terms, kin, model, settings);
         if let (Some(camera), Some(target)) = (camera.as_ref(), goals.look_at.as_ref()) {
             look_at::add_terms(&mut terms, kin, model, camera, target, settings, scratch);
@@ -472,6 +491,170 @@ impl Objective {
                 Some(look_at_angle(&self.kin, &self.model, camera, target, None))
             }
             _ => None,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::Robot;
+
+    /// SplitMix64, for reproducible configurations.
+    struct Rng(u64);
+
+    impl Rng {
+        fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^= z >> 31;
+            lo + (hi - lo) * ((z >> 11) as f64 / (1u64 << 53) as f64)
+        }
+    }
+
+    /// A configuration `scale` away from `x` (each joint uniformly within it), in the limits.
+    fn near(rng: &mut Rng, model: &RobotModel, x: &[f64], scale: f64) -> Vec<f64> {
+        x.iter()
+            .zip(&model.vars)
+            .map(|(&x, v)| (x + rng.uniform(-scale, scale)).clamp(v.lower, v.upper))
+            .collect()
+    }
+
+    /// Every shipped robot at random configurations, its limit as shipped and raised until
+    /// pairs are below it (and so floors broken), with moves from a tick's to a jump's: the
+    /// measure near the last evaluation (the nearest pair alone, where it can be) is the full
+    /// measure's to the bit, and the nearest pair alone is measured in most short moves.
+    #[test]
+    fn a_measure_near_the_last_evaluation_is_the_full_measure() {
+        let mut rng = Rng(7);
+        for name in ["ur5", "sawyer", "panda"] {
+            let shipped = Robot::builtin(name).expect("shipped robot");
+            let model = shipped.model.clone();
+            let mut kin = KinematicState::new(&model);
+            for min_distance in [shipped.self_collision.min_distance, 0.08] {
+                let mut robot = shipped.clone();
+                robot.self_collision.min_distance = min_distance;
+                let mut objective = robot.objective();
+                let (mut full, mut measured) = (
+                    Clearance::new(objective.self_collision(), objective.world()),
+                    Clearance::new(objective.self_collision(), objective.world()),
+                );
+                let (mut short_moves, mut alone, mut broken) = (0, 0, 0);
+                for case in 0..400 {
+                    let x: Vec<f64> = model
+                        .vars
+                        .iter()
+                        .map(|v| rng.uniform(v.lower.max(-3.0), v.upper.min(3.0)))
+                        .collect();
+                    let scale = [1e-5, 1e-3, 1e-2, 0.3][case % 4];
+                    let q = near(&mut rng, &model, &x, scale);
+                    // The floors: the pairs below the limit at x.
+                    kin.update(&model, &x);
+                    full.measure(
+                        &kin,
+                        &robot.self_collision,
+                        objective.world(),
+                        &[],
+                        Placed::Nothing,
+                        None,
+                    );
+                    let floors = full.below().to_vec();
+                    objective.value(&x);
+                    kin.update(&model, &q);
+                    let want = full.measure(
+                        &kin,
+                        &robot.self_collision,
+                        objective.world(),
+                        &floors,
+                        Placed::Nothing,
+                        None,
+                    );
+                    let got = objective.measure_clearance(&q, &mut measured, &floors);
+                    assert_eq!(got, want, "{name} at {q:?}");
+                    // The same pairs below (in the order each measured them).
+                    let sorted = |c: &Clearance| {
+                        let mut below = c.below().to_vec();
+                        below.sort_by(|a, b| a.distance.total_cmp(&b.distance));
+                        below
+                    };
+                    assert_eq!(sorted(&measured), sorted(&full), "{name} at {q:?}");
+                    broken += usize::from(!want.holds);
+                    if scale <= 1e-3 {
+                        short_moves += 1;
+                        objective.value(&x);
+                        let n = x.len();
+                        let near = Near {
+                            placed: &objective.found.placed,
+                            nearest: objective.found.nearest,
+                            sweep: sweep(&objective.sweep_reach, &objective.placed_at[..n], &q),
+                        };
+                        let mut scratch =
+                            Clearance::new(objective.self_collision(), objective.world());
+                        let self_collision = objective.self_collision.clone();
+                        alone += usize::from(
+                            scratch
+                                .measure_nearest(
+                                    &kin,
+                                    &self_collision,
+                                    &objective.world,
+                                    &floors,
+                                    &near,
+                                )
+                                .is_some(),
+                        );
+                    }
+                }
+                assert!(
+                    2 * alone > short_moves,
+                    "{name}, limit {min_distance}: the nearest pair alone in {alone} of {short_moves} short moves"
+                );
+                if min_distance == 0.08 {
+                    assert!(broken > 0, "{name}: no floor broken");
+                }
+            }
+        }
+    }
+
+    /// The sweep bounds how far every capsule end moves, and is not vacuous: the largest share
+    /// of it a move uses is above a tenth.
+    #[test]
+    fn the_sweep_bounds_every_capsule_points_move() {
+        let mut rng = Rng(11);
+        for name in ["ur5", "sawyer", "panda"] {
+            let robot = Robot::builtin(name).expect("shipped robot");
+            let model = robot.model.clone();
+            let reach = sweep_reach(&model, &robot.self_collision);
+            assert!(reach[..model.dof()]
+                .iter()
+                .all(|r| r.is_finite() && *r > 0.0));
+            let (mut kx, mut kq) = (KinematicState::new(&model), KinematicState::new(&model));
+            let mut largest_share = 0.0_f64;
+            for case in 0..2000 {
+                let x: Vec<f64> = model
+                    .vars
+                    .iter()
+                    .map(|v| rng.uniform(v.lower.max(-3.0), v.upper.min(3.0)))
+                    .collect();
+                let q = near(&mut rng, &model, &x, [1e-4, 1e-2, 0.5][case % 3]);
+                kx.update(&model, &x);
+                kq.update(&model, &q);
+                let bound = sweep(&reach, &x, &q);
+                for capsule in &robot.self_collision.capsules {
+                    let (a, b) = (capsule.place(&kx), capsule.place(&kq));
+                    let moved = (a.start - b.start).norm().max((a.end - b.end).norm());
+                    assert!(
+                        moved <= bound * (1.0 + 1e-12) + 1e-15,
+                        "{name}: {moved} > {bound}"
+                    );
+                    largest_share = largest_share.max(moved / bound);
+                }
+            }
+            assert!(
+                largest_share > 0.1,
+                "{name}: at most {largest_share} of the sweep used"
+            );
         }
     }
 }

@@ -24,6 +24,67 @@ pub struct Capsule {
     pub radius: f64,
 }
 
+/// What an evaluation of the self-collision task found at its configuration.
+#[derive(Clone, Debug, Default)]
+pub struct Found {
+    /// The capsules placed there.
+    pub placed: Vec<PlacedCapsule>,
+    /// Each pair's distance where it was computed (NaN where the bounding spheres were beyond
+    /// the loss's reach).
+    pub distances: Vec<f64>,
+    /// The nearest pair.
+    pub nearest: Nearest,
+}
+
+impl Found {
+    /// Room for these capsules and pairs.
+    pub fn new(own: &SelfCollision) -> Self {
+        Self {
+            placed: Vec::with_capacity(own.capsules.len()),
+            distances: Vec::with_capacity(own.pairs.len()),
+            nearest: Nearest::default(),
+        }
+    }
+}
+
+/// At one configuration, the self-collision pair with the smallest distance (or lower bound on
+/// it, where its closest points were not needed) and a lower bound on every other pair's.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Nearest {
+    /// The pair's index (`usize::MAX`: no pairs).
+    pub pair: usize,
+    /// Its distance, or the lower bound.
+    pub distance: f64,
+    /// The smallest distance or lower bound of the other pairs (∞ with none).
+    pub others: f64,
+}
+
+impl Default for Nearest {
+    fn default() -> Self {
+        Self {
+            pair: usize::MAX,
+            distance: f64::INFINITY,
+            others: f64::INFINITY,
+        }
+    }
+}
+
+impl Nearest {
+    /// Pair `i`, at distance (or lower bound) `d`.
+    #[inline]
+    pub fn add(&mut self, i: usize, d: f64) {
+        if d.is_nan() {
+            // Nothing known of this pair: nothing may be ruled out by it.
+            self.others = f64::NEG_INFINITY;
+        } else if d < self.distance {
+            self.others = self.others.min(self.distance);
+            (self.pair, self.distance) = (i, d);
+        } else {
+            self.others = self.others.min(d);
+        }
+    }
+}
+
 /// The distance between two capsules and what is needed for its gradient.
 #[derive(Clone, Copy, Debug)]
 pub struct CapsuleDistance {
@@ -317,10 +378,15 @@ impl SelfCollision {
         kin: &KinematicState,
         model: &RobotModel,
         settings: &TaskSettings,
-        placed: &mut Vec<PlacedCapsule>,
-        distances: &mut Vec<f64>,
+        found: &mut Found,
     ) {
+        let Found {
+            placed,
+            distances,
+            nearest,
+        } = found;
         distances.clear();
+        *nearest = Nearest::default();
         let kind = TaskKind::SelfCollision;
         let (weight, loss) = (settings.weights[kind], &settings.losses[kind]);
         if weight == 0.0 || self.pairs.is_empty() {
@@ -332,15 +398,18 @@ impl SelfCollision {
         // whose bounding spheres are that far apart need no closest points.
         let flat_beyond = self.min_distance + loss.one_sided_width;
         let n = terms.dof();
-        for &(a, b) in &self.pairs {
+        for (i, &(a, b)) in self.pairs.iter().enumerate() {
             let (pa, pb) = (&placed[a], &placed[b]);
-            if pa.distance_lower_bound(pb) > flat_beyond {
+            let bound = pa.distance_lower_bound(pb);
+            if bound > flat_beyond {
                 terms.add_value(kind, -weight);
                 distances.push(f64::NAN);
+                nearest.add(i, bound);
                 continue;
             }
             let d = placed_distance(pa, pb);
             distances.push(d.distance);
+            nearest.add(i, d.distance);
             let (f, df, d2f) = weighted_jet(&goal, d.distance, weight, loss);
             terms.add_value(kind, f);
             // A distance's second derivatives: the points' (the reach) and the normal's
@@ -373,6 +442,30 @@ impl SelfCollision {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The nearest pair and the bound on the others, whatever the order; a NaN (nothing known
+    /// of a pair) bounds nothing.
+    #[test]
+    fn nearest_keeps_the_smallest_and_the_next() {
+        let distances = [0.3, 0.05, 0.2, 0.07, 0.9];
+        for start in 0..distances.len() {
+            let mut nearest = Nearest::default();
+            for k in 0..distances.len() {
+                let i = (start + k) % distances.len();
+                nearest.add(i, distances[i]);
+            }
+            assert_eq!(
+                (nearest.pair, nearest.distance, nearest.others),
+                (1, 0.05, 0.07)
+            );
+        }
+        let mut nearest = Nearest::default();
+        for (i, d) in [0.3, f64::NAN, 0.05, 0.2].into_iter().enumerate() {
+            nearest.add(i, d);
+        }
+        assert_eq!((nearest.pair, nearest.distance), (2, 0.05));
+        assert_eq!(nearest.others, f64::NEG_INFINITY);
+    }
     use parry3d_f64::math::Vector as PVector;
     use parry3d_f64::query::closest_points::closest_points_segment_segment_with_locations_nD;
     use parry3d_f64::shape::SegmentPointLocation;
