@@ -194,6 +194,21 @@ pub fn distance_to_stop(w: f64, a: f64, dt: f64) -> f64 {
     dt * ((m + 1.0) * w - step * m * (m + 1.0) / 2.0)
 }
 
+/// A room beyond which a joint stops from `w` within it braking at `a`: at least
+/// [`distance_to_stop`] (by a margin of 1e-9 of it for rounding) — its bound over a real number
+/// of braking ticks, `dt (w + ā·dt/2)² / (2 ā·dt)`, which needs no floor (measured: a fifth of
+/// the motion box's instructions). Any room above it will do as a threshold: the speed found
+/// within it is at or above `w` anyway. −∞ with `a` unknown (nothing is capped then).
+#[inline]
+fn free_room(w: f64, a: f64, dt: f64) -> f64 {
+    let step = a * dt;
+    if step.is_finite() {
+        dt * (w + 0.5 * step).powi(2) / (2.0 * step) * (1.0 + 1e-9)
+    } else {
+        f64::NEG_INFINITY
+    }
+}
+
 /// Joint `j`'s box and whether its lower and upper edges are motion bounds.
 fn joint_box(s: &MotionState, j: usize) -> (f64, f64, bool, bool) {
     let (q1, q2, dt, dt1) = (s.q1[j], s.q2[j], s.dt, s.previous_dt);
@@ -211,9 +226,9 @@ fn joint_box(s: &MotionState, j: usize) -> (f64, f64, bool, bool) {
         (f64::NEG_INFINITY, f64::INFINITY)
     };
     // Stoppable before the limits at ā (no cap where ā or the limit is unknown). With more
-    // room than the velocity bound needs to stop (a margin of 1e-9 of it for rounding), the
-    // stopping speed is above the bound, which holds: no need to find it.
-    let free_room = distance_to_stop(v_max, a_max, dt) * (1.0 + 1e-9);
+    // room than the velocity bound needs to stop, the stopping speed is above the bound,
+    // which holds: no need to find it.
+    let free_room = free_room(v_max, a_max, dt);
     let stoppable = |room: f64| {
         if room > free_room {
             return f64::INFINITY;
@@ -407,6 +422,31 @@ mod tests {
                 );
             }
         }
+    }
+
+    /// At or above the distance to stop, and not far above it (by at most an eighth of a tick's
+    /// braking step times the tick).
+    #[test]
+    fn the_free_room_is_just_above_the_distance_to_stop() {
+        let mut state = 0x2545_f491_4f6c_dd1d_u64;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..100_000 {
+            let (w, a, dt) = (4.0 * next(), 0.1 + 30.0 * next(), 1e-4 + 0.1 * next());
+            let (room, stop) = (free_room(w, a, dt), distance_to_stop(w, a, dt));
+            assert!(room >= stop * (1.0 + 1e-9), "{w} {a} {dt}: {room} < {stop}");
+            // The real number of ticks is within half a tick of the whole: `ā·dt²/8` at most.
+            let gap = dt * a * dt / 8.0;
+            assert!(
+                room <= (stop + gap) * (1.0 + 2e-9),
+                "{w} {a} {dt}: {room} ≫ {stop}"
+            );
+        }
+        assert_eq!(free_room(1.0, f64::INFINITY, 0.01), f64::NEG_INFINITY);
     }
 
     #[test]
