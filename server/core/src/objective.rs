@@ -301,6 +301,11 @@ impl Objective {
         self.rows_q[0] = f64::NAN;
     }
 
+    /// The last tick's goals.
+    pub fn goals(&self) -> &Goals {
+        &self.goals
+    }
+
     /// How many full evaluations have run (for benchmarks and tests).
     pub fn evaluations(&self) -> u64 {
         self.evaluations

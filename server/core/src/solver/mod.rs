@@ -213,7 +213,6 @@ pub struct MotionGenerator {
     free_answers: u8,
     /// Previous solutions, most recent first; `history[0]` is the current configuration.
     history: [[f64; MAX_DOF]; 3],
-    goals: Goals,
     settings: SolverSettings,
     chains: usize,
     has_camera: bool,
@@ -291,7 +290,6 @@ impl MotionGenerator {
             earlier_dt: objective.settings().nominal_dt,
             free_answers: 0,
             history: [q; 3],
-            goals: Goals::default(),
             settings,
             chains: model.chains.len(),
             has_camera: objective.has_camera(),
@@ -482,7 +480,6 @@ impl MotionGenerator {
             self.earlier_dt = dt;
             self.free_answers = 0;
         }
-        self.goals = *goals;
         let limits = self.distance_limits != DistanceLimits::Off
             && Clearance::applies(self.objective.self_collision(), self.objective.world());
         if limits && self.floors_epoch != Some(self.objective.geometry_epoch()) {
@@ -779,7 +776,7 @@ impl MotionGenerator {
         let mut errors = [[f64::NAN; 6]; MAX_CHAINS];
         let mut held = [0u8; MAX_CHAINS];
         for (c, chain) in model.chains.iter().enumerate().take(MAX_CHAINS) {
-            let Some(goal) = self.goals.poses[c] else {
+            let Some(goal) = self.objective.goals().poses[c] else {
                 continue;
             };
             let pose = kin.pose(chain.ee_link);
