@@ -493,9 +493,11 @@ impl MotionGenerator {
         // On the way to a target beyond the bounds, the target is solved as from rest at the
         // last target: its smoothness terms keep it where it was (on a redundant arm, along the
         // null space) instead of tying it to the robot's last step.
-        let rest = [self.target; 3];
-        let history = if self.transit { &rest } else { &self.history };
-        self.objective.set_tick(goals, history, dt);
+        if self.transit {
+            self.objective.set_tick(goals, &[self.target; 3], dt);
+        } else {
+            self.objective.set_tick(goals, &self.history, dt);
+        }
         let smoothness = self.objective.smoothness();
         self.motion = MotionBox::new(&MotionState {
             q1: &self.history[0][..n],
