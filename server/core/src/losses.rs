@@ -55,14 +55,16 @@ pub type Jet = (f64, f64, f64);
 const EXP_SERIES_BELOW: f64 = 0.0625;
 
 /// `exp(−t)` for `t ≥ 0`. Below 1/16 (where the losses' Gaussians and walls spend most calls:
-/// a pose error under 3.5 mm, a joint's per-tick velocity under 0.035 rad) the Taylor
-/// polynomial of degree 9, whose remainder `t¹⁰/10!` is below 1e-18 there (under 0.01 ulp of
-/// a result near 1), at a fifth of libm's instructions; above, libm's.
+/// a pose error under 3.5 mm, a joint's per-tick velocity under 0.035 rad) a Taylor polynomial
+/// whose remainder is below 1e-18 (under 0.01 ulp of a result near 1): of degree 9 there
+/// (`t¹⁰/10!` < 3e-19), 7 below 2⁻⁶ (`t⁸/8!` < 9e-20), 5 below 2⁻¹⁰ (`t⁶/6!` < 2e-21) and 3
+/// below 2⁻²⁰ (`t⁴/4!` < 4e-26), at a fifth to a tenth of libm's instructions; above, libm's.
 #[inline]
 pub fn exp_neg(t: f64) -> f64 {
-    if t < EXP_SERIES_BELOW {
-        // Horner in −t on the coefficients 1/k!.
-        const C: [f64; 10] = [
+    /// `Σ_{k ≤ K} (−t)^k / k!` by Horner's rule.
+    #[inline(always)]
+    fn taylor<const K: usize>(t: f64) -> f64 {
+        const INVERSE_FACTORIALS: [f64; 10] = [
             1.0,
             1.0,
             1.0 / 2.0,
@@ -75,11 +77,22 @@ pub fn exp_neg(t: f64) -> f64 {
             1.0 / 362880.0,
         ];
         let x = -t;
-        let mut p = C[9];
-        for &c in C[..9].iter().rev() {
-            p = p * x + c;
+        let mut p = INVERSE_FACTORIALS[K];
+        for k in (0..K).rev() {
+            p = p * x + INVERSE_FACTORIALS[k];
         }
         p
+    }
+    if t < EXP_SERIES_BELOW {
+        if t < 1.0 / 1_048_576.0 {
+            taylor::<3>(t)
+        } else if t < 1.0 / 1024.0 {
+            taylor::<5>(t)
+        } else if t < 1.0 / 64.0 {
+            taylor::<7>(t)
+        } else {
+            taylor::<9>(t)
+        }
     } else {
         (-t).exp()
     }
@@ -464,8 +477,11 @@ mod tests {
     #[test]
     fn exp_neg_matches_libm_to_an_ulp_and_powi_even_matches_powi() {
         let mut worst: f64 = 0.0;
-        for k in 0..=200_000 {
-            let t = 0.07 * f64::from(k) / 200_000.0;
+        // Evenly over the series' range and beyond, then log-spaced down to 2⁻⁶⁰ (each tier's
+        // polynomial, on both sides of its bound).
+        let even = (0..=200_000).map(|k| 0.07 * f64::from(k) / 200_000.0);
+        let logs = (0..=120_000).map(|k| 0.07 * (-f64::from(k) / 2_000.0).exp2());
+        for t in even.chain(logs) {
             let (got, want) = (exp_neg(t), (-t).exp());
             worst = worst.max((got - want).abs() / want);
         }
