@@ -79,41 +79,6 @@ pub struct KinematicState {
     /// Per link: its revolute axis as `(k, ±1)` when it is `±e_k` (the turn's quaternion has
     /// one imaginary part, so half its products are by zero).
     coordinate_axis: Vec<Option<(usize, f64)>>,
-    /// Per variable, the grid angle of [`half_angle`] last used, and `sin`, `cos` of its half.
-    cells: [(f64, f64, f64); MAX_DOF],
-}
-
-/// The grid of [`half_angle`]: 2⁻⁹ rad.
-const CELL: f64 = 1.0 / 512.0;
-
-/// Added and subtracted, rounds an angle to a multiple of [`CELL`] (for |q| below 2⁴⁰ cells).
-const ROUND_TO_CELL: f64 = 1.5 * 4_503_599_627_370_496.0 * CELL;
-
-/// `sin(q/2)`, `cos(q/2)`, a function of `q` alone: from `g`, `q` rounded to the grid of
-/// [`CELL`], by the angle sum with the offset's series — `δ = (q − g)/2` is at most 2⁻¹¹, so
-/// the series to `δ⁵` (sine) and `δ⁶` (cosine) leave out less than 1e-26 — within an ulp or
-/// two of libm's. `cell` keeps the last grid angle's `sin` and `cos` (libm's): the answer's
-/// kinematics, a step of 1e-5 to 1e-3 rad from the tick's evaluation, mostly find their cell
-/// there (measured on the UR5's example circle: 1,230 of 3,600 half-angles from libm; 1.1 %
-/// fewer instructions a tick). The cache moves the cost, never the value.
-#[inline]
-fn half_angle(q: f64, cell: &mut (f64, f64, f64)) -> (f64, f64) {
-    let g = (q + ROUND_TO_CELL) - ROUND_TO_CELL;
-    let offset = q - g;
-    if offset.is_nan() || offset.abs() > CELL {
-        // Beyond the grid's range (or not finite): libm's.
-        return (0.5 * q).sin_cos();
-    }
-    if g != cell.0 {
-        let (s, c) = (0.5 * g).sin_cos();
-        *cell = (g, s, c);
-    }
-    let (_, s0, c0) = *cell;
-    let d = 0.5 * offset;
-    let d2 = d * d;
-    let sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0));
-    let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0 * (1.0 - d2 / 30.0));
-    (s0 * cd + c0 * sd, c0 * cd - s0 * sd)
 }
 
 impl KinematicState {
@@ -146,7 +111,6 @@ impl KinematicState {
             prismatic,
             plain_origin,
             coordinate_axis,
-            cells: [(f64::NAN, 0.0, 0.0); MAX_DOF],
         }
     }
 
@@ -172,7 +136,7 @@ impl KinematicState {
                     self.axis_points[v] = Point3::from(joint_frame.translation.vector);
                     // The joint frame turned about its axis: the translation stays, the
                     // rotation is R ⊗ (cos(q/2), sin(q/2) a).
-                    let (s, c) = half_angle(q[v], &mut self.cells[v]);
+                    let (s, c) = (0.5 * q[v]).sin_cos();
                     let r = joint_frame.rotation.into_inner();
                     let turned = match self.coordinate_axis[i] {
                         Some((k, sign)) => turn_about_coordinate_axis(&r, k, c, sign * s),
@@ -254,8 +218,7 @@ mod tests {
             let joint_frame = poses[link.parent.unwrap()] * link.origin;
             poses[i] = match (link.motion, link.var) {
                 (Motion::Revolute(axis), Some(v)) => {
-                    // A fresh cell: the value does not depend on what was cached.
-                    let (s, c) = half_angle(q[v], &mut (f64::NAN, 0.0, 0.0));
+                    let (s, c) = (0.5 * q[v]).sin_cos();
                     let turn = Quaternion::from_parts(c, axis.into_inner() * s);
                     let rotation =
                         UnitQuaternion::new_unchecked(joint_frame.rotation.into_inner() * turn);
@@ -268,49 +231,6 @@ mod tests {
             };
         }
         poses
-    }
-
-    /// Within two ulps of libm's half-angle sine and cosine, on and beside the grid and across
-    /// whole turns, whatever the cell held before (the same bits from a fresh cell and from
-    /// the last one used).
-    #[test]
-    fn half_angles_are_libms_to_two_ulps_and_a_function_of_the_angle_alone() {
-        let mut state = 0x51_7cc1_b727_220a_u64;
-        let mut next = move || {
-            state = state
-                .wrapping_mul(6_364_136_223_846_793_005)
-                .wrapping_add(1);
-            (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        };
-        let ulps =
-            |a: f64, b: f64| (a - b).abs() / (f64::EPSILON * a.abs().max(b.abs()).max(1e-300));
-        let mut warm = (f64::NAN, 0.0, 0.0);
-        let mut worst = 0.0_f64;
-        for i in 0..200_000 {
-            let q = match i % 4 {
-                0 => 40.0 * next(),
-                1 => (200.0 * next()).round() * CELL + 1e-12 * next(),
-                2 => (200.0 * next()).round() * CELL + 0.5 * CELL * (1.0 - 1e-9),
-                _ => 1e-3 * next(),
-            };
-            let (s, c) = half_angle(q, &mut warm);
-            assert_eq!((s, c), half_angle(q, &mut (f64::NAN, 0.0, 0.0)), "{q}");
-            let (ls, lc) = (0.5 * q).sin_cos();
-            // Relative to the larger of the pair (a sine near zero is an absolute error).
-            let scale = ls.abs().max(lc.abs());
-            worst = worst
-                .max(ulps(s, ls) * ls.abs() / scale)
-                .max(ulps(c, lc) * lc.abs() / scale);
-        }
-        assert!(worst <= 2.0, "{worst} ulps");
-        for q in [f64::NAN, f64::INFINITY, 1e30] {
-            let (s, c) = half_angle(q, &mut warm);
-            let (ls, lc) = (0.5 * q).sin_cos();
-            assert!(
-                s.to_bits() == ls.to_bits() && c.to_bits() == lc.to_bits(),
-                "{q}"
-            );
-        }
     }
 
     /// Each coordinate axis, either sign, against the full product (the shipped URDFs turn
