@@ -76,18 +76,16 @@ pub enum Placed<'a> {
     /// The capsules placed at the measured configuration, with the pair distances computed
     /// there (NaN where not).
     Here(&'a [PlacedCapsule], &'a [f64]),
-    /// The capsules placed at a configuration near the measured one ([`Near`]).
-    Near(Near<'a>),
+    /// An evaluation near the measured configuration ([`Near`]).
+    Near(Near),
 }
 
-/// An evaluation's self-collision capsules near the measured configuration, what was nearest
-/// there, and a bound on how far any capsule point is from where it was there ([`sweep`]): if
-/// every other pair's bound there, less twice that, is at or above both the limit and the
-/// nearest pair's distance here, that pair alone is measured.
+/// What an evaluation near the measured configuration found nearest, and a bound on how far
+/// any capsule point is from where it was there ([`sweep`]): if every other pair's bound there,
+/// less twice that, is at or above both the limit and the nearest pair's distance here, that
+/// pair alone is measured.
 #[derive(Clone, Copy, Debug)]
-pub struct Near<'a> {
-    /// The capsules there.
-    pub placed: &'a [PlacedCapsule],
+pub struct Near {
     /// The nearest pair there.
     pub nearest: Nearest,
     /// How far a capsule point can have moved since (m).
@@ -205,6 +203,12 @@ impl Clearance {
             }
             None => own.place(kin, &mut self.own),
         }
+        self.place_world(kin, world);
+    }
+
+    /// Places the world's capsules at the configuration `kin` holds, when there are obstacles
+    /// to measure them against.
+    fn place_world(&mut self, kin: &KinematicState, world: &WorldCollision) {
         self.world.clear();
         if !world.obstacles.is_empty() {
             self.world
@@ -220,9 +224,9 @@ impl Clearance {
     /// others (the closest near here: with the smallest distance found first, the bounding
     /// spheres rule out more of the rest; the result does not depend on it).
     ///
-    /// Measured on [`Placed::Near`]'s nearest pair alone, the capsules of the other pairs are
-    /// left where they were there, within the sweep, unless a floor is broken (then every one
-    /// is placed here, for the correction's [`Clearance::moved_since_measure`]).
+    /// Measured on [`Placed::Near`]'s nearest pair alone, the self-collision capsules are not
+    /// placed here unless a floor is broken (then every one is, for the correction's
+    /// [`Clearance::moved_since_measure`], which is asked only then).
     pub fn measure(
         &mut self,
         kin: &KinematicState,
@@ -287,11 +291,7 @@ impl Clearance {
         floors: &[Below],
         near: &Near,
     ) -> Option<Measure> {
-        let Near {
-            placed,
-            nearest,
-            sweep,
-        } = *near;
+        let Near { nearest, sweep } = *near;
         let (a, b) = *own.pairs.get(nearest.pair)?;
         let limit = own.min_distance;
         let others = nearest.others - 2.0 * sweep;
@@ -303,8 +303,7 @@ impl Clearance {
         if d.is_nan() || others < d {
             return None;
         }
-        self.place(kin, own, world, Some(placed));
-        (self.own[a], self.own[b]) = (pa, pb);
+        self.place_world(kin, world);
         self.below.clear();
         let pair = Pair::Own(nearest.pair);
         let mut m = Measure {

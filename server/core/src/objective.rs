@@ -21,16 +21,6 @@ use crate::tasks::world_collision::{Closest, WorldCollision};
 use crate::tasks::{joint_range, manipulability, pose, Hessian, ModelRows, Terms};
 use crate::world::World;
 
-/// The index of the smallest of `distances` (NaN where unknown), if any is known.
-fn closest_known(distances: &[f64]) -> Option<usize> {
-    distances
-        .iter()
-        .enumerate()
-        .filter(|(_, d)| !d.is_nan())
-        .min_by(|a, b| a.1.total_cmp(b.1))
-        .map(|(i, _)| i)
-}
-
 /// The weighted-sum objective of one robot.
 pub struct Objective {
     model: Arc<RobotModel>,
@@ -200,23 +190,18 @@ impl Objective {
         floors: &[Below],
     ) -> Measure {
         self.kinematics_at(q);
-        let n = q.len();
         // The last evaluation's capsules, here or (a step's answer taken on the model's
         // prediction) near here: there, if its nearest pair is still nearest here by the
         // others' margin, that pair alone is measured.
         let placed = if self.placed_valid {
             Placed::Here(&self.found.placed, &self.found.distances)
         } else if self.placed_at[0].is_finite() {
-            Placed::Near(Near {
-                placed: &self.found.placed,
-                nearest: self.found.nearest,
-                sweep: sweep(&self.sweep_reach, &self.placed_at[..n], q),
-            })
+            Placed::Near(self.near(q))
         } else {
             Placed::Nothing
         };
-        // The last evaluation's distances (at `q` or near it) say which pair to measure first.
-        let first = closest_known(&self.found.distances);
+        // The last evaluation's nearest pair (at `q` or near it) is measured first.
+        let first = Some(self.found.nearest.pair);
         clearance.measure(
             &self.kin,
             &self.self_collision,
@@ -225,6 +210,15 @@ impl Objective {
             placed,
             first,
         )
+    }
+
+    /// What the last evaluation of the self-collision task found nearest, and how far a
+    /// capsule point can be from where it was there at `q`.
+    fn near(&self, q: &[f64]) -> Near {
+        Near {
+            nearest: self.found.nearest,
+            sweep: sweep(&self.sweep_reach, &self.placed_at[..q.len()], q),
+        }
     }
 
     /// The distance limits' rows at `q` ([`Clearance::rows`]) for moves of up to `reach`.
@@ -527,6 +521,15 @@ mod tests {
             .collect()
     }
 
+    /// A configuration within the joint limits (and ±3 rad).
+    fn configuration(rng: &mut Rng, model: &RobotModel) -> Vec<f64> {
+        model
+            .vars
+            .iter()
+            .map(|v| rng.uniform(v.lower.max(-3.0), v.upper.min(3.0)))
+            .collect()
+    }
+
     /// Every shipped robot at random configurations, its limit as shipped and raised until
     /// pairs are below it (and so floors broken), with moves from a tick's to a jump's: the
     /// measure near the last evaluation (the nearest pair alone, where it can be) is the full
@@ -548,11 +551,7 @@ mod tests {
                 );
                 let (mut short_moves, mut alone, mut broken) = (0, 0, 0);
                 for case in 0..400 {
-                    let x: Vec<f64> = model
-                        .vars
-                        .iter()
-                        .map(|v| rng.uniform(v.lower.max(-3.0), v.upper.min(3.0)))
-                        .collect();
+                    let x = configuration(&mut rng, &model);
                     let scale = [1e-5, 1e-3, 1e-2, 0.3][case % 4];
                     let q = near(&mut rng, &model, &x, scale);
                     // The floors: the pairs below the limit at x.
@@ -589,12 +588,7 @@ mod tests {
                     if scale <= 1e-3 {
                         short_moves += 1;
                         objective.value(&x);
-                        let n = x.len();
-                        let near = Near {
-                            placed: &objective.found.placed,
-                            nearest: objective.found.nearest,
-                            sweep: sweep(&objective.sweep_reach, &objective.placed_at[..n], &q),
-                        };
+                        let near = objective.near(&q);
                         let mut scratch =
                             Clearance::new(objective.self_collision(), objective.world());
                         let self_collision = objective.self_collision.clone();
@@ -637,11 +631,7 @@ mod tests {
             let (mut kx, mut kq) = (KinematicState::new(&model), KinematicState::new(&model));
             let mut largest_share = 0.0_f64;
             for case in 0..2000 {
-                let x: Vec<f64> = model
-                    .vars
-                    .iter()
-                    .map(|v| rng.uniform(v.lower.max(-3.0), v.upper.min(3.0)))
-                    .collect();
+                let x = configuration(&mut rng, &model);
                 let q = near(&mut rng, &model, &x, [1e-4, 1e-2, 0.5][case % 3]);
                 kx.update(&model, &x);
                 kq.update(&model, &q);
